@@ -1,0 +1,64 @@
+"""Image conventions shared by every operator: dtypes in and out, and the paper's frame.
+
+Images follow OpenCV: H×W (gray) or H×W×C (BGR, BGRA, ...) ndarrays of uint8, uint16,
+float32 or float64. Operators compute in floating point and give back the input's dtype:
+integers rounded and clipped to their range, floats unclipped.
+
+The paper's frame (Section 4): origin at the bottom-left, x to the right, y up, pixel centres
+at integer coordinates, so pixel (row r, column c) of an H-row image is (x, y) = (c, H − 1 − r).
+A vertical flow V(y) = v0 + v2·y is therefore, on the row index, the flow
+R(r) = −V(H − 1 − r) (:meth:`motionfx.flow.Flow1D.reversed`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .flow import Flow1D
+
+SUPPORTED_DTYPES = (np.uint8, np.uint16, np.float32, np.float64)
+
+
+def check_image(image: np.ndarray, name: str = "image") -> np.ndarray:
+    """Return ``image`` as an ndarray after checking its shape and dtype.
+
+    Raises
+    ------
+    ValueError
+        If it is not 2D or 3D, is empty, or has a dtype other than uint8, uint16, float32
+        or float64.
+    """
+    image = np.asarray(image)
+    if image.ndim not in (2, 3):
+        raise ValueError(f"{name} must be H×W or H×W×C, got shape {image.shape}")
+    if image.size == 0:
+        raise ValueError(f"{name} is empty (shape {image.shape})")
+    if image.dtype.type not in SUPPORTED_DTYPES:
+        raise ValueError(
+            f"{name} has dtype {image.dtype}; allowed: uint8, uint16, float32, float64"
+        )
+    return image
+
+
+def work_dtype(dtype: np.dtype) -> np.dtype:
+    """The floating type an operator computes in: float64 stays, everything else float32."""
+    return np.dtype(np.float64) if np.dtype(dtype) == np.float64 else np.dtype(np.float32)
+
+
+def to_float(image: np.ndarray) -> np.ndarray:
+    """``image`` in its working float dtype (a copy only when the dtype changes)."""
+    return np.asarray(image, dtype=work_dtype(image.dtype))
+
+
+def restore_dtype(result: np.ndarray, dtype: np.dtype) -> np.ndarray:
+    """Cast a float result back to ``dtype``: integers are rounded and clipped."""
+    dtype = np.dtype(dtype)
+    if dtype.kind in "ui":
+        info = np.iinfo(dtype)
+        return np.clip(np.rint(result), info.min, info.max).astype(dtype)
+    return result.astype(dtype, copy=False)
+
+
+def row_flow(y: Flow1D, height: int) -> Flow1D:
+    """The paper's vertical flow V(y) (y up) expressed on row indices r = H − 1 − y."""
+    return y.reversed(height)

@@ -1,0 +1,78 @@
+"""The exact affine matching operator M_U of the paper's eq. (8).
+
+    M_U[f](x) = f((x − u0) / (1 + u1))
+
+applied separably along x (columns) and y (rows, in the paper's y-up frame), with linear
+interpolation and a replicated border, as the paper's exact warps (Section 3, last remark).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from .flow import Flow1D
+from .imaging import check_image, restore_dtype, row_flow, to_float
+
+
+def warp_matrix(shape: tuple[int, ...], x: Flow1D | None, y: Flow1D | None) -> np.ndarray:
+    """The 2×3 matrix taking output pixel (c, r) to its source (c', r') under eq. (8).
+
+    c' = (c − u0)/(1 + u1) along x; along rows the same with the row flow of y
+    (:func:`motionfx.imaging.row_flow`). It is what ``cv2.warpAffine`` needs with
+    ``WARP_INVERSE_MAP``.
+    """
+    height = shape[0]
+    matrix = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    for axis, flow in ((0, x), (1, row_flow(y, height) if y is not None else None)):
+        if flow is not None:
+            scale = 1.0 / (1.0 + flow.u1)
+            matrix[axis, axis] = scale
+            matrix[axis, 2] = -flow.u0 * scale
+    return matrix
+
+
+def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = None) -> np.ndarray:
+    """Warp ``image`` exactly by the separable affine flow (eq. 8 along each axis).
+
+    Parameters
+    ----------
+    image : ndarray
+        H×W or H×W×C, uint8, uint16, float32 or float64 (BGR order is irrelevant here).
+    x, y : Flow1D, optional
+        Horizontal flow (u0, u1) and vertical flow (v0, v2) in the paper's frame (origin
+        bottom-left, y up). A missing axis is not warped.
+
+    Returns
+    -------
+    ndarray
+        Same shape and dtype: f2(x, y) = f1((x − u0)/(1 + u1), (y − v0)/(1 + v2)).
+
+    Notes
+    -----
+    Uses ``cv2.warpAffine`` with ``INTER_LINEAR`` and ``BORDER_REPLICATE``. OpenCV's bilinear
+    weights are quantised to 1/32 pixel, so positions are exact to within 1/64 pixel.
+    """
+    image = check_image(image)
+    if (x is None or x.is_identity) and (y is None or y.is_identity):
+        return image.copy()
+    matrix = warp_matrix(image.shape, x, y)
+    src = to_float(image)
+    height, width = image.shape[:2]
+    channels = 1 if image.ndim == 2 else image.shape[2]
+    # warpAffine handles at most 4 channels at once; split wider stacks.
+    if channels <= 4:
+        out = _warp(src, matrix, width, height)
+    else:
+        out = np.stack([_warp(src[..., k], matrix, width, height) for k in range(channels)], axis=-1)
+    return restore_dtype(out.reshape(image.shape), image.dtype)
+
+
+def _warp(src: np.ndarray, matrix: np.ndarray, width: int, height: int) -> np.ndarray:
+    return cv2.warpAffine(
+        src,
+        matrix,
+        (width, height),
+        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+        borderMode=cv2.BORDER_REPLICATE,
+    )
