@@ -1,0 +1,206 @@
+"""The ``motionfx`` command line: a thin layer over the Python API.
+
+User errors (:class:`motionfx.errors.MotionfxError`) print one line, ``motionfx: error: …``,
+and exit with status 2; Ctrl-C exits with 130 and SIGTERM with 143, after the writer has
+removed its temporary file. Anything else is a bug and keeps its traceback (status 1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+from pathlib import Path
+
+from .errors import MotionfxError
+
+METHOD_NAMES = ("green", "exact", "acha-peleg", "martinsen", "freeman")
+
+
+class _Terminated(BaseException):
+    """Raised by the SIGTERM handler so that cleanup runs as for Ctrl-C."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, status 2, like every other user error
+        self.exit(2, f"motionfx: error: {message} (see '{self.prog} --help')\n")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive whole number")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be 0 or more")
+    return value
+
+
+def _size(text: str) -> tuple[int, int]:
+    from .render import parse_size
+
+    try:
+        return parse_size(text)
+    except MotionfxError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _methods(text: str) -> list[str]:
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    bad = [name for name in names if name not in METHOD_NAMES]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(
+            f"unknown method {bad[0]!r}; allowed: {', '.join(METHOD_NAMES)}" if bad
+            else f"give at least one of {', '.join(METHOD_NAMES)}")
+    return names
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="motionfx", description="Motion from a single still image through "
+                     "the 1D affine Green's filter.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def io_options(p, output_help):
+        p.add_argument("preset", help="a bundled preset name (see 'motionfx presets') or a YAML file")
+        p.add_argument("-i", "--input", help="image or video (default: the preset's sample)")
+        p.add_argument("-o", "--output", help=output_help)
+        p.add_argument("--fps", type=_positive_float, help="frame rate (default: the video's, else the preset's)")
+        p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
+        p.add_argument("--quiet", action="store_true", help="no progress bar")
+        p.add_argument("--no-clobber", action="store_true", help="refuse to replace an existing output")
+        p.add_argument("--max-pixels", type=_positive_int, default=None,
+                       help="largest input frame accepted (default 50000000)")
+
+    p = sub.add_parser("render", help="render a preset to .mp4, .webm, .gif or PNG frames")
+    io_options(p, "output: .mp4, .webm, .gif, or a directory for PNG frames (default out/<preset>.mp4)")
+    p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
+
+    sub.add_parser("presets", help="list the bundled presets")
+
+    p = sub.add_parser("show", help="print a preset's resolved per-frame table")
+    p.add_argument("preset")
+    p.add_argument("--size", type=_size, metavar="WxH", help="scale the schedule to this size")
+
+    p = sub.add_parser("render-all", help="render every bundled preset as .mp4 and .gif")
+    p.add_argument("--out", default="out", help="output directory (default out)")
+    p.add_argument("--quiet", action="store_true")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    previous = signal.getsignal(signal.SIGTERM)
+
+    def on_term(signum, frame):
+        raise _Terminated()
+
+    signal.signal(signal.SIGTERM, on_term)
+    try:
+        return _COMMANDS[args.command](args) or 0
+    except MotionfxError as exc:
+        print(f"motionfx: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("motionfx: interrupted", file=sys.stderr)
+        return 130
+    except _Terminated:
+        print("motionfx: terminated", file=sys.stderr)
+        return 143
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _render_kwargs(args) -> dict:
+    from .render import DEFAULT_MAX_PIXELS
+
+    return dict(fps=args.fps, size=args.size, quiet=args.quiet, overwrite=not args.no_clobber,
+                max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS)
+
+
+def cmd_render(args) -> int:
+    from .render import as_preset, render
+
+    preset = as_preset(args.preset)
+    summary = render(preset, args.input, args.output, method=args.method, **_render_kwargs(args))
+    print(f"motionfx: {preset.name}: {summary}")
+    return 0
+
+
+def cmd_presets(args) -> int:
+    from .presets import list_presets
+
+    presets = list_presets()
+    width = max(len(p.name) for p in presets)
+    for p in presets:
+        print(f"{p.name:<{width}}  {p.description}")
+    return 0
+
+
+def cmd_show(args) -> int:
+    from .render import as_preset
+
+    preset = as_preset(args.preset)
+    w, h = args.size or preset.reference_size
+    print(f"{preset.name}: {preset.description}")
+    print(f"size {w}x{h} (reference {preset.reference_size[0]}x{preset.reference_size[1]}), "
+          f"fps {preset.fps:g}, loop {preset.loop}, method {preset.method}")
+    header = ("frame", "key", "u0", "u1", "x_U", "v0", "v2", "y_V")
+    print("".join(f"{c:>10}" for c in header))
+
+    def cells(flow):
+        if flow is None:
+            return ["-", "-", "-"]
+        fp = flow.fixed_point
+        return [f"{flow.u0:.4g}", f"{flow.u1:.4g}", "inf" if fp is None else f"{fp:.4g}"]
+
+    for frame in preset.schedule((w, h)):
+        key = "" if frame.keyframe is None else str(frame.keyframe)
+        row = [str(frame.index), key, *cells(frame.x), *cells(frame.y)]
+        print("".join(f"{c:>10}" for c in row))
+    return 0
+
+
+def cmd_render_all(args) -> int:
+    from .presets import list_presets
+    from .render import render
+
+    out = Path(args.out)
+    for preset in list_presets():
+        for suffix in (".mp4", ".gif"):
+            summary = render(preset, output=out / f"{preset.name}{suffix}", quiet=args.quiet)
+            print(f"motionfx: {preset.name}: {summary}")
+    return 0
+
+
+_COMMANDS = {
+    "render": cmd_render,
+    "presets": cmd_presets,
+    "show": cmd_show,
+    "render-all": cmd_render_all,
+}
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
