@@ -5,15 +5,18 @@ regression, the 2D affine flow of eq. (16) from the input to the frame and compa
 the filter's input parameters (Tables 1–6). :func:`estimate_affine` does the same job;
 :func:`validation_table`, :func:`format_table` and :func:`to_json` build the comparison.
 
-Method: an iteratively reweighted Gauss–Newton (forward-additive Lucas–Kanade) on brightness
-constancy f2(X + U(X)) = f1(X) with the Lorentzian robust norm of Black & Anandan, coarse to
-fine over a Gaussian pyramid (``cv2.pyrDown``), re-warping f2 with ``cv2.warpAffine`` at every
-iteration. Two things the paper's estimator lacked make the dark-background cases (heart, ball,
-Tables 4–5 "inconsistent") work:
+Method: an iteratively reweighted Gauss–Newton (Lucas–Kanade) on brightness constancy with the
+Lorentzian robust norm of Black & Anandan, coarse to fine over a Gaussian pyramid
+(``cv2.pyrDown``), resampling with ``cv2.warpAffine`` at every iteration. It is not
+``cv2.findTransformECC``: ECC has no robust norm and no way to leave flat pixels out of its
+normalisation. Three things the paper's estimator lacked make the dark-background cases (heart,
+ball, Tables 4–5 "inconsistent") work:
 
-- only pixels where f1 or the warped f2 has a non-negligible gradient enter the fit *and the
-  robust scale*: on a black background most residuals are exactly 0, which drives a median
-  based scale to 0 and turns every informative pixel into an "outlier";
+- only pixels where a frame has a non-negligible gradient enter the fit *and the robust
+  scale*: on a black background most residuals are exactly 0, which drives a median-based
+  scale to 0 and turns every informative pixel into an "outlier";
+- the robust scale has a floor (1 % of the frame's contrast): under a horizontal-only motion
+  the horizontal edges match exactly, and would do the same to the vertical ones;
 - a border band, and every pixel whose match falls in it, is left out: replicated borders are
   not motion.
 """
@@ -37,8 +40,12 @@ PARAMETERS = ("u0", "u1", "u2", "v0", "v1", "v2")
 _MIN_LEVEL_SIZE = 24
 # Below this the image is taken as flat (intensities scaled to [0, 1], per pixel).
 _FLAT_GRADIENT = 1e-6
-# Floor of the robust scale, so that a perfect match does not divide by zero.
-_MIN_SIGMA = 1e-4
+# Floor of the robust scale, as a fraction of the frame's contrast (see _fit_level).
+_SIGMA_FLOOR = 0.01
+# Jacobi-scaled eigenvalue below which the normal equations are singular (aperture problem),
+# and relative eigenvalue below which a combination of parameters is not updated.
+_SINGULAR = 1e-9
+_WEAK = 1e-3
 
 
 @dataclass(frozen=True)
@@ -112,11 +119,17 @@ def estimate_affine(
 ) -> AffineParams:
     """Estimate the affine flow taking ``f1`` to ``f2``: f2(X + U(X)) = f1(X), eq. (16).
 
-    Robust coarse-to-fine Gauss–Newton (Black & Anandan's robust affine regression): at each
-    level of a ``cv2.pyrDown`` pyramid, f2 is warped by the current flow (``cv2.warpAffine``,
-    bilinear), the residual f2(X + U) − f1(X) is linearised in the six parameters with the
-    warped gradient of f2, and the weighted normal equations are solved, the weights being
-    those of the Lorentzian ρ(e) = log(1 + e²/(2σ²)) with σ from the residuals' MAD.
+    Robust coarse-to-fine Gauss–Newton (Black & Anandan's robust affine regression, not
+    ``cv2.findTransformECC``): at each level of a ``cv2.pyrDown`` pyramid, f1 is resampled
+    (``cv2.warpAffine``, bilinear) at W(Y) = Y + w(Y), the inverse of X -> X + U(X), the
+    residual f1(W(Y)) − f2(Y) is linearised in w's six parameters, and the normal equations are
+    solved with the weights of the Lorentzian ρ(e) = log(1 + e²/(2σ²)), σ from the residuals'
+    MAD (floored at 1 % of f1's contrast). U follows by inverting W. f1 is the image resampled
+    because a synthesized frame is computed on its own grid from f1: resampling the frame
+    instead would stack a second interpolation, whose blur varies with the sub-pixel phase,
+    on the first. Parameter combinations the data barely constrain (Jacobi-scaled eigenvalue
+    below 1e-3 of the largest, e.g. the rotation of a centred uniform disc) are not updated,
+    so they stay at 0.
 
     Parameters
     ----------
@@ -124,16 +137,15 @@ def estimate_affine(
         Two frames of the same size, H×W gray or H×W×3/4 BGR(A); uint8, uint16, float32 or
         float64 (integers are scaled to [0, 1], floats taken as they are).
     mask : ndarray of bool, optional
-        H×W, where f1 may be used (True). Pixels where the gradient of f1 and of the warped f2
-        is below ``grad_threshold`` times its 99th percentile are left out in any case: on a
-        flat or black background the data say nothing about the motion.
+        H×W, where f1 may be used (True). Pixels where the gradient of f2 and of the resampled
+        f1 is below ``grad_threshold`` times f2's 99th percentile are left out in any case: on
+        a flat or black background the data say nothing about the motion.
     centre : (cx, cy), optional
         Centre of eq. (23) in the paper's frame, stored in the result (it does not change
         the six parameters). Default (W/2, H/2), as in the paper's tables.
     border : int, optional
-        Width in pixels of the band along the borders left out of the fit, in f1 and, through
-        the match X + U, in f2 (replicated borders bias the estimate). Halved per level, at
-        least 2.
+        Width in pixels of the band along the borders left out of the fit, in f2 and, through
+        the match, in f1 (replicated borders bias the estimate). Halved per level, at least 2.
     grad_threshold : float, optional
         Relative gradient below which a pixel is taken as flat (see ``mask``).
     levels : int, optional
@@ -149,7 +161,8 @@ def estimate_affine(
     -------
     AffineParams
         u0, u1, u2, v0, v1, v2 of eq. (16) in the paper's frame (origin at the bottom-left
-        pixel, y up), converted from the centre-based fit as in eq. (24).
+        pixel, y up), converted from the centre-based fit with eq. (24)'s bookkeeping; the
+        centre-based values of eq. (23) are :meth:`AffineParams.tilde`.
 
     Raises
     ------
@@ -191,42 +204,62 @@ def estimate_affine(
         pyr2.append(cv2.pyrDown(pyr2[-1]))
         pyrm.append(None if pyrm[-1] is None else cv2.pyrDown(pyrm[-1]))
 
-    # Internal parameters p = (a0, a1, a2, b0, b1, b2), in pixel (column c, row r) units:
-    # dc = a0 + a1·(c − c̄) + a2·(r − r̄), dr = b0 + b1·(c − c̄) + b2·(r − r̄), about the image
+    # f1 is resampled, never f2: a synthesized frame is computed on f2's grid from f1 (exact
+    # warp or Green's filter), so the fit solves f1(W(Y)) = f2(Y) for the inverse map
+    # W(Y) = Y + w(Y), and U follows by inverting W (affine too). Resampling f2 instead stacks
+    # a second interpolation on the first, whose blur varies with the sub-pixel phase and
+    # biased the robust fit by 0.06 px (9 % in u1) on a small figure on black.
+    #
+    # Internal parameters p = (a0, a1, a2, b0, b1, b2) of w, in pixel (column c, row r) units:
+    # wc = a0 + a1·(c − c̄) + a2·(r − r̄), wr = b0 + b1·(c − c̄) + b2·(r − r̄), about the image
     # centre (c̄, r̄) = ((W − 1)/2, (H − 1)/2). pyrDown maps pixel i of a level to pixel 2i of
     # the one below, so across levels a0, b0 scale by 2 and the gradients stay.
+    lo, hi = np.percentile(g1[2:-2, 2:-2], (0.5, 99.5))
+    sigma_floor = max(_SIGMA_FLOOR * float(hi - lo), 1e-6)
     params = np.zeros(6)
     pixels, residual = 0, math.nan
     for level in range(levels - 1, -1, -1):
         scale = 2.0**level
         params[[0, 3]] /= scale
-        user_level = None if pyrm[level] is None else pyrm[level] > 0.5
         params, pixels, residual = _fit_level(
-            pyr1[level], pyr2[level], user_level, params,
+            pyr2[level], pyr1[level], pyrm[level], params,
             centre=((width - 1) / 2 / scale, (height - 1) / 2 / scale),
             border=max(2, math.ceil(border / scale)),
             grad_threshold=grad_threshold, robust=robust, max_iter=max_iter, tol=tol,
-            finest=level == 0,
+            finest=level == 0, sigma_floor=sigma_floor,
         )
         params[[0, 3]] *= scale
 
-    a0, a1, a2, b0, b1, b2 = params
-    cbar, rbar = (width - 1) / 2, (height - 1) / 2
-    # Paper frame: x = c, y = H − 1 − r, so r − r̄ = −(y − r̄) and V = −dr (eq. 24's bookkeeping).
+    # U(X) = W⁻¹(X) − X in pixels, about the corner (c, r) = (0, 0).
+    matrix = _map_matrix(params, ((width - 1) / 2, (height - 1) / 2))
+    inverse = np.linalg.inv(matrix[:, :2])
+    lin = inverse - np.eye(2)
+    off = -inverse @ matrix[:, 2]
+    # Paper frame: x = c, y = H − 1 − r and V = −(row flow) (eq. 16; cf. eq. 24's signs).
     if centre is None:
         centre = (width / 2, height / 2)
     return AffineParams(
-        u0=float(a0 - a1 * cbar + a2 * rbar),
-        u1=float(a1),
-        u2=float(-a2),
-        v0=float(-b0 + b1 * cbar - b2 * rbar),
-        v1=float(-b1),
-        v2=float(b2),
+        u0=float(off[0] + lin[0, 1] * (height - 1)),
+        u1=float(lin[0, 0]),
+        u2=float(-lin[0, 1]),
+        v0=float(-off[1] - lin[1, 1] * (height - 1)),
+        v1=float(-lin[1, 0]),
+        v2=float(lin[1, 1]),
         cx=float(centre[0]),
         cy=float(centre[1]),
         pixels=int(pixels),
         residual=float(residual),
     )
+
+
+def _map_matrix(params: np.ndarray, centre: tuple[float, float]) -> np.ndarray:
+    """The 2×3 matrix of Y -> Y + w(Y) in (c, r) pixels (warpAffine's WARP_INVERSE_MAP)."""
+    a0, a1, a2, b0, b1, b2 = params
+    cbar, rbar = centre
+    return np.array([
+        [1 + a1, a2, a0 - a1 * cbar - a2 * rbar],
+        [b1, 1 + b2, b0 - b1 * cbar - b2 * rbar],
+    ])
 
 
 def _gray(image: np.ndarray, name: str) -> np.ndarray:
@@ -237,13 +270,13 @@ def _gray(image: np.ndarray, name: str) -> np.ndarray:
         if channels == 1:
             image = image[..., 0]
         elif channels in (3, 4):
-            # cvtColor works on uint8, uint16 and float32; the weights are the same for each.
-            src = image.astype(np.float32) if image.dtype == np.float64 else image
             code = cv2.COLOR_BGR2GRAY if channels == 3 else cv2.COLOR_BGRA2GRAY
-            image = cv2.cvtColor(src, code)
+            # In float32: an integer result would be rounded to whole levels.
+            gray = cv2.cvtColor(image.astype(np.float32), code)
         else:
             raise ValueError(f"{name} must have 1, 3 or 4 channels, got {channels}")
-    gray = image.astype(np.float32)
+    if image.ndim == 2:
+        gray = image.astype(np.float32)
     if image.dtype.kind == "u":
         gray /= np.iinfo(image.dtype).max
     if not np.isfinite(gray).all():
@@ -269,58 +302,50 @@ def _textured(magnitude: np.ndarray, threshold: float) -> np.ndarray:
     return cv2.dilate(mask, np.ones((3, 3), np.uint8)).astype(bool)
 
 
-def _fit_level(f1, f2, user, params, *, centre, border, grad_threshold, robust, max_iter, tol,
-               finest):
-    """Robust Gauss–Newton at one pyramid level; returns (params, pixels used, residual RMS)."""
-    height, width = f1.shape
+def _fit_level(ref, moving, mask, params, *, centre, border, grad_threshold, robust, max_iter,
+               tol, finest, sigma_floor):
+    """Robust Gauss–Newton at one pyramid level for moving(Y + w(Y)) = ref(Y).
+
+    ``mask`` (float, optional) is on ``moving``'s grid. Returns (params, pixels used, robust
+    RMS residual).
+    """
+    height, width = ref.shape
     cbar, rbar = centre
     rows, cols = np.mgrid[0:height, 0:width].astype(np.float64)
-    dc, dr = cols - cbar, rows - rbar
-    # Coordinates scaled to about [−1, 1] keep the normal matrix well conditioned.
-    norm = max(width, height) / 2.0
-    xn, yn = dc / norm, dr / norm
 
     inside = np.zeros((height, width), bool)
     inside[border:height - border, border:width - border] = True
-    if user is not None:
-        inside &= user
-    mag1 = _gradient_magnitude(f1)
     if not inside.any():
         if finest:
             raise EstimationError(
                 f"no pixel is left once the {border}-pixel border band is removed: the frames "
-                "are too small or the mask lies along the border"
+                "are too small"
             )
         return params, 0, math.nan
-    reference = float(np.percentile(mag1[inside], 99))
+    mag_ref = _gradient_magnitude(ref)
+    reference = float(np.percentile(mag_ref[inside], 99))
     threshold = max(grad_threshold * reference, _FLAT_GRADIENT)
-    textured1 = _textured(mag1, threshold)
+    textured_ref = _textured(mag_ref, threshold)
     corners = np.array([[-cbar, -rbar], [cbar, -rbar], [-cbar, rbar], [cbar, rbar]])
 
     pixels, residual = 0, math.nan
     for _ in range(max_iter):
-        a0, a1, a2, b0, b1, b2 = params
-        # Map X -> X + U(X) in (c, r) pixels: what warpAffine samples with WARP_INVERSE_MAP.
-        matrix = np.array([
-            [1 + a1, a2, a0 - a1 * cbar - a2 * rbar],
-            [b1, 1 + b2, b0 - b1 * cbar - b2 * rbar],
-        ])
+        matrix = _map_matrix(params, centre)
         jac = matrix[:, :2]
-        det = float(np.linalg.det(jac))
-        if not (np.isfinite(matrix).all() and det > 0.05):
+        if not (np.isfinite(matrix).all() and np.linalg.det(jac) > 0.05):
             raise EstimationError(
                 "the affine motion estimate diverged (the flow folds the image over itself); "
                 "the frames may not be related by an affine motion"
             )
-        warped = cv2.warpAffine(f2, matrix, (width, height),
-                                flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                                borderMode=cv2.BORDER_REPLICATE)
+        warped = _resample(moving, matrix, cv2.INTER_LINEAR)
         gx_w, gy_w = _gradients(warped)
         mc = matrix[0, 0] * cols + matrix[0, 1] * rows + matrix[0, 2]
         mr = matrix[1, 0] * cols + matrix[1, 1] * rows + matrix[1, 2]
         valid = inside & (mc >= border) & (mc <= width - 1 - border)
         valid &= (mr >= border) & (mr <= height - 1 - border)
-        valid &= textured1 | _textured(np.hypot(gx_w, gy_w), threshold)
+        valid &= textured_ref | _textured(np.hypot(gx_w, gy_w), threshold)
+        if mask is not None:
+            valid &= _resample(mask, matrix, cv2.INTER_LINEAR) > 0.5
         pixels = int(valid.sum())
         if pixels < 12:
             if finest:
@@ -330,39 +355,69 @@ def _fit_level(f1, f2, user, params, *, centre, border, grad_threshold, robust, 
                 )
             return params, pixels, residual
 
-        # Forward-additive Jacobian: the gradient of f2 at X + U is (I + A)^-T times the
-        # gradient of the warped f2.
+        # Forward-additive Jacobian: the gradient of the moving frame at Y + w is
+        # (I + ∂w/∂Y)^-T times the gradient of the resampled frame.
         inv_t = np.linalg.inv(jac).T
         g_c = inv_t[0, 0] * gx_w[valid] + inv_t[0, 1] * gy_w[valid]
         g_r = inv_t[1, 0] * gx_w[valid] + inv_t[1, 1] * gy_w[valid]
-        x, y = xn[valid], yn[valid]
+        # The step is solved about the used pixels' centroid, in units of their spread, so
+        # that the conditioning below measures the data, not the figure's place or size.
+        c, r = cols[valid], rows[valid]
+        mean_c, mean_r = float(c.mean()), float(r.mean())
+        spread = max(float(np.sqrt(np.mean((c - mean_c) ** 2 + (r - mean_r) ** 2))), 1.0)
+        x, y = (c - mean_c) / spread, (r - mean_r) / spread
         jmat = np.column_stack([g_c, g_c * x, g_c * y, g_r, g_r * x, g_r * y]).astype(np.float64)
-        err = (warped[valid] - f1[valid]).astype(np.float64)
+        err = (warped[valid] - ref[valid]).astype(np.float64)
 
         if robust:
             mad = float(np.median(np.abs(err - np.median(err))))
-            sigma = max(1.4826 * mad, _MIN_SIGMA)
+            sigma = max(1.4826 * mad, sigma_floor)
             weights = 1.0 / (1.0 + 0.5 * (err / sigma) ** 2)  # Lorentzian ψ(e)/e, up to 2/σ²
         else:
             weights = np.ones_like(err)
         residual = float(np.sqrt(np.sum(weights * err**2) / np.sum(weights)))
         hessian = jmat.T @ (weights[:, None] * jmat)
-        eig = np.linalg.eigvalsh(hessian)
-        if eig[0] <= 1e-9 * max(eig[-1], 1e-300):
+        gradient = jmat.T @ (weights * err)
+        # Jacobi-scaled normal matrix: its eigenvalues (summing to 6) say how independently
+        # the data constrain each combination of parameters.
+        diag = np.diag(hessian)
+        singular = diag.min() <= _SINGULAR * diag.max()
+        if not singular:
+            scale = 1.0 / np.sqrt(diag)
+            eig, vec = np.linalg.eigh(hessian * np.outer(scale, scale))
+            singular = eig[0] <= _SINGULAR
+        if singular:
             if finest:
                 raise EstimationError(
                     "the texture constrains the motion along one direction only (aperture "
                     "problem): an affine motion cannot be estimated from these frames"
                 )
             return params, pixels, residual
-        step = -np.linalg.solve(hessian, jmat.T @ (weights * err))
-        step[[1, 2, 4, 5]] /= norm
+        # Minimum-norm step: combinations the data barely constrain (a rotation of a centred
+        # uniform disc, say) are left as they are instead of following the noise.
+        keep = eig > _WEAK * eig[-1]
+        coef = vec[:, keep].T @ (gradient * scale)
+        step_k = -(scale * (vec[:, keep] @ (coef / eig[keep])))
+        # Back to the parametrisation about (c̄, r̄): k0 + k1·(c − c_m)/s + k2·(r − r_m)/s.
+        step = np.empty(6)
+        for i in (0, 3):
+            k0, k1, k2 = step_k[i:i + 3]
+            step[i + 1], step[i + 2] = k1 / spread, k2 / spread
+            step[i] = k0 - step[i + 1] * (mean_c - cbar) - step[i + 2] * (mean_r - rbar)
         params = params + step
-        # Largest change of any pixel's match, over the level's corners (affine: extremes).
+        # Largest change of any pixel's match: an affine change is largest at a corner.
         moved = np.abs(step[[0, 3]] + corners @ step[[1, 2, 4, 5]].reshape(2, 2).T)
         if float(moved.max()) < tol:
             break
     return params, pixels, residual
+
+
+def _resample(image: np.ndarray, matrix: np.ndarray, interpolation: int) -> np.ndarray:
+    """image(Y + w(Y)) on the same grid (bilinear, replicated border)."""
+    height, width = image.shape
+    return cv2.warpAffine(image, matrix, (width, height),
+                          flags=interpolation | cv2.WARP_INVERSE_MAP,
+                          borderMode=cv2.BORDER_REPLICATE)
 
 
 # --- validation tables ----------------------------------------------------------------------
@@ -457,7 +512,7 @@ def validation_table(estimated: AffineParams, given: dict, paper: dict | None = 
 def _format_error(error: float | None, kind: str) -> str:
     if error is None:
         return "-"
-    return f"{100 * error:.2f} %" if kind == "relative" else f"{error:.4f} abs"
+    return f"{100 * error:.2f} %" if kind == "relative" else f"{error:.6f} abs"
 
 
 def format_table(rows: list[dict]) -> str:
