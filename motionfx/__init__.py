@@ -37,6 +37,7 @@ _EXPORTS = {
     "render": "render",
     "render_frames": "render",
     "estimate_affine": "estimate",
+    "AffineParams": "estimate",
 }
 
 __all__ = sorted(_EXPORTS)
