@@ -64,7 +64,8 @@ class AffineParams:
     pixels : int
         How many pixels the fit used at full resolution (diagnostic).
     residual : float
-        Robust RMS of f2(X + U) − f1(X) over those pixels, intensities in [0, 1] (diagnostic).
+        Robust RMS of the residual f1(X) − f2(X + U) over those pixels, intensities in
+        [0, 1] (diagnostic).
     """
 
     u0: float
@@ -337,7 +338,7 @@ def _fit_level(ref, moving, mask, params, *, centre, border, grad_threshold, rob
                 "the affine motion estimate diverged (the flow folds the image over itself); "
                 "the frames may not be related by an affine motion"
             )
-        warped = _resample(moving, matrix, cv2.INTER_LINEAR)
+        warped = _resample(moving, matrix)
         gx_w, gy_w = _gradients(warped)
         mc = matrix[0, 0] * cols + matrix[0, 1] * rows + matrix[0, 2]
         mr = matrix[1, 0] * cols + matrix[1, 1] * rows + matrix[1, 2]
@@ -345,7 +346,7 @@ def _fit_level(ref, moving, mask, params, *, centre, border, grad_threshold, rob
         valid &= (mr >= border) & (mr <= height - 1 - border)
         valid &= textured_ref | _textured(np.hypot(gx_w, gy_w), threshold)
         if mask is not None:
-            valid &= _resample(mask, matrix, cv2.INTER_LINEAR) > 0.5
+            valid &= _resample(mask, matrix) > 0.5
         pixels = int(valid.sum())
         if pixels < 12:
             if finest:
@@ -412,11 +413,11 @@ def _fit_level(ref, moving, mask, params, *, centre, border, grad_threshold, rob
     return params, pixels, residual
 
 
-def _resample(image: np.ndarray, matrix: np.ndarray, interpolation: int) -> np.ndarray:
+def _resample(image: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """image(Y + w(Y)) on the same grid (bilinear, replicated border)."""
     height, width = image.shape
     return cv2.warpAffine(image, matrix, (width, height),
-                          flags=interpolation | cv2.WARP_INVERSE_MAP,
+                          flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                           borderMode=cv2.BORDER_REPLICATE)
 
 
