@@ -16,6 +16,7 @@ from pathlib import Path
 from .errors import MotionfxError
 
 METHOD_NAMES = ("green", "exact", "acha-peleg", "martinsen", "freeman")
+COMPARE_METHODS = METHOD_NAMES
 
 
 class _Terminated(BaseException):
@@ -102,6 +103,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("preset")
     p.add_argument("--size", type=_size, metavar="WxH", help="scale the schedule to this size")
 
+    p = sub.add_parser("compare", help="a side-by-side comparison video (or --still figure) of the methods")
+    io_options(p, "output video (default out/compare/<preset>.mp4), or the PNG with --still "
+                  "(default out/compare/<preset>-frame<N>.png)")
+    p.add_argument("--methods", type=_methods, default=list(COMPARE_METHODS),
+                   help=f"comma-separated, in tile order after the input (default {','.join(COMPARE_METHODS)})")
+    p.add_argument("--still", type=_non_negative_int, metavar="N",
+                   help="write a PNG figure of schedule frame N (the paper's Fig. 8 layout)")
+
+    p = sub.add_parser("compare-all", help="the Fig. 8 still and video, and a comparison video per preset")
+    p.add_argument("--out", default="out/compare", help="output directory (default out/compare)")
+    p.add_argument("--quiet", action="store_true")
+
     p = sub.add_parser("render-all", help="render every bundled preset as .mp4 and .gif")
     p.add_argument("--out", default="out", help="output directory (default out)")
     p.add_argument("--quiet", action="store_true")
@@ -154,7 +167,8 @@ def cmd_presets(args) -> int:
     presets = list_presets()
     width = max(len(p.name) for p in presets)
     for p in presets:
-        print(f"{p.name:<{width}}  {p.description}")
+        summary = p.description.split(". ")[0].rstrip(".")  # its first sentence
+        print(f"{p.name:<{width}}  {summary}")
     return 0
 
 
@@ -170,8 +184,8 @@ def cmd_show(args) -> int:
     print("".join(f"{c:>10}" for c in header))
 
     def cells(flow):
-        if flow is None:
-            return ["-", "-", "-"]
+        if flow is None or flow.is_identity:
+            return ["-", "-", "-"] if flow is None else ["0", "0", "-"]
         fp = flow.fixed_point
         return [f"{flow.u0:.4g}", f"{flow.u1:.4g}", "inf" if fp is None else f"{fp:.4g}"]
 
@@ -188,9 +202,49 @@ def cmd_render_all(args) -> int:
 
     out = Path(args.out)
     for preset in list_presets():
-        for suffix in (".mp4", ".gif"):
-            summary = render(preset, output=out / f"{preset.name}{suffix}", quiet=args.quiet)
-            print(f"motionfx: {preset.name}: {summary}")
+        outputs = [out / f"{preset.name}{suffix}" for suffix in (".mp4", ".gif")]
+        summary = render(preset, output=outputs, quiet=args.quiet)
+        print(f"motionfx: {preset.name}: {summary} (and .gif)")
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from . import video_io
+    from .render import as_preset, comparison_still, render_comparison
+
+    preset = as_preset(args.preset)
+    kwargs = _render_kwargs(args)
+    if args.still is not None:
+        figure = comparison_still(preset, args.still, args.input, methods=args.methods,
+                                  size=kwargs["size"], max_pixels=kwargs["max_pixels"])
+        output = Path(args.output or Path("out") / "compare" / f"{preset.name}-frame{args.still}.png")
+        video_io.write_image(output, figure, overwrite=kwargs["overwrite"])
+        print(f"motionfx: {preset.name}: frame {args.still}, {figure.shape[1]}x{figure.shape[0]} -> {output}")
+        return 0
+    summary = render_comparison(preset, args.input, args.output, methods=args.methods, **kwargs)
+    print(f"motionfx: {preset.name}: {summary}")
+    return 0
+
+
+#: The paper's Fig. 8 case: (u0, u1, x_U) = (v0, v2, y_V) = (−4, 0.0625, 64) on the zoom
+#: sample, Acha–Peleg with σ = 5, Martinsen with γ = 7 about c = (64, 64).
+FIG8_PRESET = Path(__file__).resolve().parent.parent / "presets" / "extra" / "fig8.yaml"
+
+
+def cmd_compare_all(args) -> int:
+    from . import video_io
+    from .presets import list_presets, load_preset
+    from .render import comparison_still, render_comparison
+
+    out = Path(args.out)
+    fig8 = load_preset(FIG8_PRESET)
+    still = comparison_still(fig8, 1)
+    video_io.write_image(out / "fig8.png", still)
+    print(f"motionfx: fig8: still {still.shape[1]}x{still.shape[0]} -> {out / 'fig8.png'}")
+    print(f"motionfx: fig8: {render_comparison(fig8, output=out / 'fig8.mp4', quiet=args.quiet)}")
+    for preset in list_presets():
+        summary = render_comparison(preset, output=out / f"{preset.name}.mp4", quiet=args.quiet)
+        print(f"motionfx: {preset.name}: {summary}")
     return 0
 
 
@@ -199,6 +253,8 @@ _COMMANDS = {
     "presets": cmd_presets,
     "show": cmd_show,
     "render-all": cmd_render_all,
+    "compare": cmd_compare,
+    "compare-all": cmd_compare_all,
 }
 
 

@@ -7,22 +7,25 @@ few frames whatever the length of the animation.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import sys
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from . import video_io
 from .errors import InputError, MotionfxError
 from .imaging import check_image
 from .presets import FrameFlow, Preset, resolve_preset
+from .video_io import DEFAULT_MAX_PIXELS  # noqa: F401  (re-exported: the CLI's default)
 
-#: Largest input frame accepted, in pixels (``--max-pixels``).
-DEFAULT_MAX_PIXELS = 50_000_000
+#: The methods of a comparison, in tile order after the input.
+COMPARE_METHODS = ("green", "exact", "acha-peleg", "martinsen", "freeman")
 
 
 @dataclass(frozen=True)
@@ -112,8 +115,6 @@ class _Source:
 
 
 def _open_source(input, size, max_pixels) -> _Source:
-    from . import video_io
-
     if isinstance(input, np.ndarray):
         image = _resize(check_image(input, "input"), size)
         return _Source(itertools.repeat(image), (image.shape[1], image.shape[0]), True, None, None)
@@ -177,10 +178,46 @@ def default_output(preset: Preset, suffix: str = ".mp4") -> Path:
     return Path("out") / f"{preset.name}{suffix}"
 
 
+def write_frames(
+    frames: Iterable[np.ndarray],
+    outputs: Sequence[str | Path],
+    fps: float,
+    *,
+    total: int | None = None,
+    desc: str = "",
+    quiet: bool = True,
+    overwrite: bool = True,
+) -> int:
+    """Write one frame stream to every path of ``outputs`` at once; return the frame count.
+
+    Every writer opens (and checks its target) before the first frame is computed, and
+    commits atomically only when the whole stream has been written: on an error or an
+    interruption each removes its temporary file and leaves an existing target untouched.
+    """
+    progress = None
+    if not quiet and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        progress = tqdm(total=total, unit="frame", desc=desc, leave=False)
+    try:
+        with contextlib.ExitStack() as stack:
+            writers = [stack.enter_context(video_io.open_writer(path, fps, overwrite=overwrite))
+                       for path in outputs]
+            for frame in frames:
+                for writer in writers:
+                    writer.write(frame)
+                if progress is not None:
+                    progress.update()
+            return writers[0].frames_written
+    finally:
+        if progress is not None:
+            progress.close()
+
+
 def render(
     preset: Preset | str | Path,
     input: str | Path | np.ndarray | None = None,
-    output: str | Path | None = None,
+    output: str | Path | Sequence[str | Path] | None = None,
     *,
     fps: float | None = None,
     method: str | None = None,
@@ -191,35 +228,94 @@ def render(
 ) -> RenderSummary:
     """Render ``preset`` to ``output`` (format from its extension) and return a summary.
 
-    The output is written to a temporary file beside the target and renamed when complete; on
-    any error or interruption the temporary file is removed and an existing target is kept.
-    ``fps`` defaults to the input video's rate, else the preset's. A progress bar is shown
-    on a terminal unless ``quiet``.
+    ``output`` may be a list of paths: the frames are computed once and written to each.
+    Default: ``out/<preset>.mp4``. Writes are atomic (see :func:`write_frames`). ``fps``
+    defaults to the input video's rate, else the preset's. A progress bar is shown on a
+    terminal unless ``quiet``.
     """
-    from . import video_io
-
     preset = as_preset(preset)
-    out_path = Path(output) if output is not None else default_output(preset)
+    return _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixels,
+                          lambda source: _frames(preset, source, method or preset.method))
+
+
+def render_comparison(
+    preset: Preset | str | Path,
+    input: str | Path | np.ndarray | None = None,
+    output: str | Path | Sequence[str | Path] | None = None,
+    *,
+    methods: Sequence[str] = COMPARE_METHODS,
+    fps: float | None = None,
+    size: tuple[int, int] | None = None,
+    quiet: bool = True,
+    overwrite: bool = True,
+    max_pixels: int = DEFAULT_MAX_PIXELS,
+) -> RenderSummary:
+    """Render a comparison video: every frame a labelled grid of the input and ``methods``
+    on the same schedule frame (:func:`motionfx.compare.compare_grid`). Default output:
+    ``out/compare/<preset>.mp4``."""
+    preset = as_preset(preset)
+    if output is None:
+        output = Path("out") / "compare" / f"{preset.name}.mp4"
+    return _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixels,
+                          lambda source: comparison_frames(preset, source, methods))
+
+
+def _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixels, make_frames):
     if fps is not None and not (fps > 0 and np.isfinite(fps)):
         raise MotionfxError(f"fps must be a positive number, got {fps}")
+    outputs = [default_output(preset)] if output is None else (
+        [output] if isinstance(output, (str, Path)) else list(output))
     t0 = time.perf_counter()
     source = _open_source(preset.sample if input is None else input, size, max_pixels)
     try:
-        rate = fps or source.fps or preset.fps
         total = len(preset.schedule()) if source.still else source.count
-        progress = None
-        if not quiet and sys.stderr.isatty():
-            from tqdm import tqdm
-
-            progress = tqdm(total=total, unit="frame", desc=preset.name, leave=False)
-        with video_io.open_writer(out_path, rate, overwrite=overwrite, loop=preset.loop) as writer:
-            for frame in _frames(preset, source, method or preset.method):
-                writer.write(frame)
-                if progress is not None:
-                    progress.update()
-            written = writer.frames_written
-        if progress is not None:
-            progress.close()
+        written = write_frames(make_frames(source), outputs, fps or source.fps or preset.fps,
+                               total=total, desc=preset.name, quiet=quiet, overwrite=overwrite)
     finally:
         source.close()
-    return RenderSummary(written, source.size, time.perf_counter() - t0, out_path)
+    return RenderSummary(written, source.size, time.perf_counter() - t0, Path(outputs[0]))
+
+
+def comparison_frames(preset: Preset, source: "_Source", methods: Sequence[str]) -> Iterator[np.ndarray]:
+    """The grids of a comparison: input first, then each method, per schedule frame."""
+    from .compare import compare_grid, method_tiles
+
+    schedule = preset.schedule(source.size)
+    options = {m: preset.method_options(m) for m in methods}
+    n = len(schedule)
+    frames = itertools.islice(source.frames, n) if source.still else source.frames
+    for k, image in enumerate(frames):
+        frame = schedule[k % n]
+        image = image[..., :3] if image.ndim == 3 and image.shape[2] == 4 else image
+        yield compare_grid(method_tiles(image, methods, frame.x, frame.y, frame.index, n, options))
+
+
+def comparison_still(
+    preset: Preset | str | Path,
+    frame: int,
+    input: str | Path | np.ndarray | None = None,
+    *,
+    methods: Sequence[str] = COMPARE_METHODS,
+    size: tuple[int, int] | None = None,
+    max_pixels: int = DEFAULT_MAX_PIXELS,
+) -> np.ndarray:
+    """The paper's Fig. 8 layout for schedule frame ``frame``: the tiles side by side, an
+    enlarged crop of each tile's upper-right corner under it
+    (:func:`motionfx.compare.still_figure`)."""
+    from .compare import method_tiles, still_figure
+
+    preset = as_preset(preset)
+    source = _open_source(preset.sample if input is None else input, size, max_pixels)
+    try:
+        schedule = preset.schedule(source.size)
+        if not 0 <= frame < len(schedule):
+            raise MotionfxError(f"frame {frame} is outside the schedule of {preset.name!r}: "
+                                f"0 to {len(schedule) - 1}")
+        image = next(iter(source.frames))
+    finally:
+        source.close()
+    image = image[..., :3] if image.ndim == 3 and image.shape[2] == 4 else image
+    flows = schedule[frame]
+    options = {m: preset.method_options(m) for m in methods}
+    tiles = method_tiles(image, methods, flows.x, flows.y, flows.index, len(schedule), options)
+    return still_figure(tiles, crop_fraction=0.5, zoom=2)  # crops as wide as the tiles
