@@ -36,6 +36,10 @@ _EXPORTS = {
     "list_presets": "presets",
     "render": "render",
     "render_frames": "render",
+    "read_image": "video_io",
+    "open_video": "video_io",
+    "open_writer": "video_io",
+    "write_image": "video_io",
     "estimate_affine": "estimate",
     "AffineParams": "estimate",
 }
