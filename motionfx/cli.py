@@ -115,6 +115,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/compare", help="output directory (default out/compare)")
     p.add_argument("--quiet", action="store_true")
 
+    p = sub.add_parser("validate", help="estimate the affine motion of a rendered frame and compare")
+    p.add_argument("preset", help="a bundled preset name or a YAML file")
+    p.add_argument("-i", "--input", help="image (default: the preset's sample)")
+    p.add_argument("--frame", type=_non_negative_int, default=None,
+                   help="schedule frame to check (see 'motionfx show'; default: the keyframe with the largest motion)")
+    p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--max-pixels", type=_positive_int, default=None)
+
+    p = sub.add_parser("validate-all", help="write the paper's six validation cases to a Markdown file")
+    p.add_argument("--output", default="docs/validation.md")
+
     p = sub.add_parser("render-all", help="render every bundled preset as .mp4 and .gif")
     p.add_argument("--out", default="out", help="output directory (default out)")
     p.add_argument("--quiet", action="store_true")
@@ -248,6 +260,46 @@ def cmd_compare_all(args) -> int:
     return 0
 
 
+def cmd_validate(args) -> int:
+    from .estimate import format_table, to_json
+    from .render import DEFAULT_MAX_PIXELS, as_preset
+    from .validation import validate_frame
+    from .video_io import read_image
+
+    preset = as_preset(args.preset)
+    image = read_image(args.input or preset.sample, max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS)
+    schedule = preset.schedule((image.shape[1], image.shape[0]))
+    if args.frame is None:
+        def motion(f):
+            return max((abs(fl.u1) for fl in (f.x, f.y) if fl is not None), default=0.0)
+        keys = [f for f in schedule if f.keyframe is not None] or schedule
+        frame = max(keys, key=motion)
+    elif args.frame < len(schedule):
+        frame = schedule[args.frame]
+    else:
+        raise MotionfxError(f"--frame {args.frame} is outside the schedule of {preset.name!r}: "
+                            f"0 to {len(schedule) - 1}")
+    if frame.is_identity:
+        raise MotionfxError(f"frame {frame.index} of {preset.name!r} is the input itself: nothing to validate")
+    method = args.method or preset.method
+    estimate, rows = validate_frame(image, frame, method, preset.method_options(method))
+    if args.json:
+        print(to_json(rows, preset=preset.name, frame=frame.index, method=method))
+    else:
+        print(f"{preset.name}: frame {frame.index}, method {method}, estimated from "
+              f"{estimate.pixels} textured pixels")
+        print(format_table(rows))
+    return 0
+
+
+def cmd_validate_all(args) -> int:
+    from .validation import write_report
+
+    write_report(Path(args.output))
+    print(f"motionfx: validation report -> {args.output}")
+    return 0
+
+
 _COMMANDS = {
     "render": cmd_render,
     "presets": cmd_presets,
@@ -255,6 +307,8 @@ _COMMANDS = {
     "render-all": cmd_render_all,
     "compare": cmd_compare,
     "compare-all": cmd_compare_all,
+    "validate": cmd_validate,
+    "validate-all": cmd_validate_all,
 }
 
 
