@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv test bench presets compare validate clean
+.PHONY: venv test bench presets compare validate gallery clean
 
 venv: $(STAMP)
 
@@ -28,6 +28,11 @@ compare: $(STAMP)
 
 validate: $(STAMP)
 	$(PY) -m motionfx validate-all --output docs/validation.md
+
+# The README's pictures: one small GIF per preset and the Fig. 8 still.
+gallery: $(STAMP)
+	$(PY) -m motionfx render-all --out docs/gallery --formats gif --quiet
+	$(PY) -m motionfx compare presets/extra/fig8.yaml --still 1 -o docs/fig8.png
 
 clean:
 	rm -rf $(VENV) out

@@ -129,6 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("render-all", help="render every bundled preset as .mp4 and .gif")
     p.add_argument("--out", default="out", help="output directory (default out)")
+    p.add_argument("--formats", default="mp4,gif", help="comma-separated extensions (default mp4,gif)")
     p.add_argument("--quiet", action="store_true")
     return parser
 
@@ -213,10 +214,12 @@ def cmd_render_all(args) -> int:
     from .render import render
 
     out = Path(args.out)
+    suffixes = [f".{ext.strip().lstrip('.')}" for ext in args.formats.split(",") if ext.strip()]
     for preset in list_presets():
-        outputs = [out / f"{preset.name}{suffix}" for suffix in (".mp4", ".gif")]
+        outputs = [out / f"{preset.name}{suffix}" for suffix in suffixes]
         summary = render(preset, output=outputs, quiet=args.quiet)
-        print(f"motionfx: {preset.name}: {summary} (and .gif)")
+        also = "".join(f", {p.name}" for p in outputs[1:])
+        print(f"motionfx: {preset.name}: {summary}{also}")
     return 0
 
 
