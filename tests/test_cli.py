@@ -1,0 +1,89 @@
+"""The command line's working paths: what `make presets`, `make compare` and `make validate` run.
+
+Error paths are in tests/test_bad_input.py.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import pytest
+
+from motionfx.cli import main
+from motionfx.presets import list_presets
+
+from .test_render import count_frames
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "motionfx", *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_render_all_is_make_presets(tmp_path, capsys):
+    # every bundled preset, .mp4 and .gif, decodes with the schedule's frame count and the
+    # sample's size (MP4 pads an odd side by one replicated row or column: its encoder needs
+    # even sizes)
+    assert main(["render-all", "--out", str(tmp_path), "--quiet"]) == 0
+    presets = list_presets()
+    assert len(presets) == 8
+    for preset in presets:
+        h, w = cv2.imread(str(preset.sample)).shape[:2]
+        n = len(preset.schedule())
+        assert count_frames(tmp_path / f"{preset.name}.gif") == (n, (w, h)), preset.name
+        assert count_frames(tmp_path / f"{preset.name}.mp4") == (n, (w + w % 2, h + h % 2)), preset.name
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        f"{p.name}{s}" for p in presets for s in (".mp4", ".gif"))
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 8 and all(" frames, " in line for line in lines)
+
+
+def test_render_subprocess_summary_and_default_output(tmp_path):
+    proc = run("render", "zoom-in", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().startswith("motionfx: zoom-in: 16 frames, 128x128,")
+    assert count_frames(tmp_path / "out" / "zoom-in.mp4") == (16, (128, 128))
+
+
+def test_presets_and_show(capsys):
+    assert main(["presets"]) == 0
+    listing = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in listing] == [p.name for p in list_presets()]
+    assert main(["show", "zoom-in", "--size", "256x256"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    rows = [line.split() for line in out[3:]]
+    assert len(rows) == 16
+    # keyframe 1 at frame 4: (-2, x_U 64) scaled by 2 -> (-4, 0.03125, 128) on both axes
+    assert rows[4] == ["4", "1", "-4", "0.03125", "128", "-4", "0.03125", "128"]
+    assert rows[0][2:] == ["-"] * 6  # the input itself
+
+
+def test_compare_still_and_video(tmp_path, capsys):
+    still = tmp_path / "fig8.png"
+    assert main(["compare", str(REPO / "presets/extra/fig8.yaml"), "--still", "1", "-o", str(still)]) == 0
+    img = cv2.imread(str(still))
+    assert img.shape == (258, 778, 3)
+    video = tmp_path / "cmp.gif"
+    assert main(["compare", "zoom-in", "-o", str(video), "--methods", "green,martinsen", "--quiet"]) == 0
+    assert count_frames(video) == (16, (3 * 128 + 2 * 2, 128))
+
+
+def test_validate_json_and_report(tmp_path, capsys):
+    assert main(["validate", "zoom-in", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    by = {row["parameter"]: row for row in data["parameters"]}
+    assert data["frame"] == 8 and data["method"] == "green"
+    assert by["u1"]["input"] == pytest.approx(0.0625) and by["u1"]["error"] < 0.08
+    assert by["v2"]["error"] < 0.08
+    report = tmp_path / "validation.md"
+    assert main(["validate-all", "--output", str(report)]) == 0
+    text = report.read_text()
+    for table in range(1, 7):
+        assert f"(Table {table})" in text
+    assert text.count("| u1 |") == 6
