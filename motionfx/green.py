@@ -171,52 +171,56 @@ _CHUNK = 512  # lanes per task when the inner axis is long: the state stays in L
 _BLOCK = 16  # outer lines gathered per task when the inner axis is short (an x pass)
 
 
-@numba.njit(cache=True, nogil=True)
-def _sweep_lanes(f, out, order, pr, pi, c0r, c0i, c1r, c1i, start, ia, ib, w, q0r, q0i, q1r,
-                 q1i, copy):  # pragma: no cover - compiled
-    """Run every sweep on the (N, L) arrays ``f`` → ``out``: L independent lanes.
+@numba.njit(cache=True, nogil=True, fastmath={"contract"})
+def _sweep_lanes(f, out, o, lo_, hi_, order, pr, pi, c0r, c0i, c1r, c1i, start, ia, ib, w, q0r,
+                 q0i, q1r, q1i, copy):  # pragma: no cover - compiled
+    """Run every sweep on lanes lo…hi−1 of the (outer, N, inner) arrays ``f`` → ``out``, line o.
 
     The lane loop is innermost and contiguous, so it vectorises; the recursion runs over N.
-    ``out`` may be ``f`` itself: every input value is read before its position is written.
+    Lane indices are unsigned, which spares numba's negative-index checks (they would stop
+    the vectoriser). ``out`` may be ``f`` itself: each row is copied to a private buffer before
+    its position is written, and the previous row is kept the same way.
     """
-    lanes = f.shape[1]
+    lo = np.uint64(lo_)
+    lanes = np.uint64(hi_) - lo
     n_sweeps = start.shape[0] - 1
     zr = np.empty(lanes, f.dtype)
     zi = np.empty(lanes, f.dtype)
-    prev = np.empty(lanes, f.dtype)  # f at the previous position, kept for in-place use
+    prev = np.empty(lanes, f.dtype)
+    cur = np.empty(lanes, f.dtype)
     anchor = np.empty((n_sweeps, lanes), f.dtype)  # start values, read before any write
     for s in range(n_sweeps):
-        fa, fb, wt = f[ia[s]], f[ib[s]], w[s]
+        fa, fb, an, wt = f[o, ia[s]], f[o, ib[s]], anchor[s], w[s]
         for q in range(lanes):
-            anchor[s, q] = (1.0 - wt) * fa[q] + wt * fb[q]
+            an[q] = (1.0 - wt) * fa[lo + q] + wt * fb[lo + q]
     for j in range(copy.shape[0]):
-        out[copy[j], :] = f[copy[j], :]
+        src, dst = f[o, copy[j]], out[o, copy[j]]
+        for q in range(lanes):
+            dst[lo + q] = src[lo + q]
     for s in range(n_sweeps):
         k0 = start[s]
-        pos = order[k0]
-        fv, o, an = f[pos], out[pos], anchor[s]
+        fv, ov, an = f[o, order[k0]], out[o, order[k0]], anchor[s]
         for q in range(lanes):
-            v = fv[q]
-            zr[q] = q0r[s] * an[q] + q1r[s] * v
-            zi[q] = q0i[s] * an[q] + q1i[s] * v
-            prev[q] = v
-            o[q] = zi[q]
+            prev[q] = fv[lo + q]
+        for q in range(lanes):
+            zr[q] = q0r[s] * an[q] + q1r[s] * prev[q]
+            zi[q] = q0i[s] * an[q] + q1i[s] * prev[q]
+            ov[lo + q] = zi[q]
         for k in range(k0 + 1, start[s + 1]):
-            pos = order[k]
             ar, ai = pr[k], pi[k]
             br, bi = c0r[k], c0i[k]
             cr, ci = c1r[k], c1i[k]
-            fk, o = f[pos], out[pos]
+            fk, ov = f[o, order[k]], out[o, order[k]]
+            for q in range(lanes):
+                cur[q] = fk[lo + q]
             for q in range(lanes):
                 r = zr[q]
                 i = zi[q]
-                v = fk[q]
-                fp = prev[q]
-                prev[q] = v
-                zr[q] = ar * r - ai * i + br * fp + cr * v
-                ni = ar * i + ai * r + bi * fp + ci * v
+                zr[q] = ar * r - ai * i + br * prev[q] + cr * cur[q]
+                ni = ar * i + ai * r + bi * prev[q] + ci * cur[q]
                 zi[q] = ni
-                o[q] = ni
+                ov[lo + q] = ni
+            prev, cur = cur, prev
 
 
 @numba.njit(parallel=True, cache=True, nogil=True)
@@ -227,31 +231,34 @@ def _sweep_inner(f, out, *coef):  # pragma: no cover - compiled
     for task in numba.prange(n_outer * n_chunks):
         o = task // n_chunks
         lo = (task % n_chunks) * _CHUNK
-        hi = min(lo + _CHUNK, n_inner)
-        _sweep_lanes(f[o, :, lo:hi], out[o, :, lo:hi], *coef)
+        _sweep_lanes(f, out, o, lo, min(lo + _CHUNK, n_inner), *coef)
 
 
 @numba.njit(parallel=True, cache=True, nogil=True)
 def _sweep_outer(f, out, *coef):  # pragma: no cover - compiled
     """(outer, N, inner) with a short inner axis: gather a block of lines into contiguous
-    lanes (an in-cache transpose), sweep, scatter back."""
+    lanes (an in-cache transpose), sweep, scatter back. Position-major copy loops keep the
+    buffer's writes sequential and read the block's lines as parallel streams."""
     n_outer, n, n_inner = f.shape
+    width = np.uint64(n_inner)
     n_blocks = (n_outer + _BLOCK - 1) // _BLOCK
     for blk in numba.prange(n_blocks):
         lo = blk * _BLOCK
-        hi = min(lo + _BLOCK, n_outer)
-        lanes = (hi - lo) * n_inner
-        buf = np.empty((n, lanes), f.dtype)
-        res = np.empty((n, lanes), f.dtype)
-        for b in range(hi - lo):
-            for k in range(n):
-                for c in range(n_inner):
-                    buf[k, b * n_inner + c] = f[lo + b, k, c]
-        _sweep_lanes(buf, res, *coef)
-        for b in range(hi - lo):
-            for k in range(n):
-                for c in range(n_inner):
-                    out[lo + b, k, c] = res[k, b * n_inner + c]
+        nb = min(lo + _BLOCK, n_outer) - lo
+        buf = np.empty((1, n, nb * n_inner), f.dtype)
+        for k in range(n):
+            row = buf[0, k]
+            for b in range(nb):
+                src, base = f[lo + b, k], np.uint64(b) * width
+                for c in range(width):
+                    row[base + c] = src[c]
+        _sweep_lanes(buf, buf, 0, 0, nb * n_inner, *coef)
+        for k in range(n):
+            row = buf[0, k]
+            for b in range(nb):
+                dst, base = out[lo + b, k], np.uint64(b) * width
+                for c in range(width):
+                    dst[c] = row[base + c]
 
 
 def _run(f3: np.ndarray, plan: _Plan, out: np.ndarray | None = None) -> np.ndarray:
