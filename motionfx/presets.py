@@ -19,6 +19,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -310,6 +311,8 @@ def _compose(doc: _Doc, path: Path) -> Node:
                           f"{exc.start})") from None
     except OSError as exc:
         raise PresetError(f"{path}: cannot read the preset ({exc.strerror})") from None
+    except ValueError as exc:  # a NUL byte in the path (from the API; argv cannot hold one)
+        raise PresetError(f"{str(path)!r}: not a usable path ({exc})") from None
     try:
         root = yaml.compose(text, Loader=_BoundedLoader)
     except _TooDeep as exc:
@@ -414,9 +417,15 @@ def _describe(node: Node) -> str:
     if kind == "null":
         return "null"
     if kind == "str":
-        return f"string {node.value!r}"
+        return f"string {_shown(node.value)!r}"
     names = {"bool": "boolean", "int": "integer", "float": "number", "timestamp": "date"}
-    return f"{names.get(kind, kind)} {node.value}"
+    return f"{names.get(kind, kind)} {_shown(node.value)}"
+
+
+def _shown(text: str, limit: int = 40) -> str:
+    """A scalar as quoted in a message: at most ``limit`` characters, so a 60 000-digit
+    number or a pasted paragraph still gives a readable line."""
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
 def _keys(doc: _Doc, node: Node, field: str | None, allowed: tuple[str, ...],
@@ -476,26 +485,45 @@ def _choice(doc: _Doc, node: Node, field: str, allowed: tuple[str, ...]) -> str:
 def _number(doc: _Doc, node: Node, field: str) -> float:
     """A finite real number: an int or float scalar (a boolean is not a number)."""
     if isinstance(node, ScalarNode) and node.tag == _TAG + "int":
-        value = float(_SCALARS.construct_yaml_int(node))
+        try:
+            value = float(_core_value(doc, node, field))
+        except OverflowError:  # an integer beyond the float range: refused as infinite below
+            value = math.inf
     elif isinstance(node, ScalarNode) and node.tag == _TAG + "float":
-        value = float(_SCALARS.construct_yaml_float(node))
+        value = float(_core_value(doc, node, field))
     elif (isinstance(node, ScalarNode) and node.tag == _TAG + "str" and node.style is None
           and _NUMBER_RE.match(node.value)):
         value = float(node.value)
     else:
         raise doc.error(node, field, f"must be a number, got {_describe(node)}")
     if not math.isfinite(value):
-        raise doc.error(node, field, f"must be a finite number, got {node.value}")
+        raise doc.error(node, field, f"must be a finite number, got {_shown(node.value)}")
     return value
 
 
 def _integer(doc: _Doc, node: Node, field: str, *, minimum: int, what: str) -> int:
     if not (isinstance(node, ScalarNode) and node.tag == _TAG + "int"):
         raise doc.error(node, field, f"must be {what}, got {_describe(node)}")
-    value = _SCALARS.construct_yaml_int(node)
+    value = _core_value(doc, node, field)
     if value < minimum:
-        raise doc.error(node, field, f"must be {what}, got {value}")
+        raise doc.error(node, field, f"must be {what}, got {_shown(node.value)}")
     return value
+
+
+def _core_value(doc: _Doc, node: ScalarNode, field: str) -> int | float:
+    """The value of a core int or float scalar (the resolver's tag), as PyYAML builds it.
+
+    The resolver's patterns accept literals that Python cannot convert: no digits after a
+    prefix ('0b_', '0x_') or more digits than ``sys.get_int_max_str_digits()``.
+    """
+    construct = (_SCALARS.construct_yaml_int if node.tag == _TAG + "int"
+                 else _SCALARS.construct_yaml_float)
+    try:
+        return construct(node)
+    except ValueError:
+        raise doc.error(node, field, f"{_shown(node.value)} is not a number Python can read "
+                                     "(a digit-less 0b/0x prefix, or more than "
+                                     f"{sys.get_int_max_str_digits()} digits)") from None
 
 
 def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
@@ -505,8 +533,13 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
                    if "description" in top else "")
 
     sample_node = top["sample"][1]
-    sample = (path.parent / _string(doc, sample_node, "sample")).resolve()
-    if check_sample and not sample.is_file():
+    try:
+        sample = (path.parent / _string(doc, sample_node, "sample")).resolve()
+        found = not check_sample or sample.is_file()
+    except (OSError, ValueError) as exc:  # a NUL byte, a name the file system refuses
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise doc.error(sample_node, "sample", f"not a usable path ({reason})") from None
+    if not found:
         raise doc.error(sample_node, "sample", f"no such image file: {sample} (the path is "
                                                f"relative to the preset's folder)")
 
@@ -679,7 +712,11 @@ def resolve_preset(name_or_path: str | Path, *, check_sample: bool = True) -> Pr
     """
     text = str(name_or_path)
     candidate = Path(text)
-    if (isinstance(name_or_path, Path) or candidate.is_file() or "/" in text or "\\" in text
+    try:
+        is_file = candidate.is_file()
+    except (OSError, ValueError):  # a name the file system refuses: load_preset says why
+        is_file = True
+    if (isinstance(name_or_path, Path) or is_file or "/" in text or "\\" in text
             or candidate.suffix in (".yaml", ".yml")):
         return load_preset(candidate, check_sample=check_sample)
     names = _bundled_names()
