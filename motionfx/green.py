@@ -37,7 +37,7 @@ import numba
 import numpy as np
 
 from .flow import Flow1D
-from .imaging import check_image, restore_dtype, row_flow, to_float
+from .imaging import check_image, restore_dtype, row_flow, to_float, work_dtype
 
 # Beyond this distance of the fixed point (times √N) the flow is uniform to within the
 # rounding of the log-distance coefficients, which lose about eps·|x_U| relative precision;
@@ -184,11 +184,12 @@ def _sweep_lanes(f, out, o, lo_, hi_, order, pr, pi, c0r, c0i, c1r, c1i, start, 
     lo = np.uint64(lo_)
     lanes = np.uint64(hi_) - lo
     n_sweeps = start.shape[0] - 1
-    zr = np.empty(lanes, f.dtype)
-    zi = np.empty(lanes, f.dtype)
-    prev = np.empty(lanes, f.dtype)
-    cur = np.empty(lanes, f.dtype)
-    anchor = np.empty((n_sweeps, lanes), f.dtype)  # start values, read before any write
+    dt = out.dtype  # f may be an integer image: everything is computed in out's float type
+    zr = np.empty(lanes, dt)
+    zi = np.empty(lanes, dt)
+    prev = np.empty(lanes, dt)
+    cur = np.empty(lanes, dt)
+    anchor = np.empty((n_sweeps, lanes), dt)  # start values, read before any write
     for s in range(n_sweeps):
         fa, fb, an, wt = f[o, ia[s]], f[o, ib[s]], anchor[s], w[s]
         for q in range(lanes):
@@ -245,7 +246,7 @@ def _sweep_outer(f, out, *coef):  # pragma: no cover - compiled
     for blk in numba.prange(n_blocks):
         lo = blk * _BLOCK
         nb = min(lo + _BLOCK, n_outer) - lo
-        buf = np.empty((1, n, nb * n_inner), f.dtype)
+        buf = np.empty((1, n, nb * n_inner), out.dtype)
         for k in range(n):
             row = buf[0, k]
             for b in range(nb):
@@ -261,12 +262,12 @@ def _sweep_outer(f, out, *coef):  # pragma: no cover - compiled
                     dst[c] = row[base + c]
 
 
-def _run(f3: np.ndarray, plan: _Plan, out: np.ndarray | None = None) -> np.ndarray:
-    """Apply ``plan`` along axis 1 of the (outer, N, inner) float array ``f3`` into ``out``
-    (a new array by default; ``f3`` itself is allowed, for an in-place pass)."""
-    dt = f3.dtype
-    if out is None:
-        out = np.empty_like(f3)
+def _run(f3: np.ndarray, plan: _Plan, out: np.ndarray) -> np.ndarray:
+    """Apply ``plan`` along axis 1 of the (outer, N, inner) array ``f3`` into the float array
+    ``out`` of the same shape (``f3`` itself is allowed, for an in-place pass). The kernels
+    compute in ``out``'s dtype and read ``f3`` in its own, so an 8- or 16-bit image needs no
+    separate conversion pass."""
+    dt = out.dtype
     parts = lambda z: (np.ascontiguousarray(z.real, dt), np.ascontiguousarray(z.imag, dt))
     kernel = _sweep_inner if f3.shape[2] >= 64 else _sweep_outer
     kernel(f3, out, plan.order, *parts(plan.p), *parts(plan.c0), *parts(plan.c1), plan.start,
@@ -300,16 +301,18 @@ def green_filter_1d(a: np.ndarray, flow: Flow1D, axis: int = -1) -> np.ndarray:
     return _filter_axis(a.astype(dt, copy=False), flow, axis % a.ndim)
 
 
-def _filter_axis(a: np.ndarray, flow: Flow1D, axis: int, in_place: bool = False) -> np.ndarray:
-    """The operator along ``axis`` of the float array ``a``; overwrites ``a`` if ``in_place``
-    (it must then be C-contiguous)."""
+def _filter_axis(a: np.ndarray, flow: Flow1D, axis: int, in_place: bool = False,
+                 dtype: np.dtype | None = None) -> np.ndarray:
+    """The operator along ``axis`` of ``a``, into a new array of ``dtype`` (default a's, which
+    must then be float), or into ``a`` itself if ``in_place`` (a C-contiguous float array)."""
     n = a.shape[axis]
+    dtype = np.dtype(dtype or a.dtype)
     if flow.is_identity or a.size == 0:
-        return a if in_place else a.copy()
+        return a if in_place else a.astype(dtype)
     outer = int(np.prod(a.shape[:axis], dtype=np.int64))
     inner = int(np.prod(a.shape[axis + 1:], dtype=np.int64))
     f3 = np.ascontiguousarray(a).reshape(outer, n, inner)
-    out = f3 if in_place else None
+    out = f3 if in_place else np.empty(f3.shape, dtype)
     return _run(f3, _plan(n, flow), out).reshape(a.shape)
 
 
@@ -337,15 +340,18 @@ def green_filter(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = 
     matter.
     """
     image = check_image(image)
-    out = to_float(image)
-    fresh = out is not image  # a converted copy may be overwritten
-    if x is not None and not x.is_identity:
-        out = _filter_axis(out, x, 1, in_place=fresh and out.flags.c_contiguous)
-        fresh = True
-    if y is not None and not y.is_identity:
-        out = _filter_axis(out, row_flow(y, image.shape[0]), 0,
-                           in_place=fresh and out.flags.c_contiguous)
-    return restore_dtype(out, image.dtype)
+    dtype = work_dtype(image.dtype)
+    moves = [(flow, axis) for flow, axis in ((x, 1), (y, 0)) if flow is not None and not flow.is_identity]
+    if not moves:
+        return image.copy()
+    out = image
+    for k, (flow, axis) in enumerate(moves):
+        if axis == 0:
+            flow = row_flow(flow, image.shape[0])
+        # the first pass reads the image (any dtype) into a new float array; the second
+        # overwrites that array
+        out = _filter_axis(out, flow, axis, in_place=k > 0, dtype=dtype)
+    return restore_dtype(out, image.dtype, overwrite=True)
 
 
 def directional_green_filter(image: np.ndarray, u: float, theta: float) -> np.ndarray:

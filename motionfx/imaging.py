@@ -50,12 +50,17 @@ def to_float(image: np.ndarray) -> np.ndarray:
     return np.asarray(image, dtype=work_dtype(image.dtype))
 
 
-def restore_dtype(result: np.ndarray, dtype: np.dtype) -> np.ndarray:
-    """Cast a float result back to ``dtype``: integers are rounded and clipped."""
+def restore_dtype(result: np.ndarray, dtype: np.dtype, *, overwrite: bool = False) -> np.ndarray:
+    """Cast a float result back to ``dtype``: integers are rounded and clipped.
+
+    With ``overwrite`` the rounding happens in ``result`` itself (a scratch array of the
+    caller's), which saves two full-size temporaries.
+    """
     dtype = np.dtype(dtype)
     if dtype.kind in "ui":
         info = np.iinfo(dtype)
-        return np.clip(np.rint(result), info.min, info.max).astype(dtype)
+        work = np.rint(result, out=result if overwrite else None)
+        return np.clip(work, info.min, info.max, out=work).astype(dtype)
     return result.astype(dtype, copy=False)
 
 
