@@ -19,6 +19,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
+	$(PY) benchmarks/bench_render.py
 
 presets: $(STAMP)
 	$(PY) -m motionfx render-all --out out
