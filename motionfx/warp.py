@@ -50,8 +50,10 @@ def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = No
 
     Notes
     -----
-    Uses ``cv2.warpAffine`` with ``INTER_LINEAR`` and ``BORDER_REPLICATE``. OpenCV's bilinear
-    weights are quantised to 1/32 pixel, so positions are exact to within 1/64 pixel.
+    Uses ``cv2.warpAffine`` with ``INTER_LINEAR`` and ``BORDER_REPLICATE``, in float32 for
+    8-bit, 16-bit and float32 images (OpenCV 5 interpolates float32 with exact weights) and in
+    float64 for float64 images, whose bilinear weights OpenCV quantises to 1/32 pixel
+    (positions exact to within 1/64 pixel; also float32 in OpenCV 4).
     """
     image = check_image(image)
     if (x is None or x.is_identity) and (y is None or y.is_identity):
