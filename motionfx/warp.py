@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+from scipy.ndimage import affine_transform
 
 from .flow import Flow1D
 from .imaging import check_image, restore_dtype, row_flow, to_float
@@ -50,16 +51,22 @@ def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = No
 
     Notes
     -----
-    Uses ``cv2.warpAffine`` with ``INTER_LINEAR`` and ``BORDER_REPLICATE``, in float32 for
-    8-bit, 16-bit and float32 images (OpenCV 5 interpolates float32 with exact weights) and in
-    float64 for float64 images, whose bilinear weights OpenCV quantises to 1/32 pixel
-    (positions exact to within 1/64 pixel; also float32 in OpenCV 4).
+    8-bit, 16-bit and float32 images go through ``cv2.warpAffine`` (``INTER_LINEAR``,
+    ``BORDER_REPLICATE``) in float32, which OpenCV 5 interpolates with exact weights (OpenCV 4
+    quantises them to 1/32 pixel). OpenCV quantises float64 too, so float64 images go through
+    ``scipy.ndimage.affine_transform`` (order 1, ``mode='nearest'``: the same bilinear
+    interpolation and replicated border, with exact weights).
     """
     image = check_image(image)
     if (x is None or x.is_identity) and (y is None or y.is_identity):
         return image.copy()
     matrix = warp_matrix(image.shape, x, y)
     src = to_float(image)
+    if src.dtype == np.float64:
+        # ndimage works in (row, column[, channel]) order: the 2×3 matrix's rows swapped
+        scale = [matrix[1, 1], matrix[0, 0]] + [1.0] * (src.ndim - 2)
+        offset = [matrix[1, 2], matrix[0, 2]] + [0.0] * (src.ndim - 2)
+        return affine_transform(src, scale, offset, order=1, mode="nearest")
     height, width = image.shape[:2]
     channels = 1 if image.ndim == 2 else image.shape[2]
     # warpAffine handles at most 4 channels at once; split wider stacks.
