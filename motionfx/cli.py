@@ -253,7 +253,7 @@ def cmd_compare_all(args) -> int:
 
     out = Path(args.out)
     fig8 = load_preset(FIG8_PRESET)
-    still = comparison_still(fig8, 1)
+    still = comparison_still(fig8, next(f.index for f in fig8.schedule() if f.keyframe == 1))
     video_io.write_image(out / "fig8.png", still)
     print(f"motionfx: fig8: still {still.shape[1]}x{still.shape[0]} -> {out / 'fig8.png'}")
     print(f"motionfx: fig8: {render_comparison(fig8, output=out / 'fig8.mp4', quiet=args.quiet)}")

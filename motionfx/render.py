@@ -30,7 +30,7 @@ COMPARE_METHODS = ("green", "exact", "acha-peleg", "martinsen", "freeman")
 
 @dataclass(frozen=True)
 class RenderSummary:
-    """What :func:`render` wrote."""
+    """What :func:`render` wrote: frame count, frame size (W, H), seconds, first output."""
 
     frames: int
     size: tuple[int, int]
@@ -187,8 +187,10 @@ def write_frames(
     desc: str = "",
     quiet: bool = True,
     overwrite: bool = True,
-) -> int:
-    """Write one frame stream to every path of ``outputs`` at once; return the frame count.
+) -> tuple[int, tuple[int, int] | None]:
+    """Write one frame stream to every path of ``outputs`` at once.
+
+    Returns the number of frames written and their (W, H).
 
     Every writer opens (and checks its target) before the first frame is computed, and
     commits atomically only when the whole stream has been written: on an error or an
@@ -208,7 +210,7 @@ def write_frames(
                     writer.write(frame)
                 if progress is not None:
                     progress.update()
-            return writers[0].frames_written
+            return writers[0].frames_written, writers[0].size
     finally:
         if progress is not None:
             progress.close()
@@ -269,11 +271,12 @@ def _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixel
     source = _open_source(preset.sample if input is None else input, size, max_pixels)
     try:
         total = len(preset.schedule()) if source.still else source.count
-        written = write_frames(make_frames(source), outputs, fps or source.fps or preset.fps,
-                               total=total, desc=preset.name, quiet=quiet, overwrite=overwrite)
+        written, frame_size = write_frames(make_frames(source), outputs,
+                                           fps or source.fps or preset.fps, total=total,
+                                           desc=preset.name, quiet=quiet, overwrite=overwrite)
     finally:
         source.close()
-    return RenderSummary(written, source.size, time.perf_counter() - t0, Path(outputs[0]))
+    return RenderSummary(written, frame_size, time.perf_counter() - t0, Path(outputs[0]))
 
 
 def comparison_frames(preset: Preset, source: "_Source", methods: Sequence[str]) -> Iterator[np.ndarray]:

@@ -139,19 +139,20 @@ def test_comparison_video_and_still(tmp_path):
     out = tmp_path / "cmp.mp4"
     summary = render_comparison("zoom-out", output=out, methods=["green", "exact"])
     n, size = count_frames(out)
-    assert n == summary.frames == 16
+    assert n == summary.frames == 16 and summary.size == size
     # input + 2 methods in one row, separated by 2 px lines (128-px tiles)
     assert size == (3 * 128 + 2 * 2, 128)
     fig8 = load_preset(Path(__file__).resolve().parent.parent / "presets" / "extra" / "fig8.yaml")
-    still = comparison_still(fig8, 1)
+    still = comparison_still(fig8, 4)
     assert still.shape == (128 + 2 + 128, 6 * 128 + 5 * 2, 3)
     with pytest.raises(MotionfxError, match="outside the schedule"):
-        comparison_still(fig8, 2)
+        comparison_still(fig8, 8)
 
 
 def test_fig8_preset_is_the_papers_case():
     fig8 = load_preset(Path(__file__).resolve().parent.parent / "presets" / "extra" / "fig8.yaml")
-    frame = fig8.schedule()[1]
+    frame = fig8.schedule()[4]
+    assert frame.keyframe == 1
     for flow in (frame.x, frame.y):
         assert (flow.u0, flow.u1, flow.fixed_point) == pytest.approx((-4.0, 0.0625, 64.0))
     assert fig8.method_options("acha-peleg") == {"sigma": 5}
