@@ -27,6 +27,7 @@ from motionfx.estimate import (
     validation_table,
 )
 from motionfx.flow import Flow1D
+from motionfx.green import green_filter
 from motionfx.warp import exact_warp
 
 
@@ -272,8 +273,6 @@ def green_case_input(case, source):
     kind, shape, sample, x, y = GREEN_CASES[case]
     if source == "sample":
         path = SAMPLES / sample
-        if not path.exists():
-            pytest.skip(f"{path} is not there")
         f1 = cv2.imread(str(path), cv2.IMREAD_COLOR)
         assert f1 is not None and f1.shape[:2] == shape, path
     elif kind == "texture":
@@ -287,12 +286,11 @@ def green_case_input(case, source):
 @pytest.mark.parametrize("source", ["synthetic", "sample"])
 @pytest.mark.parametrize("case", sorted(GREEN_CASES))
 def test_green_filter_frames_validate(case, source):
-    green = pytest.importorskip("motionfx.green")
     f1, x, y = green_case_input(case, source)
     assert PAPER_TABLES[case]["input"] == {
         k: v for k, v in (("u0", x.u0), ("u1", x.u1), ("v0", y and y.u0), ("v2", y and y.u1)) if v
     }
-    estimate = estimate_affine(f1, green.green_filter(f1, x=x, y=y))
+    estimate = estimate_affine(f1, green_filter(f1, x=x, y=y))
     tolerance = GREEN_TOLERANCE.get(case, 0.08)
     for value, flow in ((estimate.u1, x), (estimate.v2, y)):
         if flow is None:
