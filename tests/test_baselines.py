@@ -20,6 +20,7 @@ from motionfx.baselines import (
     martinsen_zoom,
 )
 from motionfx.flow import Flow1D
+from motionfx.green import green_filter
 from motionfx.warp import exact_warp
 
 H, W = 24, 32
@@ -325,8 +326,6 @@ ZOOM_Y = Flow1D.from_fixed_point(-1.5, 10.0)  # u1 = 0.15 > 0.125 of ZOOM
 @pytest.mark.parametrize("name", METHODS)
 @pytest.mark.parametrize("dtype", [np.uint8, np.float32])
 def test_constant_image_stays_constant(name, dtype):
-    if name == "green":
-        pytest.importorskip("motionfx.green")
     value = 77 if dtype == np.uint8 else 0.3
     img = np.full((H, W, 3), value, dtype)
     out = apply_method(name, img, ZOOM, ZOOM_Y, index=1, n_frames=4)
@@ -361,9 +360,8 @@ def test_apply_method_maps_to_the_functions(image):
 
 
 def test_apply_method_green(image):
-    green = pytest.importorskip("motionfx.green")
     np.testing.assert_array_equal(
-        apply_method("green", image, ZOOM, ZOOM_Y), green.green_filter(image, ZOOM, ZOOM_Y)
+        apply_method("green", image, ZOOM, ZOOM_Y), green_filter(image, ZOOM, ZOOM_Y)
     )
 
 
