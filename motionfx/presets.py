@@ -57,6 +57,9 @@ MAX_TWEEN = 1000
 MAX_FILE_BYTES = 64 * 1024
 MAX_NODES = 20_000
 MAX_DEPTH = 12
+#: Largest |u0| (|v0|), given or implied by u1 and x_U, in pixels per frame: far beyond any
+#: image, and small enough that scaling to any size and tweening stay finite.
+MAX_OFFSET = 1e9
 
 _TOP_KEYS = ("name", "description", "sample", "reference_size", "fps", "loop", "method",
              "options", "frames")
@@ -667,6 +670,12 @@ def _axis(doc: _Doc, node: Node, field: str, axis: str) -> Flow1D | None:
                         field if slope_node is None else f"{field}.{s}",
                         f"{where} is outside {U1_RANGE_TEXT}, the range of {s} where the "
                         f"Green's filter of eq. (9) is bounded")
+    if not abs(offset) <= MAX_OFFSET:
+        where = f"{values[o]:g}" if o in given else f"{o} = -{s}*{f} = {offset:g}"
+        raise doc.error(keys[o][1] if o in given else node,
+                        f"{field}.{o}" if o in given else field,
+                        f"{where} pixels per frame is beyond any image (allowed: |{o}| <= "
+                        f"{MAX_OFFSET:g})")
     try:
         return Flow1D(offset + 0.0, slope + 0.0)
     except ValueError as exc:  # cannot happen after the checks above; keep the location
