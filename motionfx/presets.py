@@ -233,7 +233,8 @@ def _tween_flow(a: Flow1D | None, b: Flow1D | None, t: float) -> Flow1D | None:
     b = b or Flow1D(0.0)
     offset = a.u0 + t * (b.u0 - a.u0)
     fa, fb = a.fixed_point, b.fixed_point
-    if fa is not None and fb is not None and fa * fb > 0.0:
+    # A fixed point beyond the float range (u1 subnormal) falls back to linear u0, u1.
+    if fa is not None and fb is not None and fa * fb > 0.0 and math.isfinite(fa * fb):
         fixed = fa + t * (fb - fa)
         slope = -offset / fixed
     else:
