@@ -239,6 +239,9 @@ def _tween_flow(a: Flow1D | None, b: Flow1D | None, t: float) -> Flow1D | None:
         slope = -offset / fixed
     else:
         slope = a.u1 + t * (b.u1 - a.u1)
+    # u1(t) lies between the end values; keep rounding from pushing it past one of them (an
+    # end just inside a bound of u1 would otherwise land on the bound).
+    slope = min(max(slope, min(a.u1, b.u1)), max(a.u1, b.u1))
     return Flow1D(offset + 0.0, slope + 0.0)  # + 0.0: no -0.0 in tables
 
 
