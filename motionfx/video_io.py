@@ -44,6 +44,7 @@ import math
 import os
 import re
 import shutil
+import stat
 import struct
 import sys
 import tempfile
@@ -173,13 +174,34 @@ def _fsync(path: str | os.PathLike) -> None:
         os.close(fd)
 
 
+def _output_stat(path: Path, shown: Path) -> os.stat_result | None:
+    """``os.stat(path)``, or None if nothing is there; a path the system refuses to look up
+    (name too long, symlink loop, NUL byte, ...) is an OutputError naming ``shown``.
+
+    Path.exists() and is_dir() raise on those instead of answering.
+    """
+    try:
+        return os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):  # a file as a parent: mkdir says so
+        return None
+    except OSError as err:
+        raise OutputError(f"{shown}: unusable output path: {_reason(err)}") from None
+    except ValueError as err:
+        raise OutputError(f"{shown!r}: unusable output path: {err}") from None
+
+
 def _make_parents(folder: Path, what: Path) -> list[Path]:
     """Create ``folder`` and any missing ancestors; return those created, outermost first."""
     missing = []
     probe = folder
-    while not probe.exists() and probe != probe.parent:
+    while (st := _output_stat(probe, what)) is None and probe != probe.parent:
         missing.append(probe)
         probe = probe.parent
+    if st is not None and not stat.S_ISDIR(st.st_mode):  # mkdir would say "file exists"
+        raise OutputError(
+            f"{what}: cannot create the output directory {folder}: {probe} is a file, "
+            "not a directory"
+        )
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as err:
@@ -405,7 +427,7 @@ def write_image(path: str | os.PathLike, image: np.ndarray, *, overwrite: bool =
             f"{path}: OpenCV cannot write '{path.suffix}' images; "
             "use .png, .jpg, .tif, .webp or .bmp"
         )
-    if not overwrite and path.exists():
+    if not overwrite and _output_stat(path, path) is not None:
         raise OutputError(f"{path}: already exists and overwrite is off (no-clobber)")
     try:
         with _quiet_native_stderr():
@@ -572,7 +594,10 @@ def output_kind(path: str | os.PathLike) -> str:
     """
     text = os.fspath(path)
     p = Path(text)
-    if text.endswith((os.sep, "/")) or p.is_dir() or not p.suffix:
+    if text.endswith((os.sep, "/")) or not p.suffix:
+        return "png"
+    st = _output_stat(p, p)
+    if st is not None and stat.S_ISDIR(st.st_mode):
         return "png"
     kind = _OUTPUT_EXTENSIONS.get(p.suffix.lower())
     if kind is None:
@@ -698,19 +723,21 @@ class FrameWriter:
 
     def _stage(self) -> None:
         target, shown, staging = self._target, self.path, self._staging
+        st = _output_stat(target, shown)
+        is_dir = st is not None and stat.S_ISDIR(st.st_mode)
         if self.kind == "png":
-            if target.exists() and not target.is_dir():
+            if st is not None and not is_dir:
                 raise OutputError(
                     f"{shown}: exists and is not a directory; PNG frames need a directory"
                 )
-            if target.is_dir():
+            if is_dir:
                 self._check_frame_dir()
         else:
-            if target.is_dir():
+            if is_dir:
                 raise OutputError(
                     f"{shown}: is a directory; give a file name ending in .{self.kind}"
                 )
-            if target.exists() and not self.overwrite:
+            if st is not None and not self.overwrite:
                 raise OutputError(f"{shown}: already exists and overwrite is off (no-clobber)")
         staging.created = _make_parents(target.parent, shown)
         try:
