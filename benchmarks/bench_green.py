@@ -58,6 +58,16 @@ def main() -> None:
             fn()
             times[name].append(time.perf_counter() - t0)
     med = {name: statistics.median(t) * 1e3 for name, t in times.items()}
+    # The same two main candidates timed back to back, each in its own block: a warp that
+    # follows itself finds warmer caches and allocator than one that follows the filter.
+    blocked = {}
+    for name in ("warpAffine (exact warp settings)", "green_filter, zoom-in scaled"):
+        block = []
+        for _ in range(REPEATS):
+            t0 = time.perf_counter()
+            candidates[name]()
+            block.append(time.perf_counter() - t0)
+        blocked[name] = statistics.median(block) * 1e3
     print(f"frame {W}x{H}x3 float32, {REPEATS} interleaved repeats, {os.cpu_count()} CPUs, "
           f"numba threads {__import__('numba').get_num_threads()}")
     for name, ms in med.items():
@@ -65,6 +75,9 @@ def main() -> None:
     warp = med["warpAffine (exact warp settings)"]
     print(f"ratio green_filter / warpAffine            {med['green_filter, zoom-in scaled'] / warp:6.2f}"
           "   (target <= 4)")
+    bw, bg = blocked["warpAffine (exact warp settings)"], blocked["green_filter, zoom-in scaled"]
+    print(f"  the same timed back to back: warpAffine {bw:.2f} ms, green_filter {bg:.2f} ms, "
+          f"ratio {bg / bw:.2f}")
     print(f"ratio u0 = 32 / u0 = 1, fixed point centre {med['green_filter, u0 = 32, x_U centre'] / med['green_filter, u0 = 1, x_U centre']:6.2f}"
           "   (target <= 1.2)")
     print(f"ratio u0 = 32 / u0 = 1, uniform flow       {med['green_filter, uniform u0 = 32'] / med['green_filter, uniform u0 = 1']:6.2f}"

@@ -235,6 +235,25 @@ def _sweep_inner(f, out, *coef):  # pragma: no cover - compiled
         _sweep_lanes(f, out, o, lo, min(lo + _CHUNK, n_inner), *coef)
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _copy_pixel(dst, d0, src, s0, width):  # pragma: no cover - compiled
+    """dst[d0 : d0 + width] = src[s0 : s0 + width]; unrolled for 1, 3 and 4 channels (a
+    runtime-length loop of 3 costs as much as the whole recursion)."""
+    one = np.uint64(1)
+    if width == 3:
+        dst[d0] = src[s0]
+        dst[d0 + one] = src[s0 + one]
+        dst[d0 + one + one] = src[s0 + one + one]
+    elif width == 1:
+        dst[d0] = src[s0]
+    elif width == 4:
+        for c in range(4):
+            dst[d0 + np.uint64(c)] = src[s0 + np.uint64(c)]
+    else:
+        for c in range(width):
+            dst[d0 + c] = src[s0 + c]
+
+
 @numba.njit(parallel=True, cache=True, nogil=True)
 def _sweep_outer(f, out, *coef):  # pragma: no cover - compiled
     """(outer, N, inner) with a short inner axis: gather a block of lines into contiguous
@@ -242,6 +261,7 @@ def _sweep_outer(f, out, *coef):  # pragma: no cover - compiled
     buffer's writes sequential and read the block's lines as parallel streams."""
     n_outer, n, n_inner = f.shape
     width = np.uint64(n_inner)
+    zero = np.uint64(0)
     n_blocks = (n_outer + _BLOCK - 1) // _BLOCK
     for blk in numba.prange(n_blocks):
         lo = blk * _BLOCK
@@ -250,16 +270,12 @@ def _sweep_outer(f, out, *coef):  # pragma: no cover - compiled
         for k in range(n):
             row = buf[0, k]
             for b in range(nb):
-                src, base = f[lo + b, k], np.uint64(b) * width
-                for c in range(width):
-                    row[base + c] = src[c]
+                _copy_pixel(row, np.uint64(b) * width, f[lo + b, k], zero, width)
         _sweep_lanes(buf, buf, 0, 0, nb * n_inner, *coef)
         for k in range(n):
             row = buf[0, k]
             for b in range(nb):
-                dst, base = out[lo + b, k], np.uint64(b) * width
-                for c in range(width):
-                    dst[c] = row[base + c]
+                _copy_pixel(out[lo + b, k], zero, row, np.uint64(b) * width, width)
 
 
 def _run(f3: np.ndarray, plan: _Plan, out: np.ndarray) -> np.ndarray:
