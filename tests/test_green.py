@@ -263,3 +263,13 @@ def test_directional_filter_matches_axis_filters_and_moves_diagonally():
     r0, c0 = _centroid(dot)
     r, c = _centroid(directional_green_filter(dot, 3.0, 45.0))
     assert c - c0 == pytest.approx(3.0, abs=0.05) and r0 - r == pytest.approx(3.0, abs=0.05)
+
+
+@pytest.mark.parametrize("channels", [1, 2, 3, 4, 6])
+def test_channels_filter_independently(channels):
+    # each channel count takes its own copy path in the x pass's block gather
+    img = np.random.default_rng(7).random((23, 37, channels)).astype(np.float32)
+    x, y = Flow1D.from_fixed_point(-2, 18.5), Flow1D.from_fixed_point(1.5, 11.0)
+    out = green_filter(img, x, y)
+    for c in range(channels):
+        np.testing.assert_allclose(out[..., c], green_filter(img[..., c], x, y), atol=1e-6)
