@@ -63,6 +63,7 @@ __all__ = [
     "VIDEO_EXTENSIONS",
     "DEFAULT_MAX_PIXELS",
     "GIF_MAX_FPS",
+    "GIF_MIN_FPS",
     "GIF_MAX_TOTAL_PIXELS",
     "FrameWriter",
     "VideoReader",
@@ -89,6 +90,8 @@ DEFAULT_MAX_PIXELS = 50_000_000
 
 #: Browsers play GIF frame delays under 20 ms as 100 ms, so faster GIFs are refused.
 GIF_MAX_FPS = 50.0
+#: A GIF frame delay is a 16-bit count of centiseconds: at most 655.35 s per frame.
+GIF_MIN_FPS = 100.0 / 65535.0
 #: cv2.imwriteanimation needs every frame decoded at once: the total pixel count of a GIF is
 #: capped (about 300 MB of BGR frames at close).
 GIF_MAX_TOTAL_PIXELS = 100_000_000
@@ -1007,7 +1010,8 @@ def open_writer(path: str | os.PathLike, fps: float, *, overwrite: bool = True) 
         An existing frame directory is replaced only if it holds nothing but
         ``frame_NNNNN.png`` files.
     fps : float
-        Frames per second, > 0 (at most :data:`GIF_MAX_FPS` for a GIF; not stored for PNG).
+        Frames per second, > 0 (from :data:`GIF_MIN_FPS` to :data:`GIF_MAX_FPS` for a GIF;
+        not stored for PNG).
     overwrite : bool, optional
         If False, an existing target (a non-empty directory for PNG frames) is refused.
 
@@ -1034,5 +1038,10 @@ def open_writer(path: str | os.PathLike, fps: float, *, overwrite: bool = True) 
         raise OutputError(
             f"{path}: a GIF plays at most {GIF_MAX_FPS:g} fps (browsers slow shorter frame "
             f"delays down), got {fps:g}; use .mp4 or .webm"
+        )
+    if kind == "gif" and fps < GIF_MIN_FPS:
+        raise OutputError(
+            f"{path}: a GIF frame lasts at most 655.35 s (its delay is 16-bit, in 1/100 s), "
+            f"so fps must be at least {GIF_MIN_FPS:.4g}, got {fps:g}"
         )
     return FrameWriter(path, kind, fps, overwrite)
