@@ -349,7 +349,8 @@ def read_image(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIX
     ------
     InputError
         One line naming ``path``: missing file, a directory, an empty, unreadable, corrupt
-        or truncated file, a format OpenCV cannot read, or more than ``max_pixels`` pixels.
+        or truncated file, a format OpenCV cannot read, more than ``max_pixels`` pixels, or
+        a float image with NaN or infinite values.
     """
     path = Path(path)
     st = _stat_input(path)
@@ -388,6 +389,9 @@ def read_image(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIX
             f"{path}: cannot decode this {kind}image: the file is corrupt or truncated"
         )
     _check_pixels(path, image.shape[1], image.shape[0], max_pixels, "the image")
+    if image.dtype.kind == "f" and not np.isfinite(image).all():  # float TIFF, EXR, HDR
+        raise InputError(f"{path}: the image has NaN or infinite pixel values; give finite "
+                         "pixels (an 8- or 16-bit image, or float with finite values)")
     return image
 
 
