@@ -115,6 +115,10 @@ class _Source:
 
 
 def _open_source(input, size, max_pixels) -> _Source:
+    # The pixel limit bounds the frames filtered, so it holds for a requested size too.
+    if size is not None and max_pixels is not None and size[0] * size[1] > max_pixels:
+        raise InputError(f"size {size[0]}x{size[1]} = {size[0] * size[1]} pixels is over the "
+                         f"limit of {max_pixels} pixels (max_pixels)")
     if isinstance(input, np.ndarray):
         image = _resize(check_image(input, "input"), size)
         return _Source(itertools.repeat(image), (image.shape[1], image.shape[0]), True, None, None)
