@@ -55,12 +55,23 @@ def restore_dtype(result: np.ndarray, dtype: np.dtype, *, overwrite: bool = Fals
 
     With ``overwrite`` the rounding happens in ``result`` itself (a scratch array of the
     caller's), which saves two full-size temporaries.
+
+    Raises
+    ------
+    ValueError
+        If an integer dtype is asked for and ``result`` holds NaN: NaN has no integer value
+        (the plain cast silently writes 0), and an operator that produced one has a bug that
+        must show rather than become black pixels.
     """
     dtype = np.dtype(dtype)
     if dtype.kind in "ui":
         info = np.iinfo(dtype)
         work = np.rint(result, out=result if overwrite else None)
-        return np.clip(work, info.min, info.max, out=work).astype(dtype)
+        try:
+            with np.errstate(invalid="raise"):  # NumPy flags a NaN cast: no extra pass
+                return np.clip(work, info.min, info.max, out=work).astype(dtype)
+        except FloatingPointError:
+            raise ValueError(f"the result has NaN values; cannot cast it to {dtype}") from None
     return result.astype(dtype, copy=False)
 
 
