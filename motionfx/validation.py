@@ -9,6 +9,7 @@ with the exact warp, beside the paper's own published estimates.
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -147,19 +148,37 @@ def validation_report() -> str:
 
 
 def write_report(path: Path) -> Path:
-    """Write :func:`validation_report` to ``path`` atomically (temporary file, then rename)."""
-    text = validation_report() + "\n"
+    """Write :func:`validation_report` to ``path`` atomically (temporary file, then rename).
+
+    The destination is checked and the temporary file created before the cases are
+    computed, so an unwritable path fails at once; the report gets the usual permissions.
+
+    Raises
+    ------
+    OutputError
+        If ``path`` is a directory or cannot be written.
+    """
+    from .video_io import _make_parents, _output_stat, _remove_dirs, _umask  # the writers' checks
+
     path = Path(path)
+    st = _output_stat(path, path)
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        raise OutputError(f"{path}: is a directory; give a file name such as docs/validation.md")
+    created = _make_parents(path.parent, path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except OSError as exc:
+        _remove_dirs(created)
         raise OutputError(f"{path}: cannot write here ({exc.strerror})") from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
+            handle.write(validation_report() + "\n")
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp made it private
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         os.unlink(tmp)
+        _remove_dirs(created)
+        if isinstance(exc, OSError):
+            raise OutputError(f"{path}: cannot write the report ({exc.strerror})") from None
         raise
     return path
