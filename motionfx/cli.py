@@ -13,7 +13,7 @@ import signal
 import sys
 from pathlib import Path
 
-from .errors import MotionfxError
+from .errors import EstimationError, MotionfxError
 
 METHOD_NAMES = ("green", "exact", "acha-peleg", "martinsen", "freeman")
 COMPARE_METHODS = METHOD_NAMES
@@ -270,7 +270,8 @@ def cmd_validate(args) -> int:
     from .video_io import read_image
 
     preset = as_preset(args.preset)
-    image = read_image(args.input or preset.sample, max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS)
+    source = args.input or preset.sample
+    image = read_image(source, max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS)
     schedule = preset.schedule((image.shape[1], image.shape[0]))
     if args.frame is None:
         def motion(f):
@@ -285,7 +286,10 @@ def cmd_validate(args) -> int:
     if frame.is_identity:
         raise MotionfxError(f"frame {frame.index} of {preset.name!r} is the input itself: nothing to validate")
     method = args.method or preset.method
-    estimate, rows = validate_frame(image, frame, method, preset.method_options(method))
+    try:
+        estimate, rows = validate_frame(image, frame, method, preset.method_options(method))
+    except EstimationError as exc:  # say which input and frame could not be estimated
+        raise EstimationError(f"{source}: frame {frame.index}: {exc}") from None
     if args.json:
         print(to_json(rows, preset=preset.name, frame=frame.index, method=method))
     else:
