@@ -44,6 +44,7 @@ import math
 import os
 import re
 import shutil
+import signal
 import stat
 import struct
 import sys
@@ -121,6 +122,24 @@ _NATIVE_NOISE = re.compile(
 
 
 # --------------------------------------------------------------------------- helpers
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back during a few renames that must not be separated.
+
+    Replacing a frame directory takes two renames (old frames aside, new ones in); a Ctrl-C
+    between them would leave no target and the old frames stranded under a hidden name.
+    Signals that arrive meanwhile are delivered, and their handlers run, when the block ends.
+    """
+    if not hasattr(signal, "pthread_sigmask"):  # not POSIX: no way to hold them
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 @contextlib.contextmanager
@@ -946,6 +965,10 @@ class FrameWriter:
     def _finish_frames(self) -> None:
         folder, target = self._staging.folder, self._target
         os.chmod(folder, 0o777 & ~_umask())  # mkdtemp made it private
+        with _signals_held():
+            self._swap_frames(folder, target)
+
+    def _swap_frames(self, folder: str, target: Path) -> None:
         if not target.exists():
             try:
                 os.replace(folder, target)
