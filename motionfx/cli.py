@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 from pathlib import Path
@@ -154,6 +155,9 @@ def main(argv: list[str] | None = None) -> int:
     except _Terminated:
         print("motionfx: terminated", file=sys.stderr)
         return 143
+    except BrokenPipeError:  # stdout's reader left ('motionfx show ... | head'): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit
+        return 141  # 128 + SIGPIPE, as a shell reports a pipeline writer stopped by it
     finally:
         signal.signal(signal.SIGTERM, previous)
 
