@@ -68,6 +68,7 @@ __all__ = [
     "GIF_MAX_TOTAL_PIXELS",
     "FrameWriter",
     "VideoReader",
+    "check_image_output",
     "is_video",
     "open_video",
     "open_writer",
@@ -414,6 +415,52 @@ def read_image(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIX
     return image
 
 
+def check_image_output(path: str | os.PathLike, *, overwrite: bool = True) -> Path:
+    """The checks :func:`write_image` makes on its destination, without writing anything.
+
+    Call it before computing an expensive image, so that a bad destination fails first: an
+    extension OpenCV cannot write, an existing target with ``overwrite=False``, a directory,
+    a file where a parent folder should be, or a folder where no file can be created (probed
+    with a temporary file, removed at once; missing parents are not created).
+
+    Raises
+    ------
+    OutputError
+        For each of these, naming ``path``.
+    """
+    path = Path(path)
+    if not path.suffix:
+        raise OutputError(f"{path}: an image needs an extension such as .png")
+    with _quiet_native_stderr():
+        try:
+            known = cv2.haveImageWriter(str(path))
+        except cv2.error:
+            known = False
+    if not known:
+        raise OutputError(
+            f"{path}: OpenCV cannot write '{path.suffix}' images; "
+            "use .png, .jpg, .tif, .webp or .bmp"
+        )
+    st = _output_stat(path, path)
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        raise OutputError(f"{path}: is a directory; give a file name such as figure.png")
+    if st is not None and not overwrite:
+        raise OutputError(f"{path}: already exists and overwrite is off (no-clobber)")
+    folder = Path(os.path.abspath(path)).parent
+    while (st := _output_stat(folder, path)) is None and folder != folder.parent:
+        folder = folder.parent  # the nearest existing ancestor is where files get created
+    if st is not None and not stat.S_ISDIR(st.st_mode):
+        raise OutputError(f"{path}: cannot create the output directory {path.parent}: "
+                          f"{folder} is a file, not a directory")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as err:
+        raise OutputError(f"{path}: cannot write in {folder}: {_reason(err)}") from None
+    return path
+
+
 def write_image(path: str | os.PathLike, image: np.ndarray, *, overwrite: bool = True) -> Path:
     """Write one still image atomically (a temporary file beside it, then a rename).
 
@@ -441,20 +488,7 @@ def write_image(path: str | os.PathLike, image: np.ndarray, *, overwrite: bool =
     """
     path = Path(path)
     image = _png_frame(image)
-    if not path.suffix:
-        raise OutputError(f"{path}: an image needs an extension such as .png")
-    with _quiet_native_stderr():
-        try:
-            known = cv2.haveImageWriter(str(path))
-        except cv2.error:
-            known = False
-    if not known:
-        raise OutputError(
-            f"{path}: OpenCV cannot write '{path.suffix}' images; "
-            "use .png, .jpg, .tif, .webp or .bmp"
-        )
-    if not overwrite and _output_stat(path, path) is not None:
-        raise OutputError(f"{path}: already exists and overwrite is off (no-clobber)")
+    check_image_output(path, overwrite=overwrite)
     try:
         with _quiet_native_stderr():
             ok, buf = cv2.imencode(path.suffix, image)
