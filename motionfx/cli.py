@@ -234,9 +234,10 @@ def cmd_compare(args) -> int:
     preset = as_preset(args.preset)
     kwargs = _render_kwargs(args)
     if args.still is not None:
+        output = Path(args.output or Path("out") / "compare" / f"{preset.name}-frame{args.still}.png")
+        video_io.check_image_output(output, overwrite=kwargs["overwrite"])  # before computing
         figure = comparison_still(preset, args.still, args.input, methods=args.methods,
                                   size=kwargs["size"], max_pixels=kwargs["max_pixels"])
-        output = Path(args.output or Path("out") / "compare" / f"{preset.name}-frame{args.still}.png")
         video_io.write_image(output, figure, overwrite=kwargs["overwrite"])
         print(f"motionfx: {preset.name}: frame {args.still}, {figure.shape[1]}x{figure.shape[0]} -> {output}")
         return 0
@@ -257,6 +258,7 @@ def cmd_compare_all(args) -> int:
 
     out = Path(args.out)
     fig8 = load_preset(FIG8_PRESET)
+    video_io.check_image_output(out / "fig8.png")  # a bad --out fails before any computing
     still = comparison_still(fig8, next(f.index for f in fig8.schedule() if f.keyframe == 1))
     video_io.write_image(out / "fig8.png", still)
     print(f"motionfx: fig8: still {still.shape[1]}x{still.shape[0]} -> {out / 'fig8.png'}")
