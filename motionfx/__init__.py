@@ -40,6 +40,7 @@ _EXPORTS = {
     "open_video": "video_io",
     "open_writer": "video_io",
     "write_image": "video_io",
+    "check_image_output": "video_io",
     "estimate_affine": "estimate",
     "AffineParams": "estimate",
 }
