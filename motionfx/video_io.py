@@ -49,6 +49,7 @@ import stat
 import struct
 import sys
 import tempfile
+import threading
 import weakref
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -131,16 +132,24 @@ def _signals_held() -> Iterator[None]:
 
     Replacing a frame directory takes two renames (old frames aside, new ones in); a Ctrl-C
     between them would leave no target and the old frames stranded under a hidden name.
-    Signals that arrive meanwhile are delivered, and their handlers run, when the block ends.
+    Signals that arrive meanwhile are recorded and raised again when the block ends, so their
+    own handlers run then. (Deferred at the Python level: blocking them with pthread_sigmask
+    would not hold them back from numba's worker threads.)
     """
-    if not hasattr(signal, "pthread_sigmask"):  # not POSIX: no way to hold them
-        yield
+    if threading.current_thread() is not threading.main_thread():
+        yield  # only the main thread can set handlers, and only it runs them
         return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    pending: list[int] = []
+    names = (signal.SIGINT, signal.SIGTERM)
+    previous = {signum: signal.signal(signum, lambda n, _: pending.append(n)) for signum in names}
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        for signum, handler in previous.items():
+            if handler is not None:  # None: installed outside Python, cannot be restored
+                signal.signal(signum, handler)
+        for signum in pending:
+            signal.raise_signal(signum)
 
 
 @contextlib.contextmanager
