@@ -60,7 +60,7 @@ def _non_negative_int(text: str) -> int:
 
 
 def _size(text: str) -> tuple[int, int]:
-    from .render import parse_size
+    from .rendering import parse_size
 
     try:
         return parse_size(text)
@@ -163,14 +163,14 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _render_kwargs(args) -> dict:
-    from .render import DEFAULT_MAX_PIXELS
+    from .rendering import DEFAULT_MAX_PIXELS
 
     return dict(fps=args.fps, size=args.size, quiet=args.quiet, overwrite=not args.no_clobber,
                 max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS)
 
 
 def cmd_render(args) -> int:
-    from .render import as_preset, render
+    from .rendering import as_preset, render
 
     preset = as_preset(args.preset)
     summary = render(preset, args.input, args.output, method=args.method, **_render_kwargs(args))
@@ -190,7 +190,7 @@ def cmd_presets(args) -> int:
 
 
 def cmd_show(args) -> int:
-    from .render import as_preset
+    from .rendering import as_preset
 
     preset = as_preset(args.preset)
     w, h = args.size or preset.reference_size
@@ -215,7 +215,7 @@ def cmd_show(args) -> int:
 
 def cmd_render_all(args) -> int:
     from .presets import list_presets
-    from .render import render
+    from .rendering import render
 
     out = Path(args.out)
     suffixes = [f".{ext.strip().lstrip('.')}" for ext in args.formats.split(",") if ext.strip()]
@@ -229,7 +229,7 @@ def cmd_render_all(args) -> int:
 
 def cmd_compare(args) -> int:
     from . import video_io
-    from .render import as_preset, comparison_still, render_comparison
+    from .rendering import as_preset, comparison_still, render_comparison
 
     preset = as_preset(args.preset)
     kwargs = _render_kwargs(args)
@@ -254,7 +254,7 @@ FIG8_PRESET = Path(__file__).resolve().parent.parent / "presets" / "extra" / "fi
 def cmd_compare_all(args) -> int:
     from . import video_io
     from .presets import list_presets, load_preset
-    from .render import comparison_still, render_comparison
+    from .rendering import comparison_still, render_comparison
 
     out = Path(args.out)
     fig8 = load_preset(FIG8_PRESET)
@@ -271,7 +271,7 @@ def cmd_compare_all(args) -> int:
 
 def cmd_validate(args) -> int:
     from .estimate import format_table, to_json
-    from .render import DEFAULT_MAX_PIXELS, as_preset
+    from .rendering import DEFAULT_MAX_PIXELS, as_preset
     from .validation import validate_frame
     from .video_io import read_image
 

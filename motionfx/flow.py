@@ -49,7 +49,9 @@ class Flow1D:
             if not math.isfinite(value):
                 raise ValueError(f"{name} must be finite, got {value}")
             object.__setattr__(self, name, value)
-        if not U1_MIN < self.u1 < U1_MAX:
+        # The second test catches u1 within an ulp of U1_MIN, where 1 + u1 − u1²/4 (β² u1²)
+        # rounds to ≤ 0 although u1 > U1_MIN as floats.
+        if not (U1_MIN < self.u1 < U1_MAX and 1.0 + self.u1 - 0.25 * self.u1 * self.u1 > 0.0):
             raise ValueError(
                 f"u1 = {self.u1:g} is outside {U1_RANGE_TEXT}: the Green's filter of eq. (9) "
                 "has no bounded oscillatory solution there"

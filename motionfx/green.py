@@ -45,6 +45,11 @@ from .imaging import check_image, restore_dtype, row_flow, to_float, work_dtype
 _FAR_FIXED_POINT = 1e8
 
 
+# Below this displacement (pixels) everywhere on the line the kernel is narrower than the
+# rounding of any output: the pass is the identity (and the coefficients would overflow).
+_NEGLIGIBLE_FLOW = 1e-12
+
+
 @dataclass(frozen=True)
 class _Plan:
     """The sweeps of one pass over N positions: everything but the data.
@@ -69,10 +74,29 @@ class _Plan:
 
 
 def _roots(u1: float) -> tuple[complex, float]:
-    """m = −|α| + iβ (the root that decays downstream) and the gain 1/(aβ) of eq. (12)."""
-    alpha = 0.5 - 1.0 / u1
-    beta = math.sqrt(1.0 + u1 - 0.25 * u1 * u1) / abs(u1)
-    return complex(-abs(alpha), beta), 1.0 / (0.5 * u1 * u1 * beta)
+    """m = −|α| + iβ (the root that decays downstream) and the gain 1/(aβ) of eq. (12).
+
+    aβ = (u1²/2)·√(1 + u1 − u1²/4)/|u1| is formed without u1², which underflows for tiny u1
+    (Flow1D guarantees the square root's argument is positive).
+    """
+    root = math.sqrt(1.0 + u1 - 0.25 * u1 * u1)
+    return complex(-abs(0.5 - 1.0 / u1), root / abs(u1)), 2.0 / (abs(u1) * root)
+
+
+def _phi12(z: complex) -> tuple[complex, complex]:
+    """φ1(z) = (e^z − 1)/z and φ2(z) = (e^z − 1 − z)/z², without cancellation or overflow.
+
+    A Taylor series where |z| is small; φ2 = (φ1 − 1)/z elsewhere, which never forms z²."""
+    if abs(z) < 1e-2:
+        phi1 = phi2 = 0j
+        term = 1.0 + 0j
+        for k in range(1, 9):  # |z|^8/10! < 1e-22
+            phi1 += term / math.factorial(k)
+            phi2 += term / math.factorial(k + 1)
+            term *= z
+        return phi1, phi2
+    phi1 = (np.exp(z) - 1.0) / z
+    return phi1, (phi1 - 1.0) / z
 
 
 def _log_segments(d: np.ndarray, m: complex, eps: int) -> tuple[np.ndarray, ...]:
@@ -105,17 +129,18 @@ def _plan(n: int, flow: Flow1D) -> _Plan:
     copy: list[int] = []
     positions = np.arange(n, dtype=np.int64)
 
-    if x_u is None:  # uniform flow, eq. (4): τ = ±x, h = 1
-        u = flow.u0
-        m = complex(-1.0, 1.0) / abs(u)
-        gain = 2.0 / abs(u)
-        order = positions if u > 0 else positions[::-1].copy()
-        emh = np.exp(m)
-        e0 = (emh - 1.0) / m
-        c1 = (emh - 1.0 - m) / (m * m)
+    if max(abs(flow(0.0)), abs(flow(n - 1.0))) < _NEGLIGIBLE_FLOW:
+        copy = list(range(n))  # the kernel is narrower than rounding: f2 = f1
+    elif x_u is None:  # uniform flow, eq. (4): τ = ±x, h = 1
+        u = abs(flow.u0)
+        mu = complex(-1.0, 1.0)  # m·|u|: the root of eq. (4)'s characteristic polynomial
+        m = mu / u
+        # per unit step: E0 = φ1(m) and the weight of f_k is φ2(m), both times 1/(aβ) = 2/|u|
+        phi1, phi2 = _phi12(m)
+        order = positions if flow.u0 > 0 else positions[::-1].copy()
         ones = np.ones(n)
-        sweeps.append((order, emh * ones, (e0 - c1) * gain * ones, c1 * gain * ones,
-                       order[0], order[0], 0.0, -gain / m, 0.0))
+        sweeps.append((order, np.exp(m) * ones, 2.0 * (phi1 - phi2) / u * ones,
+                       2.0 * phi2 / u * ones, order[0], order[0], 0.0, -2.0 / mu, 0.0))
     else:
         m, gain = _roots(flow.u1)
         expansion = flow.u1 > 0

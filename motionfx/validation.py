@@ -37,7 +37,7 @@ def validate_frame(image: np.ndarray, frame: FrameFlow, method: str = "green",
 
     Returns the estimate and the rows of :func:`motionfx.estimate.validation_table`.
     """
-    from .render import render_frame
+    from .rendering import render_frame
 
     rendered = render_frame(image, frame, method, 1, options)
     estimate = estimate_affine(image, rendered, centre=centre)

@@ -16,6 +16,9 @@ from .flow import Flow1D
 from .imaging import check_image, restore_dtype, row_flow, to_float
 
 
+_FAR = 1e9
+
+
 def warp_matrix(shape: tuple[int, ...], x: Flow1D | None, y: Flow1D | None) -> np.ndarray:
     """The 2×3 matrix taking output pixel (c, r) to its source (c', r') under eq. (8).
 
@@ -29,7 +32,10 @@ def warp_matrix(shape: tuple[int, ...], x: Flow1D | None, y: Flow1D | None) -> n
         if flow is not None:
             scale = 1.0 / (1.0 + flow.u1)
             matrix[axis, axis] = scale
-            matrix[axis, 2] = -flow.u0 * scale
+            # OpenCV's sampling breaks down for source coordinates beyond ~1e9 (NaN, or the
+            # wrong border). Any offset past ±1e9 sends every pixel of an image under 1e8
+            # pixels wide (scale < 6) beyond the same border, so clipping it changes nothing.
+            matrix[axis, 2] = float(np.clip(-flow.u0 * scale, -_FAR, _FAR))
     return matrix
 
 

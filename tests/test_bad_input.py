@@ -352,7 +352,7 @@ _EDGE = {
 
 @pytest.mark.parametrize("method", ["green", "exact", "acha-peleg", "martinsen", "freeman"])
 def test_no_nan_or_inf_for_valid_flows(method):
-    from motionfx.render import render_frame
+    from motionfx.rendering import render_frame
     from motionfx.presets import FrameFlow
 
     for name, flow in _EDGE.items():
@@ -363,22 +363,31 @@ def test_no_nan_or_inf_for_valid_flows(method):
         assert eight.dtype == np.uint8 and eight.shape == _IMG.shape
 
 
-# Valid flows (Flow1D accepts them) on which the operators themselves produce NaN or raise:
-# motionfx/green.py and motionfx/warp.py, reported to their owner; strict, so that a fix shows.
+def _smallest_valid_u1() -> float:
+    """The first float above 2 − 2√2 that Flow1D accepts (a few ulps inside the bound)."""
+    u1 = math.nextafter(U1_MIN, 1.0)
+    while True:
+        try:
+            Flow1D(1.0, u1)
+            return u1
+        except ValueError:
+            u1 = math.nextafter(u1, 1.0)
+
+
+# Valid flows at the numerical extremes, where the coefficients could overflow or cancel.
 _KNOWN_BAD = [
-    pytest.param("green", Flow1D(1.0, math.nextafter(U1_MIN, 1.0)), id="green-u1-one-ulp-inside",
-                 marks=pytest.mark.xfail(strict=True, raises=ValueError,
-                                         reason="green._roots: 1 + u1 - u1**2/4 rounds below 0")),
-    pytest.param("green", Flow1D(1e-300), id="green-uniform-1e-300",
-                 marks=pytest.mark.xfail(strict=True, reason="green._plan: m*m overflows")),
-    pytest.param("green", Flow1D(-1e-299, 1e-300), id="green-u1-1e-300-near-fixed-point",
-                 marks=pytest.mark.xfail(strict=True, raises=ZeroDivisionError,
-                                         reason="green._roots: u1*u1 underflows to 0")),
-    pytest.param("green", Flow1D(1e300), id="green-uniform-1e300",
-                 marks=pytest.mark.xfail(strict=True, reason="green._plan: m*m underflows")),
-    pytest.param("exact", Flow1D(1e150), id="exact-uniform-1e150",
-                 marks=pytest.mark.xfail(strict=True, reason="warp: NaN sample positions")),
+    pytest.param("green", Flow1D(1.0, _smallest_valid_u1()), id="green-u1-first-valid-inside"),
+    pytest.param("green", Flow1D(1e-300), id="green-uniform-1e-300"),
+    pytest.param("green", Flow1D(-1e-299, 1e-300), id="green-u1-1e-300-near-fixed-point"),
+    pytest.param("green", Flow1D(1e300), id="green-uniform-1e300"),
+    pytest.param("exact", Flow1D(1e150), id="exact-uniform-1e150"),
 ]
+
+
+def test_u1_within_an_ulp_of_its_bound_is_refused():
+    # 2 − 2√2 rounded to a float lies a hair inside the true bound, where β² rounds below 0
+    with pytest.raises(ValueError, match="outside"):
+        Flow1D(1.0, math.nextafter(U1_MIN, 1.0))
 
 
 @pytest.mark.parametrize("method,flow", _KNOWN_BAD)
@@ -411,7 +420,7 @@ def test_a_nan_from_an_operator_is_a_bug_not_black_pixels(files, tmp_path):
 
 def test_an_internal_bug_keeps_its_traceback(files, tmp_path):
     code = textwrap.dedent(f"""\
-        import sys, motionfx.render as r
+        import sys, motionfx.rendering as r
         def boom(*args, **kwargs):
             raise RuntimeError("deliberate internal bug")
         r.render_frame = boom
@@ -477,13 +486,13 @@ def test_validate_all_into_a_directory_or_under_a_file(tmp_path):
 def test_unwritable_output_fails_before_any_frame_is_computed(files, tmp_path, monkeypatch,
                                                                capsys):
     import motionfx.compare
-    import motionfx.render
+    import motionfx.rendering
     from motionfx.cli import main
 
     def computed(*args, **kwargs):
         raise AssertionError("a frame was computed before the output was checked")
 
-    monkeypatch.setattr(motionfx.render, "render_frame", computed)
+    monkeypatch.setattr(motionfx.rendering, "render_frame", computed)
     monkeypatch.setattr(motionfx.compare, "method_tiles", computed)
     (tmp_path / "file").write_bytes(b"")
     for argv in (["render", str(files.preset), "-o", str(tmp_path / "file/out.mp4")],

@@ -273,3 +273,15 @@ def test_channels_filter_independently(channels):
     out = green_filter(img, x, y)
     for c in range(channels):
         np.testing.assert_allclose(out[..., c], green_filter(img[..., c], x, y), atol=1e-6)
+
+
+def test_extreme_flows_stay_finite_and_meaningful():
+    f = np.random.default_rng(8).random(40)
+    # a displacement far beyond the row: everything comes from the upstream border
+    np.testing.assert_allclose(green_filter_1d(f, Flow1D(1e300)), f[0], rtol=1e-12)
+    np.testing.assert_allclose(green_filter_1d(f, Flow1D(-1e12)), f[-1], rtol=1e-9)
+    # displacements below 1e-12 px everywhere: the identity (the coefficients would overflow)
+    for flow in (Flow1D(1e-300), Flow1D(-1e-299, 1e-300), Flow1D(0.0, 1e-15)):
+        np.testing.assert_array_equal(green_filter_1d(f, flow), f)
+    # a small but resolvable flow still moves: 1e-6 px times a slope of order 1
+    assert np.max(np.abs(green_filter_1d(f, Flow1D(1e-6)) - f)) > 1e-8

@@ -11,7 +11,7 @@ import pytest
 from motionfx import Flow1D, exact_warp, green_filter, render, render_frames
 from motionfx.errors import MotionfxError
 from motionfx.presets import load_preset, resolve_preset
-from motionfx.render import comparison_still, render_comparison, write_frames
+from motionfx.rendering import comparison_still, render_comparison, write_frames
 from motionfx.video_io import open_video, open_writer, read_image
 
 
