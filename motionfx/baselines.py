@@ -25,10 +25,9 @@ from scipy.special import dawsn
 
 from .flow import Flow1D
 from .imaging import check_image, restore_dtype, to_float
+from .presets import METHODS  # noqa: F401  (the names apply_method understands, re-exported)
 from .warp import exact_warp
 
-#: Method names understood by :func:`apply_method`, in the comparison grid's default order.
-METHODS = ("green", "exact", "acha-peleg", "martinsen", "freeman")
 
 #: Gaussian kernels are cut at this many standard deviations (and renormalised to unit sum).
 GAUSS_TRUNCATE = 4.0

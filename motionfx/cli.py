@@ -15,9 +15,7 @@ import sys
 from pathlib import Path
 
 from .errors import EstimationError, MotionfxError
-
-METHOD_NAMES = ("green", "exact", "acha-peleg", "martinsen", "freeman")
-COMPARE_METHODS = METHOD_NAMES
+from .presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
 
 
 class _Terminated(BaseException):
@@ -39,24 +37,22 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive whole number")
-    return value
+def _whole_number(minimum: int):
+    """An argparse type: a whole number of at least ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{text!r} must be a whole number >= {minimum}")
+        return value
+
+    return parse
 
 
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be 0 or more")
-    return value
+_positive_int, _non_negative_int = _whole_number(1), _whole_number(0)
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -107,8 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="a side-by-side comparison video (or --still figure) of the methods")
     io_options(p, "output video (default out/compare/<preset>.mp4), or the PNG with --still "
                   "(default out/compare/<preset>-frame<N>.png)")
-    p.add_argument("--methods", type=_methods, default=list(COMPARE_METHODS),
-                   help=f"comma-separated, in tile order after the input (default {','.join(COMPARE_METHODS)})")
+    p.add_argument("--methods", type=_methods, default=list(METHOD_NAMES),
+                   help=f"comma-separated, in tile order after the input (default {','.join(METHOD_NAMES)})")
     p.add_argument("--still", type=_non_negative_int, metavar="N",
                    help="write a PNG figure of schedule frame N (the paper's Fig. 8 layout)")
 

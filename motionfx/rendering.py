@@ -21,11 +21,11 @@ import numpy as np
 from . import video_io
 from .errors import InputError, MotionfxError
 from .imaging import check_image
-from .presets import FrameFlow, Preset, resolve_preset
+from .presets import METHODS, FrameFlow, Preset, resolve_preset
 from .video_io import DEFAULT_MAX_PIXELS  # noqa: F401  (re-exported: the CLI's default)
 
 #: The methods of a comparison, in tile order after the input.
-COMPARE_METHODS = ("green", "exact", "acha-peleg", "martinsen", "freeman")
+COMPARE_METHODS = METHODS
 
 
 @dataclass(frozen=True)
