@@ -8,7 +8,6 @@ removed its temporary file. Anything else is a bug and keeps its traceback (stat
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import signal
 import sys

@@ -19,7 +19,7 @@ import numpy as np
 from .errors import OutputError
 from .estimate import PAPER_TABLES, AffineParams, estimate_affine, paper_estimate, validation_table
 from .flow import Flow1D
-from .presets import FrameFlow, Preset
+from .presets import FrameFlow
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -181,7 +181,7 @@ def alias_bombs(draw) -> str:
     for i in range(1, depth + 1):
         lines.append(f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * width)}]")
     if draw(st.booleans()):
-        lines = [f"name: bomb", f"sample: {SAMPLE}", "reference_size: [128, 128]", "fps: 12",
+        lines = ["name: bomb", f"sample: {SAMPLE}", "reference_size: [128, 128]", "fps: 12",
                  f"description: *l{depth}" if draw(st.booleans()) else "frames: [{}]",
                  "options:", *("  " + line for line in lines)]
     return "\n".join(lines) + "\n"
