@@ -158,3 +158,10 @@ def test_fig8_preset_is_the_papers_case():
     assert fig8.method_options("acha-peleg") == {"sigma": 5}
     assert fig8.method_options("martinsen") == {"length": 7}
     assert Flow1D(-4.0, 0.0625) == frame.x
+
+
+def test_public_render_is_the_function_whatever_was_imported_first():
+    import motionfx
+    import motionfx.rendering  # noqa: F401  (a submodule import must not shadow the API name)
+
+    assert callable(motionfx.render) and motionfx.render is motionfx.rendering.render
