@@ -15,6 +15,7 @@ from pathlib import Path
 
 from .errors import EstimationError, MotionfxError
 from .presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
+from .presets import PRESETS_DIR
 
 
 class _Terminated(BaseException):
@@ -214,6 +215,8 @@ def cmd_render_all(args) -> int:
 
     out = Path(args.out)
     suffixes = [f".{ext.strip().lstrip('.')}" for ext in args.formats.split(",") if ext.strip()]
+    if not suffixes:
+        raise MotionfxError(f"--formats {args.formats!r} names no format; give e.g. mp4,gif")
     for preset in list_presets():
         outputs = [out / f"{preset.name}{suffix}" for suffix in suffixes]
         summary = render(preset, output=outputs, quiet=args.quiet)
@@ -243,7 +246,7 @@ def cmd_compare(args) -> int:
 
 #: The paper's Fig. 8 case: (u0, u1, x_U) = (v0, v2, y_V) = (−4, 0.0625, 64) on the zoom
 #: sample, Acha–Peleg with σ = 5, Martinsen with γ = 7 about c = (64, 64).
-FIG8_PRESET = Path(__file__).resolve().parent.parent / "presets" / "extra" / "fig8.yaml"
+FIG8_PRESET = PRESETS_DIR / "extra" / "fig8.yaml"
 
 
 def cmd_compare_all(args) -> int:
@@ -275,8 +278,11 @@ def cmd_validate(args) -> int:
     image = read_image(source, max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS)
     schedule = preset.schedule((image.shape[1], image.shape[0]))
     if args.frame is None:
+        # the keyframe that moves most: largest |u1| (|v2|), then largest |u0| (|v0|)
         def motion(f):
-            return max((abs(fl.u1) for fl in (f.x, f.y) if fl is not None), default=0.0)
+            flows = [fl for fl in (f.x, f.y) if fl is not None]
+            return (not f.is_identity, max((abs(fl.u1) for fl in flows), default=0.0),
+                    max((abs(fl.u0) for fl in flows), default=0.0))
         keys = [f for f in schedule if f.keyframe is not None] or schedule
         frame = max(keys, key=motion)
     elif args.frame < len(schedule):
@@ -288,7 +294,8 @@ def cmd_validate(args) -> int:
         raise MotionfxError(f"frame {frame.index} of {preset.name!r} is the input itself: nothing to validate")
     method = args.method or preset.method
     try:
-        estimate, rows = validate_frame(image, frame, method, preset.method_options(method))
+        estimate, rows = validate_frame(image, frame, method, preset.method_options(method),
+                                    n_frames=len(schedule))
     except EstimationError as exc:  # say which input and frame could not be estimated
         raise EstimationError(f"{source}: frame {frame.index}: {exc}") from None
     if args.json:

@@ -3,8 +3,8 @@
 The caller passes ``(name, image)`` tiles, the input first by convention (:func:`method_tiles`
 builds that list for one schedule frame). Tiles must share size and dtype; gray tiles are
 repeated to BGR. Everything drawn — separators, label boxes, empty cells — uses the tiles'
-dtype: black is 0, white is the dtype's maximum (255, 65535) or 1.0 for floats (OpenCV's
-float convention).
+dtype: black is 0, white is the dtype's maximum (255, 65535) or 255.0 for floats (the
+project's float scale, :func:`motionfx.imaging.full_scale`).
 """
 
 from __future__ import annotations
@@ -17,16 +17,13 @@ import cv2
 import numpy as np
 
 from .flow import Flow1D
-from .imaging import check_image
+from .imaging import check_image, full_scale
 
 FONT = cv2.FONT_HERSHEY_SIMPLEX
 Tile = tuple[str, np.ndarray]
 
 
-def white_value(dtype: np.dtype) -> float:
-    """The dtype's white: its maximum for integers, 1.0 for floats."""
-    dtype = np.dtype(dtype)
-    return float(np.iinfo(dtype).max) if dtype.kind in "ui" else 1.0
+white_value = full_scale  # the dtype's white (255 for floats, the project's float scale)
 
 
 def grid_shape(n: int, columns: int | None = None) -> tuple[int, int]:

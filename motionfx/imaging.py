@@ -75,6 +75,14 @@ def restore_dtype(result: np.ndarray, dtype: np.dtype, *, overwrite: bool = Fals
     return result.astype(dtype, copy=False)
 
 
+def full_scale(dtype: np.dtype) -> float:
+    """White, or full alpha coverage, in ``dtype``: the integer maximum (255, 65535), and 255.0
+    for floats, which are on the 0..255 scale that :func:`to_float` gives 8-bit images (the
+    video writers read floats the same way)."""
+    dtype = np.dtype(dtype)
+    return float(np.iinfo(dtype).max) if dtype.kind in "ui" else 255.0
+
+
 def row_flow(y: Flow1D, height: int) -> Flow1D:
     """The paper's vertical flow V(y) (y up) expressed on row indices r = H − 1 − y."""
     return y.reversed(height)

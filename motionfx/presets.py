@@ -702,8 +702,8 @@ def list_presets(directory: str | Path | None = None) -> list[Preset]:
     folder = Path(directory) if directory is not None else PRESETS_DIR
     if not folder.is_dir():
         raise PresetError(f"{folder}: no such preset folder")
-    files = sorted(list(folder.glob("*.yaml")) + list(folder.glob("*.yml")))
-    return sorted((load_preset(p) for p in files), key=lambda preset: preset.name)
+    return sorted((load_preset(p) for p in sorted(folder.glob("*.yaml"))),
+                  key=lambda preset: preset.name)
 
 
 def _bundled_names() -> list[str]:

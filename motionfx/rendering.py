@@ -19,8 +19,8 @@ import cv2
 import numpy as np
 
 from . import video_io
-from .errors import InputError, MotionfxError
-from .imaging import check_image
+from .errors import InputError, MotionfxError, OutputError
+from .imaging import check_image, full_scale, restore_dtype, to_float
 from .presets import METHODS, FrameFlow, Preset, resolve_preset
 from .video_io import DEFAULT_MAX_PIXELS  # noqa: F401  (re-exported: the CLI's default)
 
@@ -62,20 +62,21 @@ def _premultiplied(op, image: np.ndarray) -> np.ndarray:
     """Apply the linear per-frame ``op`` to a BGRA image with premultiplied alpha.
 
     Colour and coverage move together (a transparent pixel contributes no colour), then the
-    colour is divided back by the filtered alpha.
+    colour is divided back by the filtered alpha. Full coverage is
+    :func:`motionfx.imaging.full_scale` of the dtype (255 for 8-bit and float images). Where
+    the filtered coverage is below one 8-bit level the pixel is transparent black; colour and
+    alpha are clipped to [0, full scale], for floats too (a filter's ringing divided by a
+    small coverage would otherwise blow up).
     """
-    info = np.iinfo(image.dtype) if image.dtype.kind == "u" else None
-    scale = float(info.max) if info else 1.0
-    img = image.astype(np.float32)
+    scale = full_scale(image.dtype)
+    img = to_float(image)
     alpha = img[..., 3:4] / scale
     pre = np.concatenate([img[..., :3] * alpha, img[..., 3:4]], axis=-1)
     out = op(pre)
     a = np.clip(out[..., 3:4] / scale, 0.0, 1.0)
-    colour = np.where(a > 1e-6, out[..., :3] / np.maximum(a, 1e-6), 0.0)
-    res = np.concatenate([colour, a * scale], axis=-1)
-    if info:
-        return np.clip(np.rint(res), 0, info.max).astype(image.dtype)
-    return res.astype(image.dtype)
+    visible = a >= 1.0 / 255.0
+    colour = np.where(visible, np.clip(out[..., :3] / np.where(visible, a, 1.0), 0.0, scale), 0.0)
+    return restore_dtype(np.concatenate([colour, a * scale], axis=-1), image.dtype)
 
 
 def render_frame(image: np.ndarray, frame: FrameFlow, method: str, n_frames: int,
@@ -127,7 +128,12 @@ def _open_source(input, size, max_pixels) -> _Source:
         video = video_io.open_video(path, max_pixels=max_pixels)
         w, h = size or video.size
         frames = (_resize(f, size) for f in video)
-        return _Source(frames, (w, h), False, video.frame_count, video.fps, video.close)
+
+        def close() -> None:  # closing the generator releases the capture it iterates
+            frames.close()
+            video.close()
+
+        return _Source(frames, (w, h), False, video.frame_count, video.fps, close)
     image = _resize(video_io.read_image(path, max_pixels=max_pixels), size)
     return _Source(itertools.repeat(image), (image.shape[1], image.shape[0]), True, None, None)
 
@@ -271,6 +277,8 @@ def _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixel
         raise MotionfxError(f"fps must be a positive number, got {fps}")
     outputs = [default_output(preset)] if output is None else (
         [output] if isinstance(output, (str, Path)) else list(output))
+    if not outputs:
+        raise OutputError("no output given: name at least one file or folder")
     t0 = time.perf_counter()
     source = _open_source(preset.sample if input is None else input, size, max_pixels)
     try:

@@ -8,20 +8,16 @@ with the exact warp, beside the paper's own published estimates.
 
 from __future__ import annotations
 
-import os
-import stat
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .errors import OutputError
 from .estimate import PAPER_TABLES, AffineParams, estimate_affine, paper_estimate, validation_table
 from .flow import Flow1D
-from .presets import FrameFlow
+from .presets import PRESETS_DIR, FrameFlow
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = PRESETS_DIR.parent
 
 
 def given_parameters(frame: FrameFlow) -> dict[str, float]:
@@ -32,16 +28,18 @@ def given_parameters(frame: FrameFlow) -> dict[str, float]:
 
 
 def validate_frame(image: np.ndarray, frame: FrameFlow, method: str = "green",
-                   options: dict | None = None, centre=None) -> tuple[AffineParams, list[dict]]:
-    """Render ``frame`` of ``image`` with ``method``, estimate its flow, compare.
+                   options: dict | None = None, centre=None, *, n_frames: int = 1,
+                   paper: dict | None = None) -> tuple[AffineParams, list[dict]]:
+    """Render ``frame`` (of a schedule of ``n_frames``) of ``image`` with ``method``, estimate
+    its flow, compare with the frame's flows (and ``paper``'s estimate, if given).
 
     Returns the estimate and the rows of :func:`motionfx.estimate.validation_table`.
     """
     from .rendering import render_frame
 
-    rendered = render_frame(image, frame, method, 1, options)
+    rendered = render_frame(image, frame, method, n_frames, options)
     estimate = estimate_affine(image, rendered, centre=centre)
-    return estimate, validation_table(estimate, given_parameters(frame))
+    return estimate, validation_table(estimate, given_parameters(frame), paper)
 
 
 @dataclass(frozen=True)
@@ -89,11 +87,8 @@ def case_rows(case: Case) -> dict[str, list[dict]]:
     image = read_image(REPO / case.sample)
     frame = FrameFlow(case.x, case.y, 0)
     paper = paper_estimate(case.key)
-    out = {}
-    for method in ("green", "exact"):
-        estimate, _ = validate_frame(image, frame, method)
-        out[method] = validation_table(estimate, given_parameters(frame), paper)
-    return out
+    return {method: validate_frame(image, frame, method, paper=paper)[1]
+            for method in ("green", "exact")}
 
 
 def validation_report() -> str:
@@ -150,35 +145,15 @@ def validation_report() -> str:
 def write_report(path: Path) -> Path:
     """Write :func:`validation_report` to ``path`` atomically (temporary file, then rename).
 
-    The destination is checked and the temporary file created before the cases are
-    computed, so an unwritable path fails at once; the report gets the usual permissions.
+    The destination is checked before the cases are computed, so an unwritable path fails at
+    once.
 
     Raises
     ------
     OutputError
         If ``path`` is a directory or cannot be written.
     """
-    from .video_io import _make_parents, _output_stat, _remove_dirs, _umask  # the writers' checks
+    from .video_io import check_file_output, write_file
 
-    path = Path(path)
-    st = _output_stat(path, path)
-    if st is not None and stat.S_ISDIR(st.st_mode):
-        raise OutputError(f"{path}: is a directory; give a file name such as docs/validation.md")
-    created = _make_parents(path.parent, path)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:
-        _remove_dirs(created)
-        raise OutputError(f"{path}: cannot write here ({exc.strerror})") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(validation_report() + "\n")
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp made it private
-        os.replace(tmp, path)
-    except BaseException as exc:
-        os.unlink(tmp)
-        _remove_dirs(created)
-        if isinstance(exc, OSError):
-            raise OutputError(f"{path}: cannot write the report ({exc.strerror})") from None
-        raise
-    return path
+    check_file_output(path)
+    return write_file(path, (validation_report() + "\n").encode("utf-8"))

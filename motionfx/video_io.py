@@ -424,6 +424,22 @@ def read_image(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIX
     return image
 
 
+def _check_image_extension(path: Path) -> None:
+    """OutputError unless OpenCV can write an image with ``path``'s extension."""
+    if not path.suffix:
+        raise OutputError(f"{path}: an image needs an extension such as .png")
+    with _quiet_native_stderr():
+        try:
+            known = cv2.haveImageWriter(str(path))
+        except cv2.error:
+            known = False
+    if not known:
+        raise OutputError(
+            f"{path}: OpenCV cannot write '{path.suffix}' images; "
+            "use .png, .jpg, .tif, .webp or .bmp"
+        )
+
+
 def check_image_output(path: str | os.PathLike, *, overwrite: bool = True) -> Path:
     """The checks :func:`write_image` makes on its destination, without writing anything.
 
@@ -438,21 +454,25 @@ def check_image_output(path: str | os.PathLike, *, overwrite: bool = True) -> Pa
         For each of these, naming ``path``.
     """
     path = Path(path)
-    if not path.suffix:
-        raise OutputError(f"{path}: an image needs an extension such as .png")
-    with _quiet_native_stderr():
-        try:
-            known = cv2.haveImageWriter(str(path))
-        except cv2.error:
-            known = False
-    if not known:
-        raise OutputError(
-            f"{path}: OpenCV cannot write '{path.suffix}' images; "
-            "use .png, .jpg, .tif, .webp or .bmp"
-        )
+    _check_image_extension(path)
+    return check_file_output(path, overwrite=overwrite)
+
+
+def check_file_output(path: str | os.PathLike, *, overwrite: bool = True) -> Path:
+    """The checks :func:`write_file` makes on its destination, without writing anything: not
+    a directory, not an existing target with ``overwrite=False``, no file where a parent
+    folder should be, and a folder where a file can be created (probed with a temporary file,
+    removed at once; missing parents are not created).
+
+    Raises
+    ------
+    OutputError
+        For each of these, naming ``path``.
+    """
+    path = Path(path)
     st = _output_stat(path, path)
     if st is not None and stat.S_ISDIR(st.st_mode):
-        raise OutputError(f"{path}: is a directory; give a file name such as figure.png")
+        raise OutputError(f"{path}: is a directory; give a file name")
     if st is not None and not overwrite:
         raise OutputError(f"{path}: already exists and overwrite is off (no-clobber)")
     folder = Path(os.path.abspath(path)).parent
@@ -497,7 +517,7 @@ def write_image(path: str | os.PathLike, image: np.ndarray, *, overwrite: bool =
     """
     path = Path(path)
     image = _png_frame(image)
-    check_image_output(path, overwrite=overwrite)
+    _check_image_extension(path)
     try:
         with _quiet_native_stderr():
             ok, buf = cv2.imencode(path.suffix, image)
@@ -508,19 +528,34 @@ def write_image(path: str | os.PathLike, image: np.ndarray, *, overwrite: bool =
             f"{path}: a {image.dtype} image with {_channels(image)} channel(s) cannot be "
             f"written as {path.suffix}"
         )
+    return write_file(path, buf.tobytes(), overwrite=overwrite)
+
+
+def write_file(path: str | os.PathLike, data: bytes, *, overwrite: bool = True) -> Path:
+    """Write ``data`` to ``path`` atomically: a temporary file beside it (same folder), flushed
+    to disk, given the usual permissions, then renamed onto ``path``. Missing parent folders
+    are created, and removed again if the write fails.
+
+    Raises
+    ------
+    OutputError
+        If the destination fails :func:`check_file_output` or the write fails.
+    """
+    path = Path(path)
+    check_file_output(path, overwrite=overwrite)
     created = _make_parents(path.parent, path)
     tmp = None
     try:
         try:
             fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
             with os.fdopen(fd, "wb") as f:
-                f.write(buf.tobytes())
+                f.write(data)
                 f.flush()
                 os.fsync(f.fileno())
             os.chmod(tmp, 0o666 & ~_umask())
             os.replace(tmp, path)
         except OSError as err:
-            raise OutputError(f"{path}: cannot write the image: {_reason(err)}") from None
+            raise OutputError(f"{path}: cannot write the file: {_reason(err)}") from None
     except BaseException:
         if tmp is not None:
             with contextlib.suppress(OSError):

@@ -87,3 +87,17 @@ def test_validate_json_and_report(tmp_path, capsys):
     for table in range(1, 7):
         assert f"(Table {table})" in text
     assert text.count("| u1 |") == 6
+
+
+def test_validate_picks_a_moving_frame_even_without_u1(capsys):
+    # uniform-flow has u1 = 0 everywhere: the default frame is the largest u0, not the input
+    assert main(["validate", "uniform-flow", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    by = {row["parameter"]: row for row in data["parameters"]}
+    assert by["u0"]["input"] == 8.0 and by["u1"]["input"] == 0.0
+
+
+def test_render_all_with_no_format_is_a_user_error(tmp_path, capsys):
+    assert main(["render-all", "--out", str(tmp_path), "--formats", ","]) == 2
+    assert "names no format" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

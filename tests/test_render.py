@@ -165,3 +165,23 @@ def test_public_render_is_the_function_whatever_was_imported_first():
     import motionfx.rendering  # noqa: F401  (a submodule import must not shadow the API name)
 
     assert callable(motionfx.render) and motionfx.render is motionfx.rendering.render
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_float_alpha_is_on_the_same_scale_as_8_bit(dtype):
+    # floats are on the 0..255 scale of 8-bit images: a float BGRA frame renders as its
+    # 8-bit twin does, and float64 stays float64
+    bgra = np.random.default_rng(3).integers(0, 256, (128, 128, 4), dtype=np.uint8)
+    bgra[:, :30, 3] = 0
+    frame = resolve_preset("zoom-in").schedule()[8]
+    from motionfx.rendering import render_frame
+
+    eight = render_frame(bgra, frame, "green", 16)
+    floats = render_frame(bgra.astype(dtype), frame, "green", 16)
+    assert floats.dtype == dtype
+    assert np.max(np.abs(floats - eight.astype(dtype))) <= 0.5 + 1e-3  # eight is rounded
+
+
+def test_an_empty_output_list_is_refused_before_any_frame():
+    with pytest.raises(MotionfxError, match="no output"):
+        render("zoom-in", output=[])
