@@ -1042,7 +1042,11 @@ class FrameWriter:
 
     def _finish_frames(self) -> None:
         folder, target = self._staging.folder, self._target
-        os.chmod(folder, 0o777 & ~_umask())  # mkdtemp made it private
+        try:
+            os.chmod(folder, 0o777 & ~_umask())  # mkdtemp made it private
+        except OSError as err:
+            raise OutputError(f"{self.path}: cannot set the frame directory's permissions: "
+                              f"{_reason(err)}") from None
         with _signals_held():
             self._swap_frames(folder, target)
 
@@ -1058,7 +1062,12 @@ class FrameWriter:
             # No atomic swap of two directories in the standard library: move the old frames
             # aside, move the new ones in, then delete the old (restored if the move fails).
             self._check_frame_dir()
-            old = tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent)
+            try:
+                old = tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent)
+            except OSError as err:
+                raise OutputError(
+                    f"{self.path}: cannot replace the frame directory: {_reason(err)}"
+                ) from None
             try:
                 os.replace(target, old)
                 try:
