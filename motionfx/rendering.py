@@ -174,13 +174,25 @@ def render_frames(
         source.close()
 
 
-def _frames(preset: Preset, source: _Source, method: str) -> Iterator[np.ndarray]:
+def _scheduled(preset: Preset, source: _Source) -> Iterator[tuple[np.ndarray, FrameFlow, int]]:
+    """(input frame, its schedule frame, schedule length): once through the schedule for a
+    still image, the schedule repeating over a video's frames."""
     schedule = preset.schedule(source.size)
-    options = preset.method_options(method)
     n = len(schedule)
     frames = itertools.islice(source.frames, n) if source.still else source.frames
-    for k, image in enumerate(frames):  # a video repeats the schedule
-        yield render_frame(image, schedule[k % n], method, n, options)
+    for k, image in enumerate(frames):
+        yield image, schedule[k % n], n
+
+
+def _frames(preset: Preset, source: _Source, method: str) -> Iterator[np.ndarray]:
+    options = preset.method_options(method)
+    for image, frame, n in _scheduled(preset, source):
+        yield render_frame(image, frame, method, n, options)
+
+
+def _opaque(image: np.ndarray) -> np.ndarray:
+    """The colour channels of a BGRA frame (comparison tiles are BGR)."""
+    return image[..., :3] if image.ndim == 3 and image.shape[2] == 4 else image
 
 
 def default_output(preset: Preset, suffix: str = ".mp4") -> Path:
@@ -295,14 +307,10 @@ def comparison_frames(preset: Preset, source: "_Source", methods: Sequence[str])
     """The grids of a comparison: input first, then each method, per schedule frame."""
     from .compare import compare_grid, method_tiles
 
-    schedule = preset.schedule(source.size)
     options = {m: preset.method_options(m) for m in methods}
-    n = len(schedule)
-    frames = itertools.islice(source.frames, n) if source.still else source.frames
-    for k, image in enumerate(frames):
-        frame = schedule[k % n]
-        image = image[..., :3] if image.ndim == 3 and image.shape[2] == 4 else image
-        yield compare_grid(method_tiles(image, methods, frame.x, frame.y, frame.index, n, options))
+    for image, frame, n in _scheduled(preset, source):
+        yield compare_grid(method_tiles(_opaque(image), methods, frame.x, frame.y, frame.index,
+                                        n, options))
 
 
 def comparison_still(
@@ -329,7 +337,7 @@ def comparison_still(
         image = next(iter(source.frames))
     finally:
         source.close()
-    image = image[..., :3] if image.ndim == 3 and image.shape[2] == 4 else image
+    image = _opaque(image)
     flows = schedule[frame]
     options = {m: preset.method_options(m) for m in methods}
     tiles = method_tiles(image, methods, flows.x, flows.y, flows.index, len(schedule), options)
