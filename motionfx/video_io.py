@@ -222,18 +222,26 @@ def _output_stat(path: Path, shown: Path) -> os.stat_result | None:
         raise OutputError(f"{shown!r}: unusable output path: {err}") from None
 
 
-def _make_parents(folder: Path, what: Path) -> list[Path]:
-    """Create ``folder`` and any missing ancestors; return those created, outermost first."""
+def _nearest_folder(folder: Path, what: Path) -> tuple[Path, list[Path]]:
+    """The nearest existing ancestor of ``folder`` (itself included), where files get
+    created, and the missing folders below it, innermost first. OutputError if that ancestor
+    is a file (mkdir would only say "file exists")."""
     missing = []
     probe = folder
     while (st := _output_stat(probe, what)) is None and probe != probe.parent:
         missing.append(probe)
         probe = probe.parent
-    if st is not None and not stat.S_ISDIR(st.st_mode):  # mkdir would say "file exists"
+    if st is not None and not stat.S_ISDIR(st.st_mode):
         raise OutputError(
             f"{what}: cannot create the output directory {folder}: {probe} is a file, "
             "not a directory"
         )
+    return probe, missing
+
+
+def _make_parents(folder: Path, what: Path) -> list[Path]:
+    """Create ``folder`` and any missing ancestors; return those created, outermost first."""
+    _, missing = _nearest_folder(folder, what)
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as err:
@@ -475,12 +483,7 @@ def check_file_output(path: str | os.PathLike, *, overwrite: bool = True) -> Pat
         raise OutputError(f"{path}: is a directory; give a file name")
     if st is not None and not overwrite:
         raise OutputError(f"{path}: already exists and overwrite is off (no-clobber)")
-    folder = Path(os.path.abspath(path)).parent
-    while (st := _output_stat(folder, path)) is None and folder != folder.parent:
-        folder = folder.parent  # the nearest existing ancestor is where files get created
-    if st is not None and not stat.S_ISDIR(st.st_mode):
-        raise OutputError(f"{path}: cannot create the output directory {path.parent}: "
-                          f"{folder} is a file, not a directory")
+    folder, _ = _nearest_folder(Path(os.path.abspath(path)).parent, path)
     try:
         fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=folder)
         os.close(fd)
