@@ -9,6 +9,7 @@ project's float scale, :func:`motionfx.imaging.full_scale`).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -67,9 +68,20 @@ def label_box(tile_shape: tuple[int, ...], text: str) -> tuple[int, int, int, in
 
     It sits at the tile's top-left corner, sized to the text plus padding, clipped to the tile.
     """
-    _, _, pad, text_w, text_h, baseline = _label_layout(tile_shape, text)
-    height, width = tile_shape[:2]
-    return 0, 0, min(width, text_w + 2 * pad), min(height, text_h + baseline + 2 * pad)
+    return _label(tile_shape[0], tile_shape[1], text)[0]
+
+
+@functools.lru_cache(maxsize=64)
+def _label(height: int, width: int, text: str) -> tuple[tuple[int, int, int, int], np.ndarray]:
+    """The label's box and its coverage (0..1, read-only), for a tile size and a text: laid
+    out and drawn once, then reused for every frame of a comparison."""
+    scale, thickness, pad, text_w, text_h, baseline = _label_layout((height, width), text)
+    w, h = min(width, text_w + 2 * pad), min(height, text_h + baseline + 2 * pad)
+    mask = np.zeros((h, w), dtype=np.uint8)
+    cv2.putText(mask, text, (pad, pad + text_h), FONT, scale, 255, thickness, cv2.LINE_AA)
+    alpha = mask.astype(np.float64) / 255.0
+    alpha.flags.writeable = False
+    return (0, 0, w, h), alpha
 
 
 def label_tile(tile: np.ndarray, text: str) -> np.ndarray:
@@ -80,11 +92,7 @@ def label_tile(tile: np.ndarray, text: str) -> np.ndarray:
     :func:`label_box` changes. Hershey fonts are ASCII only.
     """
     tile = check_image(tile, "tile")
-    scale, thickness, pad, _, text_h, _ = _label_layout(tile.shape, text)
-    x, y, w, h = label_box(tile.shape, text)
-    mask = np.zeros((h, w), dtype=np.uint8)
-    cv2.putText(mask, text, (pad, pad + text_h), FONT, scale, 255, thickness, cv2.LINE_AA)
-    alpha = mask.astype(np.float64) / 255.0
+    (x, y, w, h), alpha = _label(tile.shape[0], tile.shape[1], text)
     out = tile.copy()
     box = alpha * white_value(tile.dtype)
     if tile.dtype.kind in "ui":
