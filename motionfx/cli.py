@@ -89,10 +89,21 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--no-clobber", action="store_true", help="refuse to replace an existing output")
         p.add_argument("--max-pixels", type=_positive_int, default=None,
                        help="largest input frame accepted (default 50000000)")
+        p.add_argument("-c", "--codec", help="video codec, FFmpeg's names: h264 (.mp4 default), "
+                       "hevc, vp9 (.webm default), av1, mp4v (OpenCV's MPEG-4 Part 2)")
+        p.add_argument("-q:v", "--quality", type=float, dest="quality", metavar="Q",
+                       help="the codec's CRF, lower is better (h264 18, hevc 20, vp9 32, av1 "
+                            "30 by default); .webp: 0-100, higher is better (90)")
+        p.add_argument("--no-audio", action="store_true", help="drop a video input's audio (-an)")
+        p.add_argument("--compression-level", type=_whole_number(0), metavar="0-9",
+                       help="zlib level of PNG frames (default 1, fast; 9 smallest)")
 
-    p = sub.add_parser("render", help="render a preset to .mp4, .webm, .gif or PNG frames")
-    io_options(p, "output: .mp4, .webm, .gif, or a directory for PNG frames (default out/<preset>.mp4)")
+    p = sub.add_parser("render", help="render a preset to .mp4, .webm, .gif, .webp, .apng or PNG frames")
+    io_options(p, "output: .mp4, .webm, .gif, .webp, .apng, or a directory for PNG frames "
+                  "(default out/<preset>.mp4); with --frame, an image file")
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
+    p.add_argument("--frame", type=_non_negative_int, metavar="N",
+                   help="write only output frame N, as a still image (-o still.png)")
 
     sub.add_parser("presets", help="list the bundled presets")
 
@@ -159,17 +170,26 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _render_kwargs(args) -> dict:
-    from .rendering import DEFAULT_MAX_PIXELS
+    from .rendering import DEFAULT_MAX_PIXELS, Encoding
 
+    encoding = Encoding(codec=args.codec, quality=args.quality,
+                        compression_level=args.compression_level, audio=not args.no_audio)
     return dict(fps=args.fps, size=args.size, quiet=args.quiet, overwrite=not args.no_clobber,
-                max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS)
+                max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS, encoding=encoding)
+
+
+def _notes(summary) -> None:
+    for note in summary.notes:
+        print(f"motionfx: note: {note}", file=sys.stderr)
 
 
 def cmd_render(args) -> int:
     from .rendering import as_preset, render
 
     preset = as_preset(args.preset)
-    summary = render(preset, args.input, args.output, method=args.method, **_render_kwargs(args))
+    summary = render(preset, args.input, args.output, method=args.method, frame=args.frame,
+                     **_render_kwargs(args))
+    _notes(summary)
     print(f"motionfx: {preset.name}: {summary}")
     return 0
 
@@ -226,20 +246,22 @@ def cmd_render_all(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from . import video_io
+    from . import io as media
     from .rendering import as_preset, comparison_still, render_comparison
 
     preset = as_preset(args.preset)
     kwargs = _render_kwargs(args)
     if args.still is not None:
         output = Path(args.output or Path("out") / "compare" / f"{preset.name}-frame{args.still}.png")
-        video_io.check_image_output(output, overwrite=kwargs["overwrite"])  # before computing
+        del kwargs["encoding"]
+        media.check_image_output(output, overwrite=kwargs["overwrite"])  # before computing
         figure = comparison_still(preset, args.still, args.input, methods=args.methods,
                                   size=kwargs["size"], max_pixels=kwargs["max_pixels"])
-        video_io.write_image(output, figure, overwrite=kwargs["overwrite"])
+        media.write_image(output, figure, overwrite=kwargs["overwrite"])
         print(f"motionfx: {preset.name}: frame {args.still}, {figure.shape[1]}x{figure.shape[0]} -> {output}")
         return 0
     summary = render_comparison(preset, args.input, args.output, methods=args.methods, **kwargs)
+    _notes(summary)
     print(f"motionfx: {preset.name}: {summary}")
     return 0
 
@@ -250,15 +272,15 @@ FIG8_PRESET = PRESETS_DIR / "extra" / "fig8.yaml"
 
 
 def cmd_compare_all(args) -> int:
-    from . import video_io
+    from . import io as media
     from .presets import list_presets, load_preset
     from .rendering import comparison_still, render_comparison
 
     out = Path(args.out)
     fig8 = load_preset(FIG8_PRESET)
-    video_io.check_image_output(out / "fig8.png")  # a bad --out fails before any computing
+    media.check_image_output(out / "fig8.png")  # a bad --out fails before any computing
     still = comparison_still(fig8, next(f.index for f in fig8.schedule() if f.keyframe == 1))
-    video_io.write_image(out / "fig8.png", still)
+    media.write_image(out / "fig8.png", still)
     print(f"motionfx: fig8: still {still.shape[1]}x{still.shape[0]} -> {out / 'fig8.png'}")
     print(f"motionfx: fig8: {render_comparison(fig8, output=out / 'fig8.mp4', quiet=args.quiet)}")
     for preset in list_presets():
@@ -271,7 +293,7 @@ def cmd_validate(args) -> int:
     from .estimate import format_table, to_json
     from .rendering import DEFAULT_MAX_PIXELS, as_preset
     from .validation import validate_frame
-    from .video_io import read_image
+    from .io import read_image
 
     preset = as_preset(args.preset)
     source = args.input or preset.sample

@@ -11,6 +11,7 @@ import contextlib
 import itertools
 import sys
 import time
+from fractions import Fraction
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,11 +19,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from . import video_io
+from . import io as media
 from .errors import InputError, MotionfxError, OutputError
 from .imaging import check_image, full_scale, restore_dtype, to_float
+from .io import DEFAULT_MAX_PIXELS
 from .presets import METHODS, FrameFlow, Preset, resolve_preset
-from .video_io import DEFAULT_MAX_PIXELS  # noqa: F401  (re-exported: the CLI's default)
 
 #: The methods of a comparison, in tile order after the input.
 COMPARE_METHODS = METHODS
@@ -30,16 +31,19 @@ COMPARE_METHODS = METHODS
 
 @dataclass(frozen=True)
 class RenderSummary:
-    """What :func:`render` wrote: frame count, frame size (W, H), seconds, first output."""
+    """What :func:`render` wrote: frame count, frame size (W, H), seconds, first output, and
+    notes for the user (e.g. that a format could not keep the input's audio)."""
 
     frames: int
     size: tuple[int, int]
     seconds: float
     output: Path
+    notes: tuple[str, ...] = ()
 
     def __str__(self) -> str:
         w, h = self.size
-        return f"{self.frames} frames, {w}x{h}, {self.seconds:.2f} s -> {self.output}"
+        frames = "1 frame" if self.frames == 1 else f"{self.frames} frames"
+        return f"{frames}, {w}x{h}, {self.seconds:.2f} s -> {self.output}"
 
 
 def as_preset(preset: Preset | str | Path) -> Preset:
@@ -105,37 +109,61 @@ def _resize(image: np.ndarray, size: tuple[int, int] | None) -> np.ndarray:
 
 @dataclass
 class _Source:
-    """The input: a still image (repeated for each schedule frame) or a video's frames."""
+    """The input: a still image (repeated for each schedule frame), a video's or an image
+    sequence's frames. ``frames`` yields (image, time): the time (s from the first frame) of a
+    video frame, None for stills and sequences (their rate is the output's)."""
 
-    frames: Iterable[np.ndarray]
+    frames: Iterable[tuple[np.ndarray, Fraction | None]]
     size: tuple[int, int]
     still: bool  # a still image: as many frames as the schedule
     count: int | None  # frames of a video, when it tells
     fps: float | None
     close: Callable[[], None] = lambda: None
+    paths: tuple[Path, ...] = ()  # the files read (an output must not be one of them)
+    audio: media.AudioTrack | None = None
+    time_base: Fraction | None = None  # of a video's timestamps (kept in the output)
+    duration: Fraction | None = None
 
 
-def _open_source(input, size, max_pixels) -> _Source:
+def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
+    """The input as a frame source. ``fps`` resamples a video to that rate, keeping its
+    duration (FFmpeg's ``-r``); for stills and sequences it is only the output's rate."""
     # The pixel limit bounds the frames filtered, so it holds for a requested size too.
     if size is not None and max_pixels is not None and size[0] * size[1] > max_pixels:
         raise InputError(f"size {size[0]}x{size[1]} = {size[0] * size[1]} pixels is over the "
                          f"limit of {max_pixels} pixels (max_pixels)")
     if isinstance(input, np.ndarray):
         image = _resize(check_image(input, "input"), size)
-        return _Source(itertools.repeat(image), (image.shape[1], image.shape[0]), True, None, None)
+        return _Source(itertools.repeat((image, None)), (image.shape[1], image.shape[0]), True,
+                       None, None)
     path = Path(input)
-    if video_io.is_video(path):
-        video = video_io.open_video(path, max_pixels=max_pixels)
+    if media.is_sequence(path):
+        seq = media.open_sequence(path, max_pixels=max_pixels)
+        w, h = size or seq.size
+        frames = ((_resize(f, size), t) for f, t in seq.timed())
+        files = tuple(seq.files)
+        return _Source(frames, (w, h), False, seq.frame_count, None, frames.close,
+                       (path, *files))
+    if media.is_video(path):
+        video = media.open_video(path, max_pixels=max_pixels)
         w, h = size or video.size
-        frames = (_resize(f, size) for f in video)
+        timed = video.timed()
+        if fps is not None:
+            timed = media.resample(timed, fps, video.duration)
+        frames = ((_resize(f, size), t) for f, t in timed)
+        count = video.frame_count
+        if fps is not None:
+            count = round(video.duration * Fraction(fps)) if video.duration else None
 
-        def close() -> None:  # closing the generator releases the capture it iterates
+        def close() -> None:  # closing the generator closes the file it iterates
             frames.close()
             video.close()
 
-        return _Source(frames, (w, h), False, video.frame_count, video.fps, close)
-    image = _resize(video_io.read_image(path, max_pixels=max_pixels), size)
-    return _Source(itertools.repeat(image), (image.shape[1], image.shape[0]), True, None, None)
+        return _Source(frames, (w, h), False, count, video.fps, close, (path,), video.audio,
+                       None if fps is not None else video.time_base, video.duration)
+    image = _resize(media.read_image(path, max_pixels=max_pixels), size)
+    return _Source(itertools.repeat((image, None)), (image.shape[1], image.shape[0]), True,
+                   None, None, paths=(path,))
 
 
 def render_frames(
@@ -169,25 +197,33 @@ def render_frames(
     preset = as_preset(preset)
     source = _open_source(preset.sample if input is None else input, size, max_pixels)
     try:
-        yield from _frames(preset, source, method or preset.method)
+        for image, _ in _frames(preset, source, method or preset.method):
+            yield image
     finally:
         source.close()
 
 
-def _scheduled(preset: Preset, source: _Source) -> Iterator[tuple[np.ndarray, FrameFlow, int]]:
-    """(input frame, its schedule frame, schedule length): once through the schedule for a
-    still image, the schedule repeating over a video's frames."""
+def _scheduled(preset: Preset, source: _Source,
+               only: int | None = None) -> Iterator[tuple[np.ndarray, FrameFlow, int, Fraction | None]]:
+    """(input frame, its schedule frame, schedule length, time): once through the schedule
+    for a still image, the schedule repeating over a video's frames. With ``only``, just
+    output frame ``only`` (the frames before it are read, not filtered)."""
     schedule = preset.schedule(source.size)
     n = len(schedule)
     frames = itertools.islice(source.frames, n) if source.still else source.frames
-    for k, image in enumerate(frames):
-        yield image, schedule[k % n], n
+    for k, (image, t) in enumerate(frames):
+        if only is not None and k != only:
+            continue
+        yield image, schedule[k % n], n, t
+        if only is not None:
+            return
 
 
-def _frames(preset: Preset, source: _Source, method: str) -> Iterator[np.ndarray]:
+def _frames(preset: Preset, source: _Source, method: str,
+            only: int | None = None) -> Iterator[tuple[np.ndarray, Fraction | None]]:
     options = preset.method_options(method)
-    for image, frame, n in _scheduled(preset, source):
-        yield render_frame(image, frame, method, n, options)
+    for image, frame, n, t in _scheduled(preset, source, only):
+        yield render_frame(image, frame, method, n, options), t
 
 
 def _opaque(image: np.ndarray) -> np.ndarray:
@@ -200,8 +236,20 @@ def default_output(preset: Preset, suffix: str = ".mp4") -> Path:
     return Path("out") / f"{preset.name}{suffix}"
 
 
+@dataclass(frozen=True)
+class Encoding:
+    """How outputs are encoded (see :func:`motionfx.io.open_writer`): ``codec`` and
+    ``quality`` for .mp4/.webm (quality also for .webp), ``compression_level`` for PNG
+    frames, ``audio`` False to drop an input video's audio."""
+
+    codec: str | None = None
+    quality: float | None = None
+    compression_level: int | None = None
+    audio: bool = True
+
+
 def write_frames(
-    frames: Iterable[np.ndarray],
+    frames: Iterable[np.ndarray | tuple[np.ndarray, Fraction | None]],
     outputs: Sequence[str | Path],
     fps: float,
     *,
@@ -209,33 +257,60 @@ def write_frames(
     desc: str = "",
     quiet: bool = True,
     overwrite: bool = True,
+    loop: bool = True,
+    encoding: Encoding = Encoding(),
+    audio: media.AudioTrack | None = None,
+    time_base: Fraction | None = None,
+    duration: Fraction | None = None,
 ) -> tuple[int, tuple[int, int] | None]:
     """Write one frame stream to every path of ``outputs`` at once.
 
+    ``frames`` yields arrays, or (array, time in s) pairs to keep an input's timestamps.
     Returns the number of frames written and their (W, H).
 
     Every writer opens (and checks its target) before the first frame is computed, and
-    commits atomically only when the whole stream has been written: on an error or an
-    interruption each removes its temporary file and leaves an existing target untouched.
+    commits atomically only when the whole stream has been written and checked: on an error
+    or an interruption each removes its temporary output and leaves an existing target
+    untouched.
     """
     progress = None
-    if not quiet and sys.stderr.isatty():
+    if not quiet and _is_terminal(sys.stderr):
         from tqdm import tqdm
 
         progress = tqdm(total=total, unit="frame", desc=desc, leave=False)
     try:
         with contextlib.ExitStack() as stack:
-            writers = [stack.enter_context(video_io.open_writer(path, fps, overwrite=overwrite))
-                       for path in outputs]
-            for frame in frames:
+            writers = []
+            for path in outputs:
+                kind = media.output_kind(path)
+                video = kind in media.VIDEO_KINDS
+                writers.append(stack.enter_context(media.open_writer(
+                    path, fps, overwrite=overwrite, loop=loop,
+                    codec=encoding.codec if video else None,
+                    quality=encoding.quality if video or kind == "webp" else None,
+                    compression_level=encoding.compression_level if kind == "png" else None,
+                    audio=audio if video and encoding.audio else None,
+                    time_base=time_base if video else None)))
+            for item in frames:
+                frame, t = item if isinstance(item, tuple) else (item, None)
                 for writer in writers:
-                    writer.write(frame)
+                    writer.write(frame, t)
                 if progress is not None:
                     progress.update()
+            for writer in writers:
+                if duration is not None:
+                    writer.end_time = duration
             return writers[0].frames_written, writers[0].size
     finally:
         if progress is not None:
             progress.close()
+
+
+def _is_terminal(stream) -> bool:
+    try:
+        return stream is not None and stream.isatty()
+    except (ValueError, OSError):  # closed
+        return False
 
 
 def render(
@@ -249,17 +324,50 @@ def render(
     quiet: bool = True,
     overwrite: bool = True,
     max_pixels: int = DEFAULT_MAX_PIXELS,
+    encoding: Encoding = Encoding(),
+    frame: int | None = None,
 ) -> RenderSummary:
     """Render ``preset`` to ``output`` (format from its extension) and return a summary.
 
     ``output`` may be a list of paths: the frames are computed once and written to each.
-    Default: ``out/<preset>.mp4``. Writes are atomic (see :func:`write_frames`). ``fps``
-    defaults to the input video's rate, else the preset's. A progress bar is shown on a
-    terminal unless ``quiet``.
+    Default: ``out/<preset>.mp4``. Writes are atomic (see :func:`write_frames`). ``fps``: on
+    a still or an image sequence the output's rate (default the preset's); on a video it
+    resamples to that rate keeping the duration (default: the video's own timestamps, kept,
+    variable frame rate included). A video's audio goes into .mp4 and .webm outputs (see
+    ``encoding``). ``frame``: write only output frame ``frame`` as a still image
+    (``output`` a .png, .jpg, .tif, ... file). A progress bar is shown on a terminal unless
+    ``quiet``.
     """
     preset = as_preset(preset)
+    method = method or preset.method
+    if frame is not None:
+        return _render_still(preset, input, output, frame, method, size, overwrite, max_pixels)
     return _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixels,
-                          lambda source: _frames(preset, source, method or preset.method))
+                          lambda source: _frames(preset, source, method), encoding)
+
+
+def _render_still(preset, input, output, frame, method, size, overwrite, max_pixels):
+    if output is None:
+        output = Path("out") / f"{preset.name}-frame{frame}.png"
+    if not isinstance(output, (str, Path)):
+        raise OutputError("a single frame (--frame) goes to one image file")
+    media.check_image_output(output, overwrite=overwrite)  # before computing
+    t0 = time.perf_counter()
+    source = _open_source(preset.sample if input is None else input, size, max_pixels)
+    try:
+        media.check_not_input(output, list(source.paths))
+        if source.still and not 0 <= frame < len(preset.schedule(source.size)):
+            raise MotionfxError(f"frame {frame} is outside the schedule of {preset.name!r}: "
+                                f"0 to {len(preset.schedule(source.size)) - 1}")
+        image = next((img for img, _ in _frames(preset, source, method, only=frame)), None)
+    finally:
+        source.close()
+    if image is None:
+        raise MotionfxError(f"frame {frame} is past the end of the input ({source.count or 0} "
+                            "frames)")
+    media.write_image(output, image, overwrite=overwrite)
+    return RenderSummary(1, (image.shape[1], image.shape[0]), time.perf_counter() - t0,
+                         Path(output))
 
 
 def render_comparison(
@@ -273,6 +381,7 @@ def render_comparison(
     quiet: bool = True,
     overwrite: bool = True,
     max_pixels: int = DEFAULT_MAX_PIXELS,
+    encoding: Encoding = Encoding(),
 ) -> RenderSummary:
     """Render a comparison video: every frame a labelled grid of the input and ``methods``
     on the same schedule frame (:func:`motionfx.compare.compare_grid`). Default output:
@@ -281,26 +390,45 @@ def render_comparison(
     if output is None:
         output = Path("out") / "compare" / f"{preset.name}.mp4"
     return _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixels,
-                          lambda source: comparison_frames(preset, source, methods))
+                          lambda source: comparison_frames(preset, source, methods), encoding)
 
 
-def _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixels, make_frames):
+def _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixels, make_frames,
+                   encoding=Encoding()):
     if fps is not None and not (fps > 0 and np.isfinite(fps)):
         raise MotionfxError(f"fps must be a positive number, got {fps}")
     outputs = [default_output(preset)] if output is None else (
         [output] if isinstance(output, (str, Path)) else list(output))
     if not outputs:
         raise OutputError("no output given: name at least one file or folder")
+    for path in outputs:
+        media.output_kind(path)  # an unsupported extension fails before the input is read
     t0 = time.perf_counter()
-    source = _open_source(preset.sample if input is None else input, size, max_pixels)
+    source = _open_source(preset.sample if input is None else input, size, max_pixels, fps)
+    notes = []
     try:
-        total = len(preset.schedule()) if source.still else source.count
-        written, frame_size = write_frames(make_frames(source), outputs,
-                                           fps or source.fps or preset.fps, total=total,
-                                           desc=preset.name, quiet=quiet, overwrite=overwrite)
+        for path in outputs:
+            media.check_not_input(path, list(source.paths))
+        if source.audio is not None and encoding.audio:
+            dropped = [str(p) for p in outputs if media.output_kind(p) not in media.VIDEO_KINDS]
+            if dropped:
+                notes.append(f"the input's audio was not kept in {', '.join(dropped)} (no audio "
+                             "in that format; use .mp4 or .webm)")
+            if encoding.codec in ("mp4v", "mpeg4"):
+                notes.append("the input's audio was not kept: OpenCV's mp4v writer has no audio")
+        total = len(preset.schedule(source.size)) if source.still else source.count
+        rate = fps or source.fps or preset.fps
+        keep_times = source.time_base is not None
+        written, frame_size = write_frames(
+            make_frames(source), outputs, rate, total=total, desc=preset.name, quiet=quiet,
+            overwrite=overwrite, loop=preset.loop != "none", encoding=encoding,
+            audio=source.audio if encoding.codec not in ("mp4v", "mpeg4") else None,
+            time_base=source.time_base if keep_times else None,
+            duration=source.duration)
     finally:
         source.close()
-    return RenderSummary(written, frame_size, time.perf_counter() - t0, Path(outputs[0]))
+    return RenderSummary(written, frame_size, time.perf_counter() - t0, Path(outputs[0]),
+                         tuple(notes))
 
 
 def comparison_frames(preset: Preset, source: "_Source", methods: Sequence[str]) -> Iterator[np.ndarray]:
@@ -308,9 +436,9 @@ def comparison_frames(preset: Preset, source: "_Source", methods: Sequence[str])
     from .compare import compare_grid, method_tiles
 
     options = {m: preset.method_options(m) for m in methods}
-    for image, frame, n in _scheduled(preset, source):
+    for image, frame, n, t in _scheduled(preset, source):
         yield compare_grid(method_tiles(_opaque(image), methods, frame.x, frame.y, frame.index,
-                                        n, options))
+                                        n, options)), t
 
 
 def comparison_still(
@@ -334,7 +462,7 @@ def comparison_still(
         if not 0 <= frame < len(schedule):
             raise MotionfxError(f"frame {frame} is outside the schedule of {preset.name!r}: "
                                 f"0 to {len(schedule) - 1}")
-        image = next(iter(source.frames))
+        image = next(iter(source.frames))[0]
     finally:
         source.close()
     image = _opaque(image)

@@ -82,7 +82,7 @@ def _err(error: float, kind: str) -> str:
 
 def case_rows(case: Case) -> dict[str, list[dict]]:
     """Estimates for ``case`` from the Green's filter's frame and the exact warp's frame."""
-    from .video_io import read_image
+    from .io import read_image
 
     image = read_image(REPO / case.sample)
     frame = FrameFlow(case.x, case.y, 0)
@@ -153,7 +153,7 @@ def write_report(path: Path) -> Path:
     OutputError
         If ``path`` is a directory or cannot be written.
     """
-    from .video_io import check_file_output, write_file
+    from .io import check_file_output, write_file
 
     check_file_output(path)
     return write_file(path, (validation_report() + "\n").encode("utf-8"))

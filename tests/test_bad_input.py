@@ -540,7 +540,8 @@ def test_a_signal_between_the_two_renames_of_a_frame_directory_swap(files, tmp_p
                                                                     monkeypatch):
     """Replacing a frame directory takes two renames; a SIGTERM right after the first must
     not leave the target missing (it is held until the swap is complete)."""
-    from motionfx import video_io
+    from motionfx import io as video_io
+    from motionfx.io import atomic
 
     class Stop(BaseException):
         pass
@@ -563,7 +564,7 @@ def test_a_signal_between_the_two_renames_of_a_frame_directory_swap(files, tmp_p
 
     previous = signal.signal(signal.SIGTERM, handler)
     try:
-        monkeypatch.setattr(video_io.os, "replace", replace)
+        monkeypatch.setattr(atomic.os, "replace", replace)
         with pytest.raises(Stop):
             with video_io.open_writer(target, 10) as writer:
                 writer.write(frames[1] + 200)
@@ -632,15 +633,15 @@ def test_sigterm_mid_render_into_new_folders_leaves_nothing(files, tmp_path):
 
 
 def test_sigint_while_the_gif_is_encoded_at_close(files, tmp_path):
-    """cv2.imwriteanimation runs in C for seconds; the handler runs when it returns, and the
-    encoded GIF is discarded: the previous file stays."""
+    """The GIF is encoded at close, from its spooled frames; an interrupt then discards the
+    encoded GIF: the previous file stays."""
     target = tmp_path / "out.gif"
     target.write_bytes(b"previous complete gif")
 
-    def encoding() -> bool:
-        for staging in tmp_path.glob(".out.gif.*"):
+    def encoding() -> bool:  # the temporary GIF (not the spool folder) has begun to fill
+        for staging in tmp_path.glob(".out.gif.*tmp.gif"):
             try:
-                if any(n.startswith("animation") for n in os.listdir(staging)):
+                if staging.stat().st_size > 0:
                     return True
             except OSError:
                 pass

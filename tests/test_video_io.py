@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import gc
 import os
+import re
 import struct
 
 import cv2
@@ -14,7 +15,7 @@ import numpy as np
 import pytest
 
 from motionfx.errors import InputError, OutputError
-from motionfx.video_io import (
+from motionfx.io import (
     GIF_MAX_FPS,
     SUPPORTED_OUTPUTS,
     is_video,
@@ -28,10 +29,12 @@ from motionfx.video_io import (
 W, H = 48, 32
 # Distinct flat colours per frame: a BGR/RGB swap, a dropped or repeated frame shows up.
 COLORS = [(200, 30, 60), (20, 220, 90), (90, 60, 240), (128, 128, 128), (10, 10, 10)]
-# MPEG-4 and VP9 store yuv420p: the BGR→YUV→BGR round trip of a flat colour is off by up to
-# 5 levels here (measured); 8 leaves room for encoder versions, and is far below the >= 40
-# levels separating any two of COLORS.
-LOSSY_TOL = 8
+# H.264 and VP9 store yuv420p: a flat colour comes back off by up to 2 levels through H.264
+# (CRF 18), up to 9 through VP9 (CRF 32, realtime deadline) and up to 3 through lossy WebP
+# (quality 90), measured; the bounds leave room for encoder versions and stay far below the
+# >= 40 levels separating any two of COLORS. GIF (a flat colour is in the palette) and APNG
+# (lossless) are exact.
+LOSSY_TOL = {"mp4": 4, "webm": 12, "webp": 6}
 
 
 def flat_frames(colors=COLORS, w=W, h=H):
@@ -47,7 +50,7 @@ def textured(h=H, w=W, seed=0, dtype=np.uint8, channels=3):
 
 def read_back(path, kind):
     """All frames of an output, decoded independently of the writer."""
-    if kind == "gif":
+    if kind in ("gif", "webp", "apng"):  # OpenCV's own GIF, libwebp and APNG readers
         ok, animation = cv2.imreadanimation(str(path))
         assert ok
         return [np.ascontiguousarray(f[:, :, :3]) for f in animation.frames]
@@ -68,7 +71,8 @@ def one_line(err: Exception, path) -> str:
 # ---------------------------------------------------------------------------- round trips
 
 
-@pytest.mark.parametrize("name, kind", [("a.mp4", "mp4"), ("a.webm", "webm"), ("a.gif", "gif"), ("frames", "png")])
+@pytest.mark.parametrize("name, kind", [("a.mp4", "mp4"), ("a.webm", "webm"), ("a.gif", "gif"),
+                                        ("a.webp", "webp"), ("a.apng", "apng"), ("frames", "png")])
 def test_round_trip_count_size_and_colours(tmp_path, name, kind):
     target = tmp_path / name
     with open_writer(target, fps=10) as writer:
@@ -78,7 +82,7 @@ def test_round_trip_count_size_and_colours(tmp_path, name, kind):
     assert os.listdir(tmp_path) == [name]  # no temporary left beside it
     frames = read_back(target, kind)
     assert len(frames) == len(COLORS)
-    tol = LOSSY_TOL if kind in ("mp4", "webm") else 0  # GIF: a flat colour is in the palette
+    tol = LOSSY_TOL.get(kind, 0)  # GIF: a flat colour is in the palette
     for frame, colour in zip(frames, COLORS):
         assert frame.shape == (H, W, 3)
         assert np.abs(frame.astype(int) - colour).max() <= tol
@@ -103,9 +107,9 @@ def test_webm_is_vp9_in_a_webm_container(tmp_path, capfd):
     assert "not supported with codec" not in capfd.readouterr().err
 
 
-def test_mp4_is_mpeg4_part2(tmp_path):
+def test_mp4v_is_still_available_as_mpeg4_part2(tmp_path):
     target = tmp_path / "a.mp4"
-    with open_writer(target, fps=25) as writer:
+    with open_writer(target, fps=25, codec="mp4v") as writer:
         for frame in flat_frames():
             writer.write(frame)
     assert b"mp4v" in target.read_bytes()  # the sample entry of the video track
@@ -196,7 +200,7 @@ def test_nan_frame_is_refused(tmp_path):
 
 # ------------------------------------------------------------------------------ atomicity
 
-ALL_OUTPUTS = ["x.mp4", "x.webm", "x.gif", "x"]
+ALL_OUTPUTS = ["x.mp4", "x.webm", "x.gif", "x.webp", "x.apng", "x"]
 
 
 class Boom(Exception):
@@ -251,7 +255,7 @@ def test_explicit_abort_and_zero_frames(tmp_path, name):
 def test_abandoned_writer_is_cleaned_up(tmp_path):
     writer = open_writer(tmp_path / "x.gif", fps=10)
     writer.write(textured())
-    assert len(os.listdir(tmp_path)) == 1  # the staging directory, created at open
+    assert len(os.listdir(tmp_path)) == 2  # the temporary GIF and its frame spool, made at open
     del writer
     gc.collect()
     assert os.listdir(tmp_path) == []
@@ -306,17 +310,19 @@ def test_no_clobber(tmp_path):
 
 
 def test_output_kind():
-    assert SUPPORTED_OUTPUTS == ("mp4", "webm", "gif", "png")
+    assert SUPPORTED_OUTPUTS == ("mp4", "webm", "gif", "webp", "apng", "png")
     assert output_kind("a/b.mp4") == "mp4"
     assert output_kind("B.WEBM") == "webm"
     assert output_kind("x.gif") == "gif"
+    assert output_kind("x.webp") == "webp"
+    assert output_kind("x.APNG") == "apng"
     assert output_kind("out/frames") == "png"
     assert output_kind("out/run.v2/") == "png"  # a trailing separator means a directory
     for bad in ("x.avi", "x.png", "x.mkv"):
         with pytest.raises(OutputError) as info:
             output_kind(bad)
         text = one_line(info.value, bad)
-        for allowed in (".mp4", ".webm", ".gif", "directory"):
+        for allowed in (".mp4", ".webm", ".gif", ".webp", ".apng", "directory"):
             assert allowed in text
 
 
@@ -562,11 +568,11 @@ def test_open_video_errors(tmp_path, capfd):
         ("missing.mp4", "no such file"),
         ("empty.mp4", "empty"),
         ("junk.mp4", "cannot be opened"),
-        ("cut.mp4", "cannot be opened"),
+        ("cut.mp4", "cannot be opened|no frame that can be decoded"),
     ]:
         with pytest.raises(InputError) as info:
             open_video(tmp_path / name)
-        assert phrase in one_line(info.value, tmp_path / name)
+        assert re.search(phrase, one_line(info.value, tmp_path / name))
     with pytest.raises(InputError, match="over the limit"):
         open_video(tmp_path / "ok.mp4", max_pixels=100)
     assert "moov" not in capfd.readouterr().err  # FFmpeg's own complaint stays quiet

@@ -1,0 +1,75 @@
+"""A folder of numbered PNG frames, ``frame_00000.png``, ``frame_00001.png``, ... (16-bit and
+alpha kept), written into a temporary folder beside the target and swapped in at close."""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from fractions import Fraction
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ..errors import OutputError
+from .atomic import swap_directory, temp_prefix
+from .native import reason
+from .writer import FrameWriter
+
+FRAME_NAME = "frame_{:05d}.png"
+FRAME_RE = re.compile(r"frame_\d{5,}\.png")
+#: zlib level of PNG frames unless asked: 1 is about 3× faster to write than OpenCV's default
+#: 3 for a few percent more bytes (benchmarks/README.md).
+DEFAULT_COMPRESSION = 1
+
+
+class PngFramesWriter(FrameWriter):
+    """Numbered PNG frames in a directory (the target), replaced as a whole at close."""
+
+    keeps_depth = True
+    directory = True
+
+    def __init__(self, path: Path, kind: str, fps: float, overwrite: bool, *,
+                 compression_level: int | None = None) -> None:
+        level = DEFAULT_COMPRESSION if compression_level is None else compression_level
+        self._params = [cv2.IMWRITE_PNG_COMPRESSION, level]
+        super().__init__(path, kind, fps, overwrite)
+
+    def _create_temp(self) -> None:
+        self._staging.folder = tempfile.mkdtemp(prefix=temp_prefix(self._target), suffix="tmp",
+                                                dir=self._target.parent)
+
+    def _check_existing(self) -> None:
+        """An existing frame directory may only be replaced if it holds nothing but frames."""
+        try:
+            names = [entry.name for entry in os.scandir(self._target)]
+        except OSError as err:
+            raise OutputError(f"{self.path}: cannot list the directory: {reason(err)}") from None
+        if names and not self.overwrite:
+            raise OutputError(
+                f"{self.path}: already holds files and overwrite is off (no-clobber)"
+            )
+        others = sorted(n for n in names if not FRAME_RE.fullmatch(n))
+        if others:
+            raise OutputError(
+                f"{self.path}: holds files that are not PNG frames (e.g. '{others[0]}'); "
+                "give an empty or new directory"
+            )
+
+    def _encode(self, frame: np.ndarray, t: Fraction) -> None:
+        target = Path(self._staging.folder) / FRAME_NAME.format(self.frames_written)
+        ok, buf = cv2.imencode(".png", frame, self._params)
+        if not ok:  # only for arrays png_frame lets through by mistake
+            raise ValueError(f"cannot encode a {frame.dtype} frame of shape {frame.shape} as PNG")
+        try:
+            target.write_bytes(buf.tobytes())
+        except OSError as err:
+            raise OutputError(
+                f"{self.path}: cannot write frame {self.frames_written}: {reason(err)}"
+            ) from None
+
+    def _finish(self) -> None:
+        swap_directory(self._staging.folder, self._target, self.path, self._check_existing)
+        self._staging.folder = None
+        self._staging.created = []

@@ -1,0 +1,266 @@
+"""Video outputs: H.264, HEVC, VP9 and AV1 through FFmpeg's libraries (PyAV), in .mp4 or
+.webm, with the input's audio; and OpenCV's MPEG-4 Part 2 (``mp4v``) encoder, kept for those
+who relied on it.
+
+Defaults: ``.mp4`` is H.264 (libx264, ``yuv420p``, High profile, CRF 18, preset
+``veryfast``) with the ``moov`` atom before the media data (``+faststart``), so that browsers
+play it and it streams; ``.webm`` is VP9 (libvpx-vp9, CRF 32, realtime deadline,
+``cpu-used`` 8, row multithreading). 4:2:0 H.264 and HEVC need even sizes: an odd width or
+height is padded by one replicated column or row; VP9 and AV1 keep odd sizes.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from fractions import Fraction
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ..errors import OutputError
+from .atomic import temp_prefix
+from .audio import AudioPass
+from .formats import Codec
+from .native import FFmpegError, av, quiet_native_stderr, reason
+from .writer import FrameWriter
+
+# Per-encoder options (FFmpeg's names). The speed settings were measured on 1080p frames of
+# the presets: see benchmarks/README.md.
+_ENCODER_OPTIONS = {
+    "libx264": {"preset": "veryfast", "profile": "high"},
+    "libx265": {"preset": "veryfast", "x265-params": "log-level=error"},
+    "libvpx-vp9": {"deadline": "realtime", "cpu-used": "8", "row-mt": "1", "b": "0",
+                   "tile-columns": "2", "lag-in-frames": "0"},
+    "libsvtav1": {"preset": "10"},
+}
+
+
+def _count_frames(path: str) -> tuple[int, bool]:
+    """Decode every video frame of ``path`` (an independent read-back through FFmpeg's
+    decoders): the number of frames, and whether it has an audio stream."""
+    with open(path, "rb") as handle, av.open(handle, "r") as container:
+        stream = container.streams.video[0]
+        stream.thread_type = "AUTO"
+        n = sum(1 for _ in container.decode(stream))
+        return n, bool(container.streams.audio)
+
+
+# The YUV matrix of every video written: BT.601 (SMPTE 170M), limited ("TV") range — what
+# OpenCV's I420 conversion computes, tagged in the stream so that players do not guess.
+_SMPTE170M, _TV_RANGE = 6, 1
+
+
+def _yuv420(image: np.ndarray):
+    """A BGR frame as an FFmpeg yuv420p frame. OpenCV's conversion (even sizes) is about 4×
+    faster than FFmpeg's swscale here and rounds accurately (the BGR → YUV → BGR round trip
+    keeps 50 dB against 40 dB with swscale's defaults, measured on the zoom-in frames)."""
+    h, w = image.shape[:2]
+    if h % 2 == 0 and w % 2 == 0:
+        frame = av.VideoFrame.from_ndarray(cv2.cvtColor(image, cv2.COLOR_BGR2YUV_I420),
+                                           format="yuv420p")
+    else:  # odd sizes (VP9, AV1): swscale, with the same matrix
+        frame = av.VideoFrame.from_ndarray(image, format="bgr24").reformat(
+            format="yuv420p", dst_colorspace=_SMPTE170M, dst_color_range=_TV_RANGE)
+    frame.colorspace = _SMPTE170M
+    frame.color_range = _TV_RANGE
+    return frame
+
+
+class VideoWriter(FrameWriter):
+    """``.mp4`` / ``.webm`` through PyAV (see the module notes)."""
+
+    def __init__(self, path: Path, kind: str, fps: float, overwrite: bool, *, codec: Codec,
+                 quality: float | None, audio=None, time_base: Fraction | None = None) -> None:
+        self.codec = codec
+        self.quality = codec.quality if quality is None else quality
+        self.audio_track = audio
+        self._time_base = Fraction(time_base) if time_base else None
+        self._container = None
+        self._fd: int | None = None
+        self._stream = None
+        self._audio: AudioPass | None = None
+        self._pending: tuple[np.ndarray, int] | None = None
+        super().__init__(path, kind, fps, overwrite)
+
+    def _create_temp(self) -> None:
+        fd, self._staging.file = tempfile.mkstemp(prefix=temp_prefix(self._target),
+                                                  suffix=f"tmp.{self.kind}",
+                                                  dir=self._target.parent)
+        # FFmpeg opens its output by name, UTF-8 only, and reopens it by name for the
+        # faststart pass: on Linux the descriptor's /proc name serves both, whatever bytes the
+        # real path holds.
+        self._fd = fd
+        name = f"/proc/self/fd/{fd}" if os.path.isdir("/proc/self/fd") else self._staging.file
+        options = {"movflags": "+faststart"} if self.kind == "mp4" else {}
+        try:
+            self._container = av.open(name, "w", format=self.kind, options=options)
+        except (FFmpegError, ValueError, UnicodeError) as err:
+            os.close(fd)
+            self._fd = None
+            raise OutputError(f"{self.path}: cannot start a .{self.kind} file: {reason(err)}") \
+                from None
+        self._staging.release = self._release
+
+    def _release(self) -> None:
+        if self._audio is not None:
+            self._audio.close()
+            self._audio = None
+        if self._container is not None:
+            try:
+                self._container.close()
+            except Exception:
+                pass
+            self._container = None
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def _open_stream(self, width: int, height: int) -> None:
+        rate = Fraction(self.fps).limit_denominator(1_000_000)
+        try:
+            stream = self._container.add_stream(self.codec.encoder, rate=rate)
+        except (FFmpegError, ValueError) as err:
+            raise OutputError(f"{self.path}: this build of FFmpeg cannot encode "
+                              f"{self.codec.name}: {reason(err)}") from None
+        stream.width, stream.height = width, height
+        stream.pix_fmt = "yuv420p"
+        stream.codec_context.time_base = self._time_base or 1 / rate
+        stream.codec_context.colorspace = _SMPTE170M
+        stream.codec_context.color_range = _TV_RANGE
+        options = dict(_ENCODER_OPTIONS.get(self.codec.encoder, {}))
+        options["crf"] = f"{self.quality:g}"
+        stream.options = options
+        if self.codec.encoder == "libx265":
+            stream.codec_tag = "hvc1"  # the tag Safari and Chromium's MP4 demuxers expect
+        self._stream = stream
+        if self.audio_track is not None:
+            self._audio = AudioPass(self.audio_track, self._container, self.kind, self.path)
+        try:
+            with quiet_native_stderr():  # x265 and SVT-AV1 print their banner at open
+                stream.codec_context.open()
+        except (FFmpegError, ValueError) as err:
+            raise OutputError(f"{self.path}: cannot start the {self.codec.name} encoder at "
+                              f"{width}×{height}: {reason(err)}") from None
+
+    def _encode(self, frame: np.ndarray, t: Fraction) -> None:
+        h, w = frame.shape[:2]
+        if self.codec.even and (h % 2 or w % 2):  # pad by replicating the last row/column
+            frame = cv2.copyMakeBorder(frame, 0, h % 2, 0, w % 2, cv2.BORDER_REPLICATE)
+        if self._stream is None:
+            self._open_stream(frame.shape[1], frame.shape[0])
+        pts = round(t / self._stream.codec_context.time_base)
+        if self._pending is not None and pts <= self._pending[1]:
+            pts = self._pending[1] + 1  # two times within one tick of the time base
+        self._flush_pending(pts)
+        self._pending = (frame, pts)
+        if self._audio is not None:
+            self._audio.feed(t)
+
+    def _flush_pending(self, next_pts: int | None) -> None:
+        """Encode the held frame, now that its duration (up to ``next_pts``) is known."""
+        if self._pending is None:
+            return
+        image, pts = self._pending
+        self._pending = None
+        frame = _yuv420(image)
+        frame.pts = pts
+        frame.time_base = self._stream.codec_context.time_base
+        if next_pts is not None:
+            frame.duration = next_pts - pts
+        self._mux(self._stream.encode(frame))
+
+    def _mux(self, packets) -> None:
+        try:
+            for packet in packets:
+                self._container.mux(packet)
+        except (FFmpegError, OSError) as err:
+            raise OutputError(f"{self.path}: cannot write the video: {reason(err)}") from None
+
+    def _finish(self) -> None:
+        end = self.duration
+        tb = self._stream.codec_context.time_base
+        try:
+            self._flush_pending(max(round(end / tb), self._pending[1] + 1))
+            self._mux(self._stream.encode(None))
+            if self._audio is not None:
+                self._audio.finish(end)
+                self._audio = None
+            self._container.close()
+            self._container = None
+            os.fsync(self._fd)
+            os.close(self._fd)
+            self._fd = None
+        except (FFmpegError, OSError) as err:
+            raise OutputError(f"{self.path}: cannot write the video: {reason(err)}") from None
+        self._staging.release = None
+        self._verify(self._staging.file)
+        self._commit()
+
+    def _verify(self, file: str) -> None:
+        try:
+            n, has_audio = _count_frames(file)
+        except (FFmpegError, OSError, IndexError, ValueError) as err:
+            raise OutputError(f"{self.path}: the written video does not read back "
+                              f"({reason(err)}); disk full?") from None
+        if n != self.frames_written:
+            raise OutputError(f"{self.path}: the written video decodes to {n} of its "
+                              f"{self.frames_written} frames; disk full?")
+        if self.audio_track is not None and not has_audio:
+            raise OutputError(f"{self.path}: the written video lost its audio stream")
+
+
+class OpenCVVideoWriter(FrameWriter):
+    """``--codec mp4v``: MPEG-4 Part 2 through ``cv2.VideoWriter`` (no audio; browsers do
+    not play it)."""
+
+    def __init__(self, path: Path, kind: str, fps: float, overwrite: bool, *,
+                 quality: float | None) -> None:
+        self.quality = 95.0 if quality is None else quality
+        self._video = None
+        super().__init__(path, kind, fps, overwrite)
+
+    def _create_temp(self) -> None:
+        fd, self._staging.file = tempfile.mkstemp(prefix=temp_prefix(self._target),
+                                                  suffix=f"tmp.{self.kind}",
+                                                  dir=self._target.parent)
+        os.close(fd)
+        try:
+            self._staging.file.encode("utf-8")
+        except UnicodeError:
+            # OpenCV takes UTF-8 names only (other bytes crashed it); PyAV's codecs take any.
+            raise OutputError(f"{self.path}: OpenCV's mp4v writer cannot take a path that is not "
+                              "UTF-8; use --codec h264 (the default)") from None
+
+    def _encode(self, frame: np.ndarray, t: Fraction) -> None:
+        h, w = frame.shape[:2]
+        if h % 2 or w % 2:
+            frame = cv2.copyMakeBorder(frame, 0, h % 2, 0, w % 2, cv2.BORDER_REPLICATE)
+        if self._video is None:
+            with quiet_native_stderr():
+                video = cv2.VideoWriter(self._staging.file, cv2.CAP_FFMPEG,
+                                        cv2.VideoWriter_fourcc(*"mp4v"), self.fps,
+                                        (frame.shape[1], frame.shape[0]))
+                video.set(cv2.VIDEOWRITER_PROP_QUALITY, self.quality)
+            if not video.isOpened():
+                raise OutputError(f"{self.path}: OpenCV cannot encode mp4v video at "
+                                  f"{frame.shape[1]}×{frame.shape[0]}, {self.fps} fps")
+            self._video = video
+            self._staging.release = video.release
+        self._video.write(frame)
+
+    def _finish(self) -> None:
+        video, self._video = self._video, None
+        self._staging.release = None
+        with quiet_native_stderr():
+            video.release()
+        try:
+            n, _ = _count_frames(self._staging.file)
+        except (FFmpegError, OSError, IndexError, ValueError) as err:
+            raise OutputError(f"{self.path}: the written video does not read back "
+                              f"({reason(err)}); disk full?") from None
+        if n != self.frames_written:
+            raise OutputError(f"{self.path}: the written video decodes to {n} of its "
+                              f"{self.frames_written} frames; disk full?")
+        self._commit()
