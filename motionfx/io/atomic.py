@@ -44,8 +44,9 @@ _MARK = "motionfx"
 
 
 def _stale_pattern(name: str) -> re.Pattern[str]:
+    # temp_prefix, then mkstemp's random part, then the suffix (tmp[.ext], probe or old)
     return re.compile(re.escape(f".{name}.{_MARK}-") + r"(?P<host>[A-Za-z0-9]*)-(?P<pid>\d+)-"
-                      r"[0-9a-f]+\.(tmp|probe|old)(\.[A-Za-z0-9]+)?")
+                      r"[0-9a-f]+\.[A-Za-z0-9_]*(tmp|probe|old)(\.[A-Za-z0-9]+)?")
 
 
 def temp_prefix(target: Path) -> str:

@@ -61,6 +61,8 @@ class AudioPass:
         """Mux the audio up to output time ``until`` (plus a lead); nothing after ``end``."""
         if self._done:
             return
+        if end is None:
+            end = self.track.duration  # the input video's end, where it is known
         limit = until + _LEAD if end is None else min(until + _LEAD, end)
         try:
             for packet in self._packets:

@@ -82,6 +82,7 @@ class VideoWriter(FrameWriter):
         self._stream = None
         self._audio: AudioPass | None = None
         self._pending: tuple[np.ndarray, int] | None = None
+        self._durations: dict[int, int] = {}
         super().__init__(path, kind, fps, overwrite)
 
     def _create_temp(self) -> None:
@@ -169,11 +170,17 @@ class VideoWriter(FrameWriter):
         frame.time_base = self._stream.codec_context.time_base
         if next_pts is not None:
             frame.duration = next_pts - pts
+            self._durations[pts] = next_pts - pts
         self._mux(self._stream.encode(frame))
 
     def _mux(self, packets) -> None:
         try:
             for packet in packets:
+                # libx264 does not pass frame durations on; the muxer would guess the last
+                # frame's from the one before, and the output's duration would drift.
+                duration = self._durations.pop(packet.pts, None)
+                if duration is not None:
+                    packet.duration = duration
                 self._container.mux(packet)
         except (FFmpegError, OSError) as err:
             raise OutputError(f"{self.path}: cannot write the video: {reason(err)}") from None
