@@ -33,7 +33,7 @@ validate: $(STAMP)
 # The README's pictures: one small GIF per preset and the Fig. 8 still.
 gallery: $(STAMP)
 	$(PY) -m motionfx render-all --out docs/gallery --formats gif --quiet
-	$(PY) -m motionfx compare presets/extra/fig8.yaml --still 4 -o docs/fig8.png
+	$(PY) -m motionfx compare fig8 --still 4 -o docs/fig8.png
 
 clean:
 	rm -rf $(VENV) out

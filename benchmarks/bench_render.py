@@ -16,12 +16,14 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+from motionfx.presets import resolve_preset
+
+SAMPLE = resolve_preset("zoom-in").sample
 
 PRESET = f"""
 name: bench-300
 description: 300-frame zoom in and out, for the memory benchmark
-sample: {REPO / 'samples' / 'zoom.png'}
+sample: {SAMPLE}
 reference_size: [128, 128]
 fps: 30
 loop: none

@@ -246,7 +246,7 @@ def cmd_compare(args) -> int:
 
 #: The paper's Fig. 8 case: (u0, u1, x_U) = (v0, v2, y_V) = (−4, 0.0625, 64) on the zoom
 #: sample, Acha–Peleg with σ = 5, Martinsen with γ = 7 about c = (64, 64).
-FIG8_PRESET = PRESETS_DIR / "extra" / "fig8.yaml"
+FIG8_PRESET = PRESETS_DIR / "extra" / "fig8.yaml"  # also found by name: 'motionfx compare fig8'
 
 
 def cmd_compare_all(args) -> int:

@@ -4,7 +4,7 @@ A preset names a sample image, the image size its parameters were written for, a
 frames, each with an optional horizontal flow ``x: {u0, u1, x_U}`` (eq. 6) and vertical flow
 ``y: {v0, v2, y_V}`` (the y pass of eq. 22, in the paper's y-up frame). Every frame is filtered
 from the input image, never from the previous frame. The schema is documented with a complete
-example in ``presets/README.md``; this module loads it, validates it and turns it into a
+example in ``motionfx/data/presets/README.md``; this module loads it, validates it and turns it into a
 per-frame schedule (:meth:`Preset.schedule`) with tweening, looping and size scaling resolved.
 
 Loading is safe: the YAML is *composed* with :class:`yaml.SafeLoader` into a node tree, the tree
@@ -17,7 +17,9 @@ wrong (what is allowed)``.
 from __future__ import annotations
 
 import difflib
+import importlib.resources
 import math
+import os
 import re
 import sys
 from dataclasses import dataclass
@@ -32,8 +34,19 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from .errors import PresetError
 from .flow import U1_MAX, U1_MIN, U1_RANGE_TEXT, Flow1D
 
-#: The bundled presets: ``motionfx/../presets`` (the repository is installed editable).
-PRESETS_DIR = Path(__file__).resolve().parent.parent / "presets"
+#: The package's data folder, ``motionfx/data``: the bundled presets and their samples, in the
+#: wheel as package data. A real folder (wheels install unpacked): presets name their sample
+#: by a path relative to the preset file, and OpenCV reads images from file names.
+DATA_DIR = Path(os.fspath(importlib.resources.files(__package__).joinpath("data")))
+#: The bundled presets (their ``sample:`` paths point into :data:`SAMPLES_DIR`).
+PRESETS_DIR = DATA_DIR / "presets"
+#: The bundled sample images.
+SAMPLES_DIR = DATA_DIR / "samples"
+#: Environment variable naming the user's preset folders, separated by ``os.pathsep`` (':' on
+#: POSIX, ';' on Windows) and searched in order before the bundled presets, as ``PATH`` is.
+PRESET_PATH_VAR = "MOTIONFX_PRESET_PATH"
+#: The origin :func:`find_presets` gives the bundled presets.
+BUNDLED = "bundled"
 
 #: Accepted method names; the renderer decides which are implemented.
 METHODS = ("green", "exact", "acha-peleg", "martinsen", "freeman")
@@ -137,7 +150,7 @@ class FrameFlow:
 
 @dataclass(frozen=True)
 class Preset:
-    """A validated preset (see ``presets/README.md`` for the schema).
+    """A validated preset (see ``motionfx/data/presets/README.md`` for the schema).
 
     Attributes
     ----------
@@ -274,7 +287,7 @@ def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
     Parameters
     ----------
     path : str or Path
-        A YAML preset (schema in ``presets/README.md``).
+        A YAML preset (schema in ``motionfx/data/presets/README.md``).
     check_sample : bool, optional
         Require the ``sample`` image to exist (default). A caller that renders another input
         may pass False.
@@ -687,12 +700,12 @@ def _axis(doc: _Doc, node: Node, field: str, axis: str) -> Flow1D | None:
 
 
 # --------------------------------------------------------------------------------------------
-# Bundled presets
+# Bundled presets and the user's preset path
 
 
 def list_presets(directory: str | Path | None = None) -> list[Preset]:
-    """Load every ``*.yaml`` preset of ``directory`` (default: the bundled ``presets/``),
-    sorted by name.
+    """Load every ``*.yaml`` preset of ``directory`` (default: the bundled ones,
+    :data:`PRESETS_DIR`), sorted by name.
 
     Raises
     ------
@@ -706,22 +719,80 @@ def list_presets(directory: str | Path | None = None) -> list[Preset]:
                   key=lambda preset: preset.name)
 
 
-def _bundled_names() -> list[str]:
-    return sorted(p.stem for p in PRESETS_DIR.glob("*.yaml"))
+def preset_search_path() -> list[tuple[Path, str]]:
+    """The folders a preset name is looked up in, in order, each with its origin.
+
+    First the folders of ``MOTIONFX_PRESET_PATH`` (:data:`PRESET_PATH_VAR`) in the order
+    given, their origin the folder as written; empty entries are skipped (unlike ``PATH``,
+    an empty entry does not mean the current folder). Then the bundled presets and the
+    bundled ``extra/`` case (Fig. 8's comparison), origin :data:`BUNDLED`. Folders that do not
+    exist are kept: they simply hold nothing.
+    """
+    entries = os.environ.get(PRESET_PATH_VAR, "").split(os.pathsep)
+    folders = [(Path(entry).expanduser(), entry) for entry in entries if entry]
+    return folders + [(PRESETS_DIR, BUNDLED), (PRESETS_DIR / "extra", BUNDLED)]
+
+
+@dataclass(frozen=True, slots=True)
+class FoundPreset:
+    """A preset file on the search path (:func:`find_presets`), not yet loaded.
+
+    Attributes
+    ----------
+    name : str
+        What :func:`resolve_preset` takes: the file name without ``.yaml``.
+    path : Path
+        The file.
+    origin : str
+        :data:`BUNDLED`, or the ``MOTIONFX_PRESET_PATH`` entry it was found in.
+    shadowed_by : Path or None
+        The file of the same name, earlier on the path, that the name resolves to instead.
+    """
+
+    name: str
+    path: Path
+    origin: str
+    shadowed_by: Path | None = None
+
+
+def _files(folder: Path) -> list[Path]:
+    """The ``*.yaml`` files of ``folder``, sorted; none for a missing or unreadable folder
+    (a stale ``MOTIONFX_PRESET_PATH`` entry is not an error, as with ``PATH``)."""
+    try:
+        return sorted(p for p in folder.glob("*.yaml") if p.is_file())
+    except OSError:
+        return []
+
+
+def find_presets() -> list[FoundPreset]:
+    """Every preset file a name can reach, sorted by name, then in search order.
+
+    A name found in several folders is listed once per folder; all but the first carry
+    ``shadowed_by``, the file :func:`resolve_preset` picks for that name.
+    """
+    found: list[FoundPreset] = []
+    first: dict[str, Path] = {}
+    for folder, origin in preset_search_path():
+        for path in _files(folder):
+            found.append(FoundPreset(path.stem, path, origin, first.get(path.stem)))
+            first.setdefault(path.stem, path)
+    # sorted() is stable: the same name keeps its search order
+    return sorted(found, key=lambda entry: entry.name)
 
 
 def resolve_preset(name_or_path: str | Path, *, check_sample: bool = True) -> Preset:
-    """Load a preset given a path, or the name of a bundled preset (``zoom-in``).
+    """Load a preset given a path, or a name (``zoom-in``) looked up on the preset path.
 
     A :class:`~pathlib.Path`, an existing file, or a string that looks like a path (with a
     folder separator or a ``.yaml``/``.yml`` suffix) is loaded as a file; anything else is
-    looked up among the bundled presets.
+    the name of ``NAME.yaml`` in the first folder of :func:`preset_search_path` that has one:
+    the ``MOTIONFX_PRESET_PATH`` folders, then the bundled presets.
 
     Raises
     ------
     PresetError
-        If there is no such file or bundled preset (the message lists the bundled names and
-        suggests the closest one), or the preset is invalid.
+        If there is no such file or preset of that name (the message lists the bundled names
+        and suggests the closest name found anywhere), or the preset is invalid.
     """
     text = str(name_or_path)
     candidate = Path(text)
@@ -732,11 +803,21 @@ def resolve_preset(name_or_path: str | Path, *, check_sample: bool = True) -> Pr
     if (isinstance(name_or_path, Path) or is_file or "/" in text or "\\" in text
             or candidate.suffix in (".yaml", ".yml")):
         return load_preset(candidate, check_sample=check_sample)
-    names = _bundled_names()
-    if text in names:
-        return load_preset(PRESETS_DIR / f"{text}.yaml", check_sample=check_sample)
+    for folder, _ in preset_search_path():
+        path = folder / f"{text}.yaml"
+        try:
+            found = path.is_file()
+        except (OSError, ValueError):  # a name the file system refuses: not found there
+            found = False
+        if found:
+            return load_preset(path, check_sample=check_sample)
+    found = find_presets()
+    names = sorted({entry.name for entry in found})
+    bundled = sorted({entry.name for entry in found if entry.origin == BUNDLED})
     close = difflib.get_close_matches(text, names, n=1)
     hint = f"; did you mean '{close[0]}'?" if close else ""
-    raise PresetError(f"{text}: no such preset file, and no bundled preset of that name "
-                      f"(bundled: {', '.join(names) or 'none'}){hint}")
-
+    user = [origin for _, origin in preset_search_path() if origin != BUNDLED]
+    where = (f"no preset of that name in {PRESET_PATH_VAR} ({os.pathsep.join(user)}) and no "
+             "bundled one" if user else "no bundled preset of that name")
+    raise PresetError(f"{text}: no such preset file, and {where} "
+                      f"(bundled: {', '.join(bundled) or 'none'}){hint}")

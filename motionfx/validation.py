@@ -15,9 +15,7 @@ import numpy as np
 
 from .estimate import PAPER_TABLES, AffineParams, estimate_affine, paper_estimate, validation_table
 from .flow import Flow1D
-from .presets import PRESETS_DIR, FrameFlow
-
-REPO = PRESETS_DIR.parent
+from .presets import DATA_DIR, FrameFlow
 
 
 def given_parameters(frame: FrameFlow) -> dict[str, float]:
@@ -48,7 +46,7 @@ class Case:
 
     key: str  # key of PAPER_TABLES
     title: str
-    sample: str  # relative to the repository
+    sample: str  # relative to the package's data folder (DATA_DIR)
     x: Flow1D | None
     y: Flow1D | None
 
@@ -84,7 +82,7 @@ def case_rows(case: Case) -> dict[str, list[dict]]:
     """Estimates for ``case`` from the Green's filter's frame and the exact warp's frame."""
     from .video_io import read_image
 
-    image = read_image(REPO / case.sample)
+    image = read_image(DATA_DIR / case.sample)
     frame = FrameFlow(case.x, case.y, 0)
     paper = paper_estimate(case.key)
     return {method: validate_frame(image, frame, method, paper=paper)[1]
@@ -118,7 +116,7 @@ def validation_report() -> str:
         rows = case_rows(case)
         table = PAPER_TABLES[case.key]
         body += [f"## {case.title}", "",
-                 f"Sample `{case.sample}`; the paper's centre (cx, cy) = {table['centre']}; the "
+                 f"Sample `motionfx/data/{case.sample}`; the paper's centre (cx, cy) = {table['centre']}; the "
                  f"paper's printed input {table['input']}.", "",
                  "| parameter | input | green estimate | error | exact estimate | error | paper estimate | paper error |",
                  "|---|---|---|---|---|---|---|---|"]

@@ -29,9 +29,9 @@ import numpy as np
 import pytest
 
 from motionfx.flow import U1_MAX, U1_MIN, Flow1D
+from motionfx.presets import resolve_preset
 
-REPO = Path(__file__).resolve().parent.parent
-SAMPLE = REPO / "samples" / "zoom.png"
+SAMPLE = resolve_preset("zoom-in").sample
 W, H = 24, 16  # the tiny preset's reference size and test image
 
 

@@ -66,7 +66,7 @@ def test_presets_and_show(capsys):
 
 def test_compare_still_and_video(tmp_path, capsys):
     still = tmp_path / "fig8.png"
-    assert main(["compare", str(REPO / "presets/extra/fig8.yaml"), "--still", "4", "-o", str(still)]) == 0
+    assert main(["compare", "fig8", "--still", "4", "-o", str(still)]) == 0
     img = cv2.imread(str(still))
     assert img.shape == (258, 778, 3)
     video = tmp_path / "cmp.gif"

@@ -9,7 +9,6 @@ OpenCV's 1/32-pixel interpolation grid), 8 % in u1, v2 for Green's filter frames
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -28,6 +27,7 @@ from motionfx.estimate import (
 )
 from motionfx.flow import Flow1D
 from motionfx.green import green_filter
+from motionfx.presets import SAMPLES_DIR
 from motionfx.warp import exact_warp
 
 
@@ -260,7 +260,7 @@ GREEN_CASES = {
     "ball": ("disc", (101, 113), "ball.png", Flow1D(-16, 0.286), None),
     "extra": ("texture", (128, 128), "zoom.png", Flow1D(2, -0.031), None),
 }
-SAMPLES = Path(__file__).resolve().parent.parent / "samples"
+SAMPLES = SAMPLES_DIR
 
 # The bound is 8 % in u1 and v2 except for the ball's large setting (u0 = -16: the
 # flow reaches 16 px and the filter blurs the texture away), whose deviation is reported, not

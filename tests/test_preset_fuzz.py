@@ -24,9 +24,9 @@ from hypothesis import strategies as st
 
 from motionfx.errors import PresetError
 from motionfx.flow import U1_MAX, U1_MIN
-from motionfx.presets import MAX_FILE_BYTES, Preset, load_preset
+from motionfx.presets import MAX_FILE_BYTES, Preset, load_preset, resolve_preset
 
-SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "zoom.png"
+SAMPLE = resolve_preset("zoom-in").sample
 # Would be created if any tag were executed (checked after every example).
 MARKER = Path(tempfile.gettempdir()) / f"motionfx-fuzz-marker-{os.getpid()}"
 

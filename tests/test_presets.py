@@ -12,12 +12,14 @@ from pathlib import Path
 import cv2
 import pytest
 
+import motionfx
 from motionfx.errors import PresetError
 from motionfx.flow import Flow1D
 from motionfx.presets import (
     CONSISTENCY_TOLERANCE,
     MAX_NODES,
     PRESETS_DIR,
+    SAMPLES_DIR,
     FrameFlow,
     Preset,
     list_presets,
@@ -26,7 +28,7 @@ from motionfx.presets import (
     triple_agrees,
 )
 
-ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = Path(motionfx.__file__).resolve().parent
 
 # The paper's printed parameters (Section 4), per keyframe after the input frame:
 # (x triple, y triple), a triple being (u0, u1, fixed point or None when not printed).
@@ -92,7 +94,9 @@ def expect_error(path: Path, line: int, field: str | None, *fragments: str) -> s
 def test_bundled_presets_are_the_eight_of_the_paper():
     names = [preset.name for preset in list_presets()]
     assert names == sorted(PAPER)
-    assert PRESETS_DIR == ROOT / "presets"
+    # package data, so that a wheel installed anywhere carries them
+    assert PRESETS_DIR == PACKAGE / "data" / "presets"
+    assert SAMPLES_DIR == PACKAGE / "data" / "samples"
     for preset in list_presets():
         assert preset.path.stem == preset.name
         assert preset.method == "green"
@@ -168,7 +172,7 @@ def test_resolve_and_list(tmp_path):
     by_name = resolve_preset("zoom-in")
     by_path = resolve_preset(str(PRESETS_DIR / "zoom-in.yaml"))
     assert by_name == by_path
-    assert by_name.sample == (ROOT / "samples" / "zoom.png").resolve()
+    assert by_name.sample == (SAMPLES_DIR / "zoom.png").resolve()
     with pytest.raises(PresetError, match=r"zom-in: .*bundled: .*zoom-in.*did you mean 'zoom-in'"):
         resolve_preset("zom-in")
     with pytest.raises(PresetError, match="no such preset file"):

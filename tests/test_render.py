@@ -142,7 +142,7 @@ def test_comparison_video_and_still(tmp_path):
     assert n == summary.frames == 16 and summary.size == size
     # input + 2 methods in one row, separated by 2 px lines (128-px tiles)
     assert size == (3 * 128 + 2 * 2, 128)
-    fig8 = load_preset(Path(__file__).resolve().parent.parent / "presets" / "extra" / "fig8.yaml")
+    fig8 = resolve_preset("fig8")
     still = comparison_still(fig8, 4)
     assert still.shape == (128 + 2 + 128, 6 * 128 + 5 * 2, 3)
     with pytest.raises(MotionfxError, match="outside the schedule"):
@@ -150,7 +150,7 @@ def test_comparison_video_and_still(tmp_path):
 
 
 def test_fig8_preset_is_the_papers_case():
-    fig8 = load_preset(Path(__file__).resolve().parent.parent / "presets" / "extra" / "fig8.yaml")
+    fig8 = resolve_preset("fig8")
     frame = fig8.schedule()[4]
     assert frame.keyframe == 1
     for flow in (frame.x, frame.y):

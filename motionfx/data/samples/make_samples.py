@@ -1,6 +1,7 @@
-"""Rebuild the sample images of ``samples/`` (see samples/README.md for sources and licences).
+"""Rebuild the bundled sample images, ``motionfx/data/samples/`` (see the README.md beside this
+script for sources and licences).
 
-    python samples/make_samples.py --skimage-data /path/to/site-packages/skimage/data
+    python motionfx/data/samples/make_samples.py --skimage-data /path/to/site-packages/skimage/data
 
 The photographs are crops of scikit-image's bundled data (public domain / CC0), resized with
 OpenCV's area interpolation to the paper's image sizes; the heart and the ball are drawn here
