@@ -3,12 +3,20 @@
 User errors (:class:`motionfx.errors.MotionfxError`) print one line, ``motionfx: error: …``,
 and exit with status 2; Ctrl-C exits with 130 and SIGTERM with 143, after the writer has
 removed its temporary file. Anything else is a bug and keeps its traceback (status 1).
+
+Streams: what a command was asked for (a listing, a table, JSON) goes to stdout; progress and
+messages (``motionfx: …``, such as what a render wrote) go to stderr through the ``motionfx``
+logger: messages at INFO, warnings at WARNING, ``-v`` details at DEBUG. ``-q`` shows errors
+only. Library code may log to ``logging.getLogger("motionfx")`` and follow the same flags.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import logging
 import os
+import re
 import signal
 import sys
 from pathlib import Path
@@ -16,6 +24,52 @@ from pathlib import Path
 from .errors import EstimationError, MotionfxError
 from .presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
 from .presets import PRESETS_DIR
+
+
+_log = logging.getLogger("motionfx")
+
+
+class _Stderr(logging.StreamHandler):
+    """Writes to the current ``sys.stderr`` (not the one at creation: tests swap it)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value):  # StreamHandler.__init__ assigns it
+        pass
+
+
+class _Format(logging.Formatter):
+    def format(self, record: logging.LogRecord) -> str:
+        kind = "" if record.levelno < logging.WARNING else f"{record.levelname.lower()}: "
+        return f"motionfx: {kind}{record.getMessage()}"
+
+
+def _configure_output(args) -> None:
+    """Messages on stderr: errors only with ``-q``, details too with ``-v``."""
+    handler = next((h for h in _log.handlers if isinstance(h, _Stderr)), None)
+    if handler is None:
+        handler = _Stderr()
+        handler.setFormatter(_Format())
+        _log.addHandler(handler)
+    # the threshold is the handler's, so that nothing outlives this call on the logger itself
+    _log.setLevel(logging.DEBUG)
+    handler.setLevel(logging.ERROR if args.quiet else logging.DEBUG if args.verbose
+                     else logging.INFO)
+
+
+def _version() -> str:
+    """The installed distribution's version (the one in pyproject.toml)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("motionfx")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        from . import __version__
+
+        return __version__
 
 
 class _Terminated(BaseException):
@@ -77,6 +131,8 @@ def _methods(text: str) -> list[str]:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="motionfx", description="Motion from a single still image through "
                      "the 1D affine Green's filter.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    _output_options(parser, top=True)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def io_options(p, output_help):
@@ -85,7 +141,6 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("-o", "--output", help=output_help)
         p.add_argument("--fps", type=_positive_float, help="frame rate (default: the video's, else the preset's)")
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
-        p.add_argument("--quiet", action="store_true", help="no progress bar")
         p.add_argument("--no-clobber", action="store_true", help="refuse to replace an existing output")
         p.add_argument("--max-pixels", type=_positive_int, default=None,
                        help="largest input frame accepted (default 50000000)")
@@ -93,8 +148,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("render", help="render a preset to .mp4, .webm, .gif or PNG frames")
     io_options(p, "output: .mp4, .webm, .gif, or a directory for PNG frames (default out/<preset>.mp4)")
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
+    p.add_argument("--json", action="store_true",
+                   help="print the summary (frames, size, seconds, output) as JSON on stdout")
 
-    sub.add_parser("presets", help="list the bundled presets")
+    p = sub.add_parser("presets", help="list the presets found (MOTIONFX_PRESET_PATH, then bundled)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
     p = sub.add_parser("show", help="print a preset's resolved per-frame table")
     p.add_argument("preset")
@@ -110,7 +168,6 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("compare-all", help="the Fig. 8 still and video, and a comparison video per preset")
     p.add_argument("--out", default="out/compare", help="output directory (default out/compare)")
-    p.add_argument("--quiet", action="store_true")
 
     p = sub.add_parser("validate", help="estimate the affine motion of a rendered frame and compare")
     p.add_argument("preset", help="a bundled preset name or a YAML file")
@@ -127,13 +184,25 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("render-all", help="render every bundled preset as .mp4 and .gif")
     p.add_argument("--out", default="out", help="output directory (default out)")
     p.add_argument("--formats", default="mp4,gif", help="comma-separated extensions (default mp4,gif)")
-    p.add_argument("--quiet", action="store_true")
+    for p in sub.choices.values():  # every command, after or before its name
+        _output_options(p, top=False)
     return parser
+
+
+def _output_options(p: argparse.ArgumentParser, top: bool) -> None:
+    """-q and -v, accepted before and after the command's name; a command's own defaults are
+    SUPPRESS so that they do not undo 'motionfx -q CMD'."""
+    p.add_argument("-q", "--quiet", action="store_true",
+                   default=False if top else argparse.SUPPRESS,
+                   help="errors only: no progress bar, no messages")
+    p.add_argument("-v", "--verbose", action="count", default=0 if top else argparse.SUPPRESS,
+                   help="more detail on stderr")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    _configure_output(args)
     previous = signal.getsignal(signal.SIGTERM)
 
     def on_term(signum, frame):
@@ -165,23 +234,77 @@ def _render_kwargs(args) -> dict:
                 max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS)
 
 
+def _detail_preset(preset, args) -> None:
+    _log.debug(f"{preset.name}: preset {preset.path}; input {args.input or preset.sample}; "
+               f"method {getattr(args, 'method', None) or preset.method}")
+
+
 def cmd_render(args) -> int:
     from .rendering import as_preset, render
 
     preset = as_preset(args.preset)
+    _detail_preset(preset, args)
     summary = render(preset, args.input, args.output, method=args.method, **_render_kwargs(args))
-    print(f"motionfx: {preset.name}: {summary}")
+    if args.json:  # the result asked for: stdout, even with -q
+        w, h = summary.size
+        print(json.dumps({"preset": preset.name, "frames": summary.frames, "size": [w, h],
+                          "seconds": summary.seconds,
+                          "output": os.path.abspath(summary.output)}))
+    else:
+        _log.info(f"{preset.name}: {summary}")
     return 0
 
 
-def cmd_presets(args) -> int:
-    from .presets import list_presets
+# A sentence ends at . ! or ? before a capital (or the end), unless the word is one of these
+# abbreviations: "Fig. 14" and "e.g. Fig. 8" do not end one.
+_SENTENCE_END = re.compile(r"[.!?](?=\s+[\"'(\u201c]?[A-Z]|\s*$)")
+_ABBREVIATIONS = {"fig", "figs", "eq", "eqs", "sec", "sect", "tab", "no", "cf", "e.g", "i.e",
+                  "al", "vs", "approx", "ref", "refs", "resp"}
 
-    presets = list_presets()
-    width = max(len(p.name) for p in presets)
-    for p in presets:
-        summary = p.description.split(". ")[0].rstrip(".")  # its first sentence
-        print(f"{p.name:<{width}}  {summary}")
+
+def first_sentence(text: str) -> str:
+    """The first whole sentence of ``text``, white space collapsed, with its full stop."""
+    text = " ".join(text.split())
+    for end in _SENTENCE_END.finditer(text):
+        word = re.search(r"[\w.]*$", text[:end.start()]).group().lower()
+        if end.group() == "." and word in _ABBREVIATIONS:
+            continue
+        return text[:end.end()]
+    return text
+
+
+def cmd_presets(args) -> int:
+    from .presets import BUNDLED, PRESETS_DIR, find_presets, load_preset, preset_search_path
+
+    for folder, origin in preset_search_path():
+        state = "" if folder.is_dir() else " (no such folder)"
+        _log.debug(f"search path: {folder}{state}" + (" (bundled)" if origin == BUNDLED else ""))
+    rows = []
+    for entry in find_presets():
+        row = {"name": entry.name, "origin": entry.origin, "path": str(entry.path),
+               "shadowed_by": None if entry.shadowed_by is None else str(entry.shadowed_by)}
+        try:
+            preset = load_preset(entry.path)
+        except MotionfxError as exc:  # one broken file does not hide the others
+            _log.warning(f"{exc} (not listed)")
+            row["error"] = str(exc)
+        else:
+            row.update(description=preset.description, summary=first_sentence(preset.description),
+                       sample=str(preset.sample), frames=len(preset.schedule()))
+        rows.append(row)
+    if args.json:
+        print(json.dumps({"bundled": str(PRESETS_DIR), "presets": rows}, indent=2))
+        return 0
+    # name, where it came from, its first sentence; a name found twice: the later one is
+    # marked, 'motionfx render NAME' takes the first
+    rows = [(row["name"], row["origin"] + (" (shadowed)" if row["shadowed_by"] else ""),
+             row["summary"], row["path"]) for row in rows if "error" not in row]
+    name_width = max((len(row[0]) for row in rows), default=0)
+    origin_width = max((len(row[1]) for row in rows), default=0)
+    for name, origin, summary, path in rows:
+        print(f"{name:<{name_width}}  {origin:<{origin_width}}  {summary}")
+        if args.verbose:
+            print(f"{'':<{name_width}}  {path}")
     return 0
 
 
@@ -221,7 +344,7 @@ def cmd_render_all(args) -> int:
         outputs = [out / f"{preset.name}{suffix}" for suffix in suffixes]
         summary = render(preset, output=outputs, quiet=args.quiet)
         also = "".join(f", {p.name}" for p in outputs[1:])
-        print(f"motionfx: {preset.name}: {summary}{also}")
+        _log.info(f"{preset.name}: {summary}{also}")
     return 0
 
 
@@ -237,10 +360,10 @@ def cmd_compare(args) -> int:
         figure = comparison_still(preset, args.still, args.input, methods=args.methods,
                                   size=kwargs["size"], max_pixels=kwargs["max_pixels"])
         video_io.write_image(output, figure, overwrite=kwargs["overwrite"])
-        print(f"motionfx: {preset.name}: frame {args.still}, {figure.shape[1]}x{figure.shape[0]} -> {output}")
+        _log.info(f"{preset.name}: frame {args.still}, {figure.shape[1]}x{figure.shape[0]} -> {output}")
         return 0
     summary = render_comparison(preset, args.input, args.output, methods=args.methods, **kwargs)
-    print(f"motionfx: {preset.name}: {summary}")
+    _log.info(f"{preset.name}: {summary}")
     return 0
 
 
@@ -259,11 +382,11 @@ def cmd_compare_all(args) -> int:
     video_io.check_image_output(out / "fig8.png")  # a bad --out fails before any computing
     still = comparison_still(fig8, next(f.index for f in fig8.schedule() if f.keyframe == 1))
     video_io.write_image(out / "fig8.png", still)
-    print(f"motionfx: fig8: still {still.shape[1]}x{still.shape[0]} -> {out / 'fig8.png'}")
-    print(f"motionfx: fig8: {render_comparison(fig8, output=out / 'fig8.mp4', quiet=args.quiet)}")
+    _log.info(f"fig8: still {still.shape[1]}x{still.shape[0]} -> {out / 'fig8.png'}")
+    _log.info(f"fig8: {render_comparison(fig8, output=out / 'fig8.mp4', quiet=args.quiet)}")
     for preset in list_presets():
         summary = render_comparison(preset, output=out / f"{preset.name}.mp4", quiet=args.quiet)
-        print(f"motionfx: {preset.name}: {summary}")
+        _log.info(f"{preset.name}: {summary}")
     return 0
 
 
@@ -274,6 +397,7 @@ def cmd_validate(args) -> int:
     from .video_io import read_image
 
     preset = as_preset(args.preset)
+    _detail_preset(preset, args)
     source = args.input or preset.sample
     image = read_image(source, max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS)
     schedule = preset.schedule((image.shape[1], image.shape[0]))
@@ -311,7 +435,7 @@ def cmd_validate_all(args) -> int:
     from .validation import write_report
 
     write_report(Path(args.output))
-    print(f"motionfx: validation report -> {args.output}")
+    _log.info(f"validation report -> {args.output}")
     return 0
 
 

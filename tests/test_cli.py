@@ -30,7 +30,7 @@ def test_render_all_is_make_presets(tmp_path, capsys):
     # every bundled preset, .mp4 and .gif, decodes with the schedule's frame count and the
     # sample's size (MP4 pads an odd side by one replicated row or column: its encoder needs
     # even sizes)
-    assert main(["render-all", "--out", str(tmp_path), "--quiet"]) == 0
+    assert main(["render-all", "--out", str(tmp_path)]) == 0
     presets = list_presets()
     assert len(presets) == 8
     for preset in presets:
@@ -40,21 +40,26 @@ def test_render_all_is_make_presets(tmp_path, capsys):
         assert count_frames(tmp_path / f"{preset.name}.mp4") == (n, (w + w % 2, h + h % 2)), preset.name
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         f"{p.name}{s}" for p in presets for s in (".mp4", ".gif"))
-    lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 8 and all(" frames, " in line for line in lines)
+    out, err = capsys.readouterr()  # one message per preset, on stderr
+    lines = err.splitlines()
+    assert out == "" and len(lines) == 8 and all(" frames, " in line for line in lines)
 
 
 def test_render_subprocess_summary_and_default_output(tmp_path):
-    proc = run("render", "zoom-in", "--quiet", cwd=tmp_path)
+    proc = run("render", "zoom-in", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip().startswith("motionfx: zoom-in: 16 frames, 128x128,")
+    # a message, on stderr; stdout stays free for results (--json)
+    assert proc.stdout == ""
+    assert proc.stderr.strip().startswith("motionfx: zoom-in: 16 frames, 128x128,")
     assert count_frames(tmp_path / "out" / "zoom-in.mp4") == (16, (128, 128))
 
 
 def test_presets_and_show(capsys):
     assert main(["presets"]) == 0
     listing = capsys.readouterr().out.splitlines()
-    assert [line.split()[0] for line in listing] == [p.name for p in list_presets()]
+    # the bundled presets and the Fig. 8 case (bundled extra/, found by name too)
+    assert [line.split()[0] for line in listing] == sorted([p.name for p in list_presets()]
+                                                           + ["fig8"])
     assert main(["show", "zoom-in", "--size", "256x256"]) == 0
     out = capsys.readouterr().out.splitlines()
     rows = [line.split() for line in out[3:]]
