@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv test bench presets compare validate gallery clean
+.PHONY: venv test bench presets compare validate gallery clean install uninstall
 
 venv: $(STAMP)
 
@@ -36,4 +36,22 @@ gallery: $(STAMP)
 	$(PY) -m motionfx compare fig8 --still 4 -o docs/fig8.png
 
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) out build motionfx.egg-info
+
+# A user install, as pipx makes one: motionfx in its own environment under $(PREFIX)/share,
+# the command linked into $(PREFIX)/bin (~/.local/bin by default; it must be on PATH).
+PREFIX ?= $(HOME)/.local
+APP    := $(PREFIX)/share/motionfx
+
+install:
+	@test -n "$(PREFIX)" || { echo "make install: PREFIX is empty" >&2; exit 2; }
+	rm -rf $(APP) build
+	$(PYTHON) -m venv $(APP)
+	$(APP)/bin/python -m pip install --quiet .
+	mkdir -p $(PREFIX)/bin
+	ln -sf $(APP)/bin/motionfx $(PREFIX)/bin/motionfx
+	@echo "installed $(PREFIX)/bin/motionfx ($$($(PREFIX)/bin/motionfx --version))"
+
+uninstall:
+	rm -rf $(APP)
+	rm -f $(PREFIX)/bin/motionfx

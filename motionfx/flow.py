@@ -1,7 +1,7 @@
 """Flow parameters: the 1D affine optical flow U(x) = u0 + u1·x of the paper's eq. (6).
 
 The Green's operator of eq. (9) has a bounded, oscillatory solution only for
-2 − 2√2 < u1 < 2 (design note, section 1); :class:`Flow1D` refuses anything else at
+2 − 2√2 < u1 < 2 (docs/operator.md, section 1); :class:`Flow1D` refuses anything else at
 construction, so every operator downstream can assume a valid flow.
 """
 
