@@ -136,7 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def io_options(p, output_help):
-        p.add_argument("preset", help="a bundled preset name (see 'motionfx presets') or a YAML file")
+        p.add_argument("preset", help="a preset name (see 'motionfx presets') or a YAML file")
         p.add_argument("-i", "--input", help="image or video (default: the preset's sample)")
         p.add_argument("-o", "--output", help=output_help)
         p.add_argument("--fps", type=_positive_float, help="frame rate (default: the video's, else the preset's)")
@@ -170,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/compare", help="output directory (default out/compare)")
 
     p = sub.add_parser("validate", help="estimate the affine motion of a rendered frame and compare")
-    p.add_argument("preset", help="a bundled preset name or a YAML file")
+    p.add_argument("preset", help="a preset name or a YAML file")
     p.add_argument("-i", "--input", help="image (default: the preset's sample)")
     p.add_argument("--frame", type=_non_negative_int, default=None,
                    help="schedule frame to check (see 'motionfx show'; default: the keyframe with the largest motion)")
@@ -196,7 +196,7 @@ def _output_options(p: argparse.ArgumentParser, top: bool) -> None:
                    default=False if top else argparse.SUPPRESS,
                    help="errors only: no progress bar, no messages")
     p.add_argument("-v", "--verbose", action="count", default=0 if top else argparse.SUPPRESS,
-                   help="more detail on stderr")
+                   help="more detail: which files were used")
 
 
 def main(argv: list[str] | None = None) -> int:
