@@ -1,4 +1,4 @@
-"""The Green operator against independent references and the properties of the design note.
+"""The Green operator against independent references and the properties of docs/operator.md.
 
 References used here, none of which shares code with motionfx.green:
 - a dense quadrature of the kernel g(Δ) of eq. (12) (resp. eq. (4)) in the log-distance Δ,
