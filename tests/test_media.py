@@ -242,17 +242,20 @@ def test_opus_is_reencoded_to_aac_in_mp4_unless_dropped(clips, tmp_path):
                "--no-audio")
     assert proc.returncode == 0, proc.stderr
     assert probe(tmp_path / "b.mp4")["audio"] is None
-    assert proc.stderr == ""
+    assert "audio" not in proc.stderr
 
 
 def test_formats_without_audio_say_so(clips, tmp_path):
     proc = run("render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "a.gif")
     assert proc.returncode == 0, proc.stderr
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and "audio was not kept" in lines[0], proc.stderr
+    notes = [line for line in proc.stderr.splitlines() if "audio" in line]
+    assert len(notes) == 1 and notes[0].startswith("motionfx: warning: the input's audio was "
+                                                   "not kept in"), proc.stderr
     proc = run("render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "a2.gif",
                "--no-audio")
-    assert proc.stderr == ""
+    assert "audio" not in proc.stderr
+    proc = run("-q", "render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "a3.gif")
+    assert proc.returncode == 0 and proc.stderr == ""  # -q: errors only
 
 
 # --------------------------------------------------------------------------------- timing
@@ -378,16 +381,21 @@ def test_image_sequences_as_input(tmp_path):
 # -------------------------------------------------------------------------------- failures
 
 
+def no_library_lines(stderr: str) -> bool:
+    """Every line is motionfx's own (the summary, notes): no FFmpeg, x265, SVT or OpenCV."""
+    return all(line.startswith("motionfx: ") for line in stderr.splitlines() if line.strip())
+
+
 def test_no_library_line_reaches_the_terminal(clips, tmp_path):
     for out in ("a.mp4", "a.webm", "a.gif", "a.webp", "a.apng"):
         proc = run("render", "zoom-in", "-i", clips["cfr"], "-o", tmp_path / out)
         assert proc.returncode == 0, proc.stderr
-        assert proc.stderr == "", (out, proc.stderr)
+        assert no_library_lines(proc.stderr), (out, proc.stderr)
     for codec in ("hevc", "av1"):
         proc = run("render", "zoom-in", "--size", "64x64", "-o", tmp_path / f"{codec}.mp4",
                    "--codec", codec)
         assert proc.returncode == 0, proc.stderr
-        assert proc.stderr == "", (codec, proc.stderr)
+        assert no_library_lines(proc.stderr), (codec, proc.stderr)
 
 
 def test_any_bytes_in_a_path(tmp_path):
