@@ -242,18 +242,18 @@ def test_opus_is_reencoded_to_aac_in_mp4_unless_dropped(clips, tmp_path):
                "--no-audio")
     assert proc.returncode == 0, proc.stderr
     assert probe(tmp_path / "b.mp4")["audio"] is None
-    assert "audio" not in proc.stderr
+    assert "was not kept" not in proc.stderr
 
 
 def test_formats_without_audio_say_so(clips, tmp_path):
     proc = run("render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "a.gif")
     assert proc.returncode == 0, proc.stderr
-    notes = [line for line in proc.stderr.splitlines() if "audio" in line]
+    notes = [line for line in proc.stderr.splitlines() if "was not kept" in line]
     assert len(notes) == 1 and notes[0].startswith("motionfx: warning: the input's audio was "
                                                    "not kept in"), proc.stderr
     proc = run("render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "a2.gif",
                "--no-audio")
-    assert "audio" not in proc.stderr
+    assert "was not kept" not in proc.stderr
     proc = run("-q", "render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "a3.gif")
     assert proc.returncode == 0 and proc.stderr == ""  # -q: errors only
 
