@@ -3,7 +3,11 @@
 A frame is rendered from the input, the affine flow from (input, frame) is estimated
 (:func:`motionfx.estimate.estimate_affine`) and set beside the flow that made the frame.
 :func:`validation_report` does this for the paper's six cases, with the Green's filter and
-with the exact warp, beside the paper's own published estimates.
+with the exact warp, beside the paper's own published estimates, and checks the project's
+estimator against two measures that share no code with it: OpenCV's ECC alignment
+(:func:`ecc_affine`, ``cv2.findTransformECC`` with ``MOTION_AFFINE``) and, for the two
+figures on a black background, the displacement of the silhouette's edges
+(:func:`edge_shifts`), which assumes no motion model at all.
 """
 
 from __future__ import annotations
@@ -11,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from .estimate import PAPER_TABLES, AffineParams, estimate_affine, paper_estimate, validation_table
@@ -72,6 +77,102 @@ CASES = (
 )
 
 
+# --------------------------------------------------------------------------------------
+# Independent measures (OpenCV's ECC; silhouette edges): no code shared with estimate.py
+
+
+def _gray(image: np.ndarray) -> np.ndarray:
+    """float32 gray in [0, 1] (integers scaled by their full range, floats as they are)."""
+    image = np.asarray(image)
+    scale = {np.dtype(np.uint8): 255.0, np.dtype(np.uint16): 65535.0}.get(image.dtype, 1.0)
+    gray = image.astype(np.float32) / np.float32(scale)
+    if gray.ndim == 3:
+        gray = cv2.cvtColor(np.ascontiguousarray(gray[..., :3]), cv2.COLOR_BGR2GRAY)
+    return gray
+
+
+def _paper_parameters(forward: np.ndarray, height: int) -> dict[str, float]:
+    """The six parameters of eq. (16) of a 3×3 pixel map (col, row) -> (col', row').
+
+    The paper's frame is x = col, y = H − 1 − row (y up); P below is that change of
+    coordinates and its own inverse, so the map in the paper's frame is P·A·P and
+    U = x' − x, V = y' − y: the vertical terms change sign (v0 > 0 is up the screen).
+    """
+    p = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, height - 1.0], [0.0, 0.0, 1.0]])
+    m = p @ forward @ p
+    return {"u0": m[0, 2], "u1": m[0, 0] - 1.0, "u2": m[0, 1],
+            "v0": m[1, 2], "v1": m[1, 0], "v2": m[1, 1] - 1.0}
+
+
+def ecc_affine(f1: np.ndarray, f2: np.ndarray, *, template: str = "frame", levels: int = 3,
+               iterations: int = 200, eps: float = 1e-8) -> dict[str, float]:
+    """The affine flow taking ``f1`` to ``f2`` by OpenCV's ECC (``cv2.findTransformECC``).
+
+    ECC finds the warp W maximising the correlation of template(X) with input(W·X). With
+    ``template="frame"`` the template is f2 and W maps the frame's pixels to the input's (the
+    inverse of X -> X + U, inverted here); with ``template="input"`` the template is f1 and
+    W is the forward map itself. Both give the same flow for an affine warp; for a frame
+    that is not one (a Green's frame, blurred and ringing) they differ, which is a measure of
+    how far from affine it is. Coarse to fine over ``levels`` ``cv2.pyrDown`` levels (the
+    offset doubles at each finer level), no pre-blur (``gaussFiltSize=1``).
+
+    Returns
+    -------
+    dict
+        u0, u1, u2, v0, v1, v2 of eq. (16) in the paper's frame (origin bottom-left, y up).
+    """
+    if template not in ("frame", "input"):
+        raise ValueError(f"template must be 'frame' or 'input', got {template!r}")
+    a, b = _gray(f1), _gray(f2)
+    ref, moving = (b, a) if template == "frame" else (a, b)
+    refs, movings = [ref], [moving]
+    for _ in range(levels - 1):
+        refs.append(cv2.pyrDown(refs[-1]))
+        movings.append(cv2.pyrDown(movings[-1]))
+    warp = np.eye(2, 3, dtype=np.float32)
+    criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, iterations, eps)
+    for level in range(levels - 1, -1, -1):
+        if level < levels - 1:
+            warp[:, 2] *= 2.0
+        _, warp = cv2.findTransformECC(refs[level], movings[level], warp, cv2.MOTION_AFFINE,
+                                       criteria, None, 1)
+    w = np.vstack([warp.astype(np.float64), [0.0, 0.0, 1.0]])
+    return _paper_parameters(np.linalg.inv(w) if template == "frame" else w, a.shape[0])
+
+
+def _crossings(row: np.ndarray, level: float) -> tuple[float, float]:
+    """Outermost positions where ``row`` crosses ``level``, linearly interpolated."""
+    above = np.flatnonzero(row >= level)
+    i, j = above[0], above[-1]
+    return (i - 1 + (level - row[i - 1]) / (row[i] - row[i - 1]),
+            j + (row[j] - level) / (row[j] - row[j + 1]))
+
+
+def edge_shifts(f1: np.ndarray, f2: np.ndarray, *, level: float = 0.1,
+                half_rows: int = 8) -> dict[str, float]:
+    """How far the left and right edges of a figure on a black background move, f1 -> f2.
+
+    On the 2·``half_rows`` + 1 rows around the figure's widest row in f1, the outermost
+    crossings of ``level`` × f1's maximum (gray) are found in both frames; no motion model is
+    assumed. Returns the edges' mean x in f1 (``x_left``, ``x_right``, paper's frame) and
+    the min and max of their shifts (``left_min``, ``left_max``, ``right_min``,
+    ``right_max``, pixels, + = rightwards).
+    """
+    a, b = _gray(f1), _gray(f2)
+    threshold = level * float(a.max())
+    widest = int(np.argmax((a >= threshold).sum(axis=1)))
+    rows = range(max(widest - half_rows, 0), min(widest + half_rows + 1, a.shape[0]))
+    e = np.array([_crossings(a[r], threshold) + _crossings(b[r], threshold) for r in rows])
+    left, right = e[:, 2] - e[:, 0], e[:, 3] - e[:, 1]
+    return {"x_left": float(e[:, 0].mean()), "x_right": float(e[:, 1].mean()),
+            "left_min": float(left.min()), "left_max": float(left.max()),
+            "right_min": float(right.min()), "right_max": float(right.max())}
+
+
+# --------------------------------------------------------------------------------------
+# The report
+
+
 def _fmt(value: float | None, digits: int = 6) -> str:
     return "–" if value is None else f"{value:.{digits}g}"
 
@@ -80,66 +181,169 @@ def _err(error: float, kind: str) -> str:
     return f"{100 * error:.1f} %" if kind == "relative" else f"{error:.3g} (abs.)"
 
 
-def case_rows(case: Case) -> dict[str, list[dict]]:
-    """Estimates for ``case`` from the Green's filter's frame and the exact warp's frame."""
+def _signed(value: float, reference: float) -> str:
+    """Relative error with its sign (+ = larger magnitude than the input), or absolute."""
+    if reference == 0:
+        return f"{abs(value):.3g} (abs.)"
+    return f"{100 * (abs(value) - abs(reference)) / abs(reference):+.1f} %"
+
+
+#: The estimators of the report: column label -> function (input, frame) -> parameters.
+ESTIMATORS = {
+    "motionfx": lambda f1, f2: estimate_affine(f1, f2).as_dict(),
+    "ECC (frame as template)": lambda f1, f2: ecc_affine(f1, f2, template="frame"),
+    "ECC (input as template)": lambda f1, f2: ecc_affine(f1, f2, template="input"),
+}
+
+
+def case_frames(case: Case) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The input image of ``case`` and its frame rendered by the Green's filter and the
+    exact warp (uint8, as the product renders it)."""
+    from .rendering import render_frame
     from .video_io import read_image
 
     image = read_image(REPO / case.sample)
     frame = FrameFlow(case.x, case.y, 0)
+    return image, {m: render_frame(image, frame, m, 1, None) for m in ("green", "exact")}
+
+
+def case_estimates(case: Case) -> dict[str, dict[str, dict[str, float]]]:
+    """``{method: {estimator: parameters}}`` for ``case`` (methods green and exact)."""
+    image, frames = case_frames(case)
+    return {method: {name: {k: float(v) for k, v in fn(image, frame).items()}
+                     for name, fn in ESTIMATORS.items()}
+            for method, frame in frames.items()}
+
+
+def case_rows(case: Case) -> dict[str, list[dict]]:
+    """Estimates for ``case`` from the Green's filter's frame and the exact warp's frame."""
+    image, frames = case_frames(case)
     paper = paper_estimate(case.key)
-    return {method: validate_frame(image, frame, method, paper=paper)[1]
-            for method in ("green", "exact")}
+    return {method: validation_table(estimate_affine(image, frame), given_parameters(
+        FrameFlow(case.x, case.y, 0)), paper) for method, frame in frames.items()}
 
 
 def validation_report() -> str:
-    """``docs/validation.md``: the six cases, Green's filter and exact warp, beside the paper."""
+    """``docs/validation.md``: the six cases, three estimators, Green's filter and exact warp,
+    beside the paper."""
+    names = list(ESTIMATORS)
+    results = {}
+    for case in CASES:
+        results[case.key] = (case_estimates(case), given_parameters(FrameFlow(case.x, case.y, 0)))
+
+    # What the numbers say, computed rather than asserted.
+    moving = [(c, p) for c in CASES for p in ("u1", "v2")
+              if results[c.key][1][p] != 0.0]
+    over = {name: [100 * (abs(results[c.key][0]["green"][name][p]) - abs(results[c.key][1][p]))
+                   / abs(results[c.key][1][p]) for c, p in moving] for name in names}
+    exact_worst = max(abs(results[c.key][0]["exact"][name][p] - results[c.key][1][p])
+                      / abs(results[c.key][1][p]) for c, p in moving for name in names)
+    spread = {c.key: max(max(over[n][i] for n in names) - min(over[n][i] for n in names)
+                         for i, (cc, p) in enumerate(moving) if cc is c) for c in CASES}
+    all_above = all(v > 0 for n in names for v in over[n])
+    worst_case = max(spread, key=spread.get)
+
     lines = [
-        "# Motion validation: the paper's Tables 1–6, redone",
+        "# Motion validation: the paper's Tables 1–6, redone with three estimators",
         "",
         "Generated by `make validate` (`motionfx validate-all`). For each of the paper's six",
-        "validation cases, the frame is synthesized from the bundled sample with the Green's",
-        "filter and with the exact warp (eq. 8), and the 2D affine flow of eq. (16) from the input",
-        "to that frame is estimated by `motionfx.estimate_affine` (robust coarse-to-fine",
-        "Gauss–Newton with a Lorentzian norm, textured pixels only; see its docstring). The",
-        "paper's own estimates (Michael Black's affine regression) are copied from its Tables",
-        "1–6 and converted to eq. (16) with eq. (24). Errors are relative to the input, or",
-        "absolute where the input is 0. Parameters are in the paper's frame (origin bottom-left,",
-        "y up); u0 and v0 are the flow at the origin.",
+        "validation cases, the frame is synthesized (uint8, as rendered) from the bundled sample",
+        "with the Green's filter and with the exact warp (eq. 8), and the 2D affine flow of",
+        "eq. (16) from the input to that frame is estimated three ways:",
         "",
-        "The Green's filter displaces fine texture a little more than U (its phase lag exceeds",
-        "the exact shift by about (ωU)²/6), so its estimates sit a few percent above the input;",
-        "the exact warp's frame is recovered almost exactly.",
+        "- **motionfx**: `motionfx.estimate_affine` (robust coarse-to-fine Gauss–Newton with a",
+        "  Lorentzian norm, textured pixels only; see its docstring);",
+        "- **ECC (frame as template)**: OpenCV's `cv2.findTransformECC`, `MOTION_AFFINE`, three",
+        "  pyramid levels, no pre-blur, the frame as template: it finds the map from the frame's",
+        "  pixels to the input's, inverted here (`motionfx.validation.ecc_affine`);",
+        "- **ECC (input as template)**: the same with the roles swapped: the forward map itself.",
+        "",
+        "ECC shares no code with motionfx (only the conversion of its 2×3 pixel matrix to the",
+        "paper's frame: x = column, y = H − 1 − row, so the vertical terms change sign). The",
+        "paper's own estimates (Michael Black's affine regression) are copied from its Tables",
+        "1–6 and converted to eq. (16) with eq. (24). Parameters are in the paper's frame (origin",
+        "bottom-left, y up); u0 and v0 are the flow at the origin. For the two figures on a black",
+        "background a model-free measure is added: how far the silhouette's left and right",
+        "edges move on the rows around its widest row (`motionfx.validation.edge_shifts`).",
+        "",
+        "## What the numbers say",
+        "",
+        f"- The exact warp's frame is recovered by all three estimators: worst relative error of",
+        f"  u1 or v2 {100 * exact_worst:.2f} %. The estimators are not the limit; the "
+        "disagreements",
+        "  below come from the Green's frames.",
+    ]
+    ranges = {n: (min(over[n]), max(over[n])) for n in names}
+    rng = "; ".join(f"{n} {lo:+.1f} to {hi:+.1f} %" for n, (lo, hi) in ranges.items())
+    if all_above:
+        lines += [f"- On the Green's frames every estimate of |u1| and |v2| exceeds the input, in",
+                  f"  this run, for all three estimators ({rng}). A plausible cause, not proven",
+                  "  here: the filter's phase lag exceeds the exact shift by about (ωU)²/6 for",
+                  "  fine texture; the size of the excess depends on the estimator."]
+    else:
+        lines += [f"- On the Green's frames the estimates of |u1| and |v2| fall on both sides of",
+                  f"  the input ({rng}): which side depends on the case and the estimator."]
+    lines += [
+        f"- The estimators agree with each other (spread of the u1/v2 errors, in points) within",
+        "  " + ", ".join(f"{c.key} {spread[c.key]:.1f}" for c in CASES) + ".",
+        f"  The largest spread is {worst_case}'s: its Green's frame is not an affine warp of the",
+        "  input (the filter spreads the silhouette's edges over the black background and rings",
+        "  there), so each estimator's answer depends on which pixels it weighs and which image",
+        "  it resamples; for an affine warp both ECC directions coincide (exact rows).",
         "",
     ]
-    summary = ["| case | u1 green | v2 green | u1 exact | v2 exact | u1 paper | v2 paper |",
-               "|---|---|---|---|---|---|---|"]
+    summary = ["| case | param | input | " + " | ".join(f"{n}, green" for n in names)
+               + " | " + " | ".join(f"{n}, exact" for n in names) + " | paper |",
+               "|---" * (3 + 2 * len(names) + 1) + "|"]
     body: list[str] = []
     for case in CASES:
-        rows = case_rows(case)
+        estimates, given = results[case.key]
+        paper = paper_estimate(case.key)
         table = PAPER_TABLES[case.key]
+        for p in ("u1", "v2"):
+            if given[p] == 0.0 and p == "v2":
+                continue
+            summary.append(f"| {case.title} | `{p}` | {_fmt(given[p], 4)} | "
+                           + " | ".join(_signed(estimates["green"][n][p], given[p]) for n in names)
+                           + " | " + " | ".join(_signed(estimates["exact"][n][p], given[p])
+                                                for n in names)
+                           + f" | {_signed(paper[p], given[p])} |")
         body += [f"## {case.title}", "",
                  f"Sample `{case.sample}`; the paper's centre (cx, cy) = {table['centre']}; the "
                  f"paper's printed input {table['input']}.", "",
-                 "| parameter | input | green estimate | error | exact estimate | error | paper estimate | paper error |",
-                 "|---|---|---|---|---|---|---|---|"]
-        for g, e in zip(rows["green"], rows["exact"]):
-            body.append(
-                f"| {g['parameter']} | {_fmt(g['input'])} | {_fmt(g['estimated'])} | "
-                f"{_err(g['error'], g['error_kind'])} | {_fmt(e['estimated'])} | "
-                f"{_err(e['error'], e['error_kind'])} | {_fmt(g['paper'])} | "
-                f"{_err(g['paper_error'], g['error_kind'])} |")
+                 "| parameter | input | " + " | ".join(f"{n}, green" for n in names)
+                 + " | " + " | ".join(f"{n}, exact" for n in names) + " | paper |",
+                 "|---" * (2 + 2 * len(names) + 1) + "|"]
+        for p in ("u0", "u1", "u2", "v0", "v1", "v2"):
+            body.append(f"| {p} | {_fmt(given[p])} | "
+                        + " | ".join(_fmt(estimates["green"][n][p]) for n in names) + " | "
+                        + " | ".join(_fmt(estimates["exact"][n][p]) for n in names)
+                        + f" | {_fmt(paper[p])} |")
         body.append("")
-        by = {m: {r["parameter"]: r for r in rows[m]} for m in rows}
-        cells = []
-        for method in ("green", "exact"):
-            for name in ("u1", "v2"):
-                r = by[method][name]
-                cells.append(_err(r["error"], r["error_kind"]))
-        for name in ("u1", "v2"):
-            r = by["green"][name]
-            cells.append(_err(r["paper_error"], r["error_kind"]))
-        summary.append(f"| {case.title} | " + " | ".join(cells) + " |")
-    return "\n".join(lines + ["## Summary", ""] + summary + [""] + body)
+        if case.y is None and case.key in ("ball", "heart"):
+            image, frames = case_frames(case)
+            body += ["Silhouette edges (10 % of the maximum, 17 rows about the widest row), "
+                     "shift in pixels, + = rightwards:", "",
+                     "| frame | left edge | right edge |", "|---|---|---|"]
+            shifts = {m: edge_shifts(image, f) for m, f in frames.items()}
+            s = shifts["green"]
+            body.append(f"| U at the edge (input flow) | {case.x(s['x_left']):.2f} at x = "
+                        f"{s['x_left']:.1f} | {case.x(s['x_right']):.2f} at x = {s['x_right']:.1f} |")
+            for m in ("green", "exact"):
+                s = shifts[m]
+                body.append(f"| {m} | {s['left_min']:.2f} to {s['left_max']:.2f} | "
+                            f"{s['right_min']:.2f} to {s['right_max']:.2f} |")
+            s = shifts["exact"]
+            off = max(abs(s["left_min"] - case.x(s["x_left"])), abs(s["left_max"] - case.x(s["x_left"])),
+                      abs(s["right_min"] - case.x(s["x_right"])),
+                      abs(s["right_max"] - case.x(s["x_right"])))
+            body += ["", f"The exact warp's edges move by U at the edge to within {off:.2f} px "
+                     "(the edges are not vertical on every row). The Green's frame's edges do "
+                     "not measure a displacement cleanly: the filter spreads the edge (and rings "
+                     "below black, clipped in uint8), so a fixed level's crossing follows the "
+                     "blur's tail rather than the bulk of the edge.", ""]
+    return "\n".join(lines + ["## Summary: error of |u1|, |v2| (+ = larger than the input)", ""]
+                     + summary + [""] + body)
 
 
 def write_report(path: Path) -> Path:
