@@ -398,17 +398,22 @@ def green_filter(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = 
 def directional_green_filter(image: np.ndarray, u: float, theta: float) -> np.ndarray:
     """Uniform-flow Green's filter along a general direction θ (eqs. 2–4).
 
-    The image is filtered along the lines y + γx = const, γ = tan θ, by shearing them onto
-    rows, applying eq. (4) along x, and shearing back (roles of x and y swapped when
-    |θ| > 45°, so that the shear stays below 1).
+    The image is filtered along the lines y − γx = const (the lines of direction θ; γ = tan θ
+    when the direction is shallow, |cos θ| ≥ |sin θ|), by shearing them onto rows, applying
+    eq. (4) along them, and shearing back. For steep directions (|sin θ| > |cos θ|) the roles
+    of x and y are swapped, γ = cot θ and the lines are x − γy = const, so that the shear
+    stays at most 1.
 
     Parameters
     ----------
     image : ndarray
         H×W or H×W×C, uint8, uint16, float32 or float64.
     u : float
-        Displacement along the direction's axis: along x (per unit x) for |θ| ≤ 45°, along y
-        otherwise; the motion vector is (u, γu) or (u/γ, u) respectively.
+        Displacement per frame, as its projection on the axis the filter runs on (x for a
+        shallow direction, y for a steep one): the motion vector is
+        (u/|cos θ|)·(cos θ, sin θ) for a shallow direction and (u/|sin θ|)·(cos θ, sin θ)
+        for a steep one, i.e. u along +θ. In components that is (u, γu) only when
+        cos θ > 0 (resp. (γu, u) when sin θ > 0); at θ = 180°, for instance, it is (−u, 0).
     theta : float
         Direction in degrees in the paper's frame (counter-clockwise from +x, y up).
 

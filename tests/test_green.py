@@ -69,8 +69,11 @@ def test_agrees_with_dense_quadrature(name):
     f = np.random.default_rng(abs(hash(name)) % 2**32).random(32) * 7.0 - 2.0
     got = green_filter_1d(f, flow)
     want = dense_reference(f, flow)
-    # the quadrature itself is good to ~1e-8 here; the issue asks for 1e-5 of the range
-    assert np.max(np.abs(got - want)) <= 1e-5 * np.ptp(f)
+    # Measured over three hash seeds: worst 1.6e-7 of the range (strong expansion), 1e-8 to
+    # 5e-8 for the others, 2e-12 for uniform flow. That is the quadrature's own error: f1 has
+    # kinks at the samples, so Simpson converges like npts^-2 (with half the points it moves
+    # by 4-8 times as much). 5e-7 is three times the worst.
+    assert np.max(np.abs(got - want)) <= 5e-7 * np.ptp(f)
 
 
 @pytest.mark.parametrize("name", CASES)
@@ -147,21 +150,31 @@ def test_continuity_towards_uniform_flow():
 
 
 def test_paper_fig5_curves_meet_at_the_fixed_point():
-    # f1 = sin(x²)/x, (u0, u1) = (2/3, −1/3), x_U = 2, sampled every 0.001 on [0.5, 4]
-    step, x0 = 1e-3, 0.5
-    x = x0 + step * np.arange(3501)
+    # f1 = sin(x²)/x, (u0, u1) = (2/3, −1/3), x_U = 2, sampled every 0.001 from 0.50037, so
+    # that x_U falls between two samples (63 % of the way): nothing pins f2 there.
+    step, x0 = 1e-3, 0.5 + 0.37e-3
+    x = x0 + step * np.arange(3500)
     f1 = np.sin(x * x) / x
     u0, u1 = 2.0 / 3.0, -1.0 / 3.0
     flow = Flow1D((u0 + u1 * x0) / step, u1)  # the same flow in sample units
-    k = int(round((2.0 - x0) / step))
-    assert flow.fixed_point == pytest.approx(k, abs=1e-9)
+    k = int(math.floor(flow.fixed_point))
+    t = flow.fixed_point - k
+    assert 0.5 < t < 0.7
     f2 = green_filter_1d(f1, flow)
-    matched = np.sin(((x - u0) / (1 + u1)) ** 2) / ((x - u0) / (1 + u1))
-    assert f2[k] == f1[k]
-    assert matched[k] == pytest.approx(f1[k], abs=1e-12)
-    # near x_U (|U| < 0.1) the filter follows M_U, not f1
-    near = np.abs(x - 2.0) < 0.3
-    assert np.max(np.abs(f2 - matched)[near]) < 0.25 * np.max(np.abs(f1 - matched)[near])
+    s = (x - u0) / (1 + u1)
+    matched = np.sin(s * s) / s
+    at_fixed = lambda g: (1 - t) * g[k] + t * g[k + 1]  # linear interpolation at x_U
+    # the three curves cross at x_U: f2 − f1 changes sign between the neighbours and the
+    # interpolated gaps are far below the step's change of f1 (1.1e-3): measured 1.4e-6 and
+    # 9.5e-7, the error of interpolating a curve of curvature ~2 over one step
+    assert (f2[k] - f1[k]) * (f2[k + 1] - f1[k + 1]) < 0
+    assert abs(at_fixed(f2) - at_fixed(f1)) < 5e-6
+    assert abs(at_fixed(matched) - at_fixed(f1)) < 5e-6
+    # near x_U the filter follows M_U, not f1; measured ratios 0.025 (|x − 2| < 0.1) and
+    # 0.10 (< 0.3), the agreement degrading as |U| grows away from x_U
+    for half, ratio in ((0.1, 0.05), (0.3, 0.15)):
+        near = np.abs(x - 2.0) < half
+        assert np.max(np.abs(f2 - matched)[near]) < ratio * np.max(np.abs(f1 - matched)[near])
 
 
 def _dot(h=81, w=81, r=40, c=40, dtype=np.float64):

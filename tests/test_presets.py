@@ -132,15 +132,39 @@ def test_bundled_preset_matches_the_paper(name):
             assert triple_agrees(u0, u1, fixed) == (triple not in MISPRINTS), triple
 
 
-def test_misprints_are_real_and_documented():
-    # zoom-out's third frame: 6.5 % off; the ball's +-8 settings: 50 % off
-    assert abs(-0.044 - (-3 / 64)) / 0.044 == pytest.approx(0.0653, abs=5e-4)
-    assert abs(0.214 - 8 / 56) / 0.214 == pytest.approx(0.332, abs=1e-3)
-    # the tightest accepted one: zoom-out's second frame, 4.2 % off
-    assert abs(-0.03 - (-2 / 64)) / 0.03 == pytest.approx(0.0417, abs=1e-4)
+def test_misprints_are_real_and_documented(tmp_path):
+    # Each printed triple the presets decline fails the 5 % rule, and a preset that gives it
+    # as printed is refused by the loader (not just by this test's arithmetic); the closest
+    # printed triple that passes is accepted.
+    printed = {t for _, keys in PAPER.values() for key in keys for t in (key or ()) if t}
+    fixed = {t for t in printed if t[2] is not None}
+    assert {t for t in fixed if not triple_agrees(*t)} == MISPRINTS
+    for u0, u1, x_u in sorted(MISPRINTS):
+        path = write(tmp_path, f"""
+            name: t
+            sample: in.png
+            reference_size: [128, 128]
+            fps: 10
+            frames:
+              - x: {{u0: {u0}, u1: {u1}, x_U: {x_u}}}
+            """)
+        with pytest.raises(PresetError, match="5 %|5%|agree"):
+            load_preset(path)
+    # the worst printed triple still accepted is within the rule
+    margin = max((abs(t[1] + t[0] / t[2]) / abs(t[1]), t) for t in fixed - MISPRINTS)
+    assert margin[0] <= CONSISTENCY_TOLERANCE
+    # the bundled presets keep u0 and the fixed point for those frames: u1 = -u0/x_U exactly
+    keyed = [(k.x.u0, k.x.fixed_point) for p in list_presets() for k in p.keyframes if k.x]
+    for u0, _, x_u in MISPRINTS:
+        assert any(a == u0 and b is not None and abs(b - x_u) < 1e-9 for a, b in keyed)
+    # ... and say so where a user reads: the preset's own file and the presets' README
     readme = (PRESETS_DIR / "README.md").read_text()
-    for fragment in ("-0.044", "0.214", "254 × 273"):
-        assert fragment.replace("-", "−") in readme or fragment in readme
+    for name, value in (("zoom-out", "-0.044"), ("deforming-ball", "0.214")):
+        assert value in resolve_preset(name).path.read_text()
+        assert value.replace("-", "−") in readme or value in readme
+    heart = resolve_preset("pulsating-heart")
+    assert "254 × 273" in readme and "254 x 273" in heart.description
+    assert heart.reference_size == (273, 254)  # x_U = 137 at the centre: 273 wide
 
 
 def test_bundled_schedules():
