@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv test bench presets compare validate gallery clean
+.PHONY: venv test bench presets compare validate gallery figures clean
 
 venv: $(STAMP)
 
@@ -34,6 +34,11 @@ validate: $(STAMP)
 gallery: $(STAMP)
 	$(PY) -m motionfx render-all --out docs/gallery --formats gif --quiet
 	$(PY) -m motionfx compare presets/extra/fig8.yaml --still 4 -o docs/fig8.png
+
+# docs/paper.md and docs/paper/*.png: the paper's figures and tables (needs the docs extra).
+figures: $(STAMP)
+	$(PY) -c "import matplotlib" 2>/dev/null || $(PY) -m pip install --quiet -e '.[docs]'
+	$(PY) docs/make_figures.py
 
 clean:
 	rm -rf $(VENV) out
