@@ -426,39 +426,75 @@ DIFFERS = {
 }
 
 
-def table_section(case) -> list[str]:
-    estimates = case_estimates(case)
+TABLE_CAPTIONS = {
+    "zoom-out": "Table 1 Zoom-out (Fig. 13). “We see that a very good correspondence is "
+                "obtained in this case, for all the parameters.”",
+    "zoom-in": "Table 2 Zoom-in (Fig. 14). “Again, the estimated and input parameters are very "
+               "consistent.”",
+    "funny-eye": "Table 3 Funny eye (Fig. 16). “Again, the correspondence is fairly good.”",
+    "heart": "Table 4 Pulsating heart (Fig. 12). “The data are inconsistent.”",
+    "ball": "Table 5 Deforming ball (Fig. 15). “Again, the data are not consistent, although "
+            "the errors are somewhat smaller than in the pulsating heart experiment.”",
+    "extra": "Table 6 Additional test (Fig. 17). “… which, in this case, prove fairly "
+             "consistent.”",
+}
+
+ESTIMATOR_NAMES = ("motionfx", "ECC (frame as template)", "ECC (input as template)")
+
+
+def _signed(value: float, reference: float) -> float:
+    """Signed relative error of the magnitude, in % (+ = larger than the input)."""
+    return 100.0 * (abs(value) - abs(reference)) / abs(reference)
+
+
+def table_section(case, estimates) -> list[str]:
     given = given_parameters(motionfx.FrameFlow(case.x, case.y, 0))
     paper = paper_estimate(case.key)
     info = PAPER_TABLES[case.key]
     green = estimates["green"]
-    lines = [f"### Table {info['table']}: {case.title}", "",
+    lines = [f"### {case.title}", "", f"> **Paper:** {TABLE_CAPTIONS[case.key]}", "",
              f"The paper's printed input: {info['input']}; its centre (cx, cy) = "
-             f"{info['centre']}. Estimates in eq. (16)'s terms (paper's via eq. 24), from the "
-             "Green's frame.", "",
-             "| parameter | input used | paper (Black) | motionfx | ECC (frame as template) | "
-             "ECC (input as template) |", "|---|---|---|---|---|---|"]
+             f"{info['centre']}. Estimates in eq. (16)'s terms (the paper's converted with "
+             "eq. 24), from the Green's frame.", "",
+             "| parameter | input used | paper (Black) | " + " | ".join(ESTIMATOR_NAMES) + " |",
+             "|---|---|---|---|---|---|"]
     for p in ("u0", "u1", "u2", "v0", "v1", "v2"):
         lines.append(f"| {p} | {given[p]:.6g} | {paper[p]:.6g} | "
-                     f"{green['motionfx'][p]:.6g} | {green['ECC (frame as template)'][p]:.6g} | "
-                     f"{green['ECC (input as template)'][p]:.6g} |")
+                     + " | ".join(f"{green[n][p]:.6g}" for n in ESTIMATOR_NAMES) + " |")
     lines.append("")
     return lines
 
 
+def tables_summary(results) -> list[str]:
+    lines = ["| table | parameter | paper (Black) | motionfx and ECC, Green's frame | "
+             "same three, exact warp |", "|---|---|---|---|---|"]
+    for case in CASES:
+        estimates = results[case.key]
+        given = given_parameters(motionfx.FrameFlow(case.x, case.y, 0))
+        paper = paper_estimate(case.key)
+        for p in ("u1", "v2"):
+            if given[p] == 0.0:
+                continue
+            ours = [_signed(estimates["green"][n][p], given[p]) for n in ESTIMATOR_NAMES]
+            exact = [_signed(estimates["exact"][n][p], given[p]) for n in ESTIMATOR_NAMES]
+            lines.append(f"| {PAPER_TABLES[case.key]['table']} ({case.key}) | {p} | "
+                         f"{_signed(paper[p], given[p]):+.1f} % | {min(ours):+.1f} to "
+                         f"{max(ours):+.1f} % | {min(exact):+.1f} to {max(exact):+.1f} % |")
+    return lines + [""]
+
+
 TABLE_NOTES = (
-    "What differs and why. The paper's estimates come from Michael Black's program on the "
-    "authors' frames; ours from three estimators on frames rendered from the bundled "
-    "samples, so only the pattern can be compared. Tables 1, 2 and 6 agree in kind: all "
-    "estimators put |u1|, |v2| a few percent above the input (the paper: 0.3–4 %; ours: "
-    "2–6 %). Table 3 (funny eye): the paper's estimate is 19–24 % low, ours 4–6 % high. "
-    "Tables 4–5 (heart, ball, black backgrounds): the paper calls its estimates "
-    "inconsistent (u1 64 % and 19 % off, large spurious u0, v0); all three estimators here "
-    "recover u1 to within 12 %, and the exact warp's frames to within 0.4 % "
-    "(docs/validation.md), so the black background is not what stops an estimator. The ball "
-    "is where the estimators disagree most (ECC with the frame as template +11.5 %, with the "
-    "input as template +2.7 %): its Green's frame is not an affine warp of the input (the "
-    "silhouette is spread and rings), so each estimator's answer depends on what it weighs."
+    "The paper's estimates come from Michael Black's program on the authors' frames; ours "
+    "from three estimators on frames rendered from the bundled samples, so the numbers can "
+    "only be compared in pattern. The summary gives the error of |u1| and |v2| against the "
+    "input the presets use (u0 and x_U; + = a larger magnitude). Where the paper found "
+    "agreement (Tables 1, 2, 6) ours agree too, within a few percent. Where it did not (the "
+    "funny eye's 19–24 % low, the heart and the ball on black backgrounds, which it calls "
+    "inconsistent) ours come within 6 % of the input, the ball's within 12 %, and the exact "
+    "warp's frames are recovered to 0.4 % by all three "
+    "estimators: the black background by itself does not stop an estimator. The ball is "
+    "where our estimators disagree most with each other; docs/validation.md says why (its "
+    "Green's frame is not an affine warp of the input)."
 )
 
 
@@ -504,9 +540,10 @@ def main() -> int:
             "The Green's function is a damped sinusoid in the log-distance, so a step "
             "overshoots by e^(−|α|π/β), α = 1/2 − 1/u1, β = √(1 + u1 − u1²/4)/|u1|. "
             f"{note}", ""]
-    doc += ["## Tables 1–6", "", TABLE_NOTES, ""]
+    results = {case.key: case_estimates(case) for case in CASES}
+    doc += ["## Tables 1–6", "", TABLE_NOTES, ""] + tables_summary(results)
     for case in CASES:
-        doc += table_section(case)
+        doc += table_section(case, results[case.key])
     (DOCS / "paper.md").write_text("\n".join(doc).rstrip("\n") + "\n", encoding="utf-8")
     print(f"wrote {DOCS / 'paper.md'} and {len(list(OUT.glob('*.png')))} images in {OUT}")
     return 0
