@@ -19,7 +19,7 @@ import pytest
 from scipy.integrate import simpson
 
 from motionfx import Flow1D, directional_green_filter, exact_warp, green_filter, green_filter_1d
-from motionfx.validation import ecc_affine
+from motionfx.validation import ecc_affine, edge_shifts
 
 LOWER, UPPER = 2 - 2 * math.sqrt(2), 2.0  # the bounded range of u1 (eq. 12)
 
@@ -243,3 +243,18 @@ def test_green_frames_move_as_the_flow_says_by_ecc(smooth_texture, name):
     assert min(_slope_errors(bad, x, y)) > ECC_TOL, bad
     good = _ecc_interior(f1, exact_warp(f1, x, y))
     assert max(_slope_errors(good, x, y)) < ECC_TOL, good
+
+
+def test_edge_shifts_measure_the_exact_warp():
+    # a bright disc on black, moved by the exact warp: the silhouette's edges move by U there
+    rows, cols = np.indices((101, 113))
+    disc = np.clip(40.0 - np.hypot(cols - 56.0, rows - 50.0), 0.0, 1.0).astype(np.float32)
+    x = Flow1D.from_fixed_point(-8.0, 56.0)
+    s = edge_shifts(disc, exact_warp(disc, x=x), level=0.5)
+    for side in ("left", "right"):
+        want = x(s[f"x_{side}"])
+        # the disc's edge is curved: on the 17 rows used its x spans about 2 px, so U there
+        # spans u1·2 ≈ 0.3 px around U at the mean edge (measured: −0.17 to +0.27 px)
+        assert s[f"{side}_min"] == pytest.approx(want, abs=0.4)
+        assert s[f"{side}_max"] == pytest.approx(want, abs=0.4)
+        assert s[f"{side}_max"] - s[f"{side}_min"] < 0.5
