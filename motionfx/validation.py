@@ -268,28 +268,29 @@ def validation_report() -> str:
         "",
         "## What the numbers say",
         "",
-        f"- The exact warp's frame is recovered by all three estimators: worst relative error of",
-        f"  u1 or v2 {100 * exact_worst:.2f} %. The estimators are not the limit; the "
-        "disagreements",
-        "  below come from the Green's frames.",
+        "- The exact warp's frame is recovered by all three estimators: worst relative error "
+        f"of u1 or v2 {100 * exact_worst:.2f} %. The estimators are not the limit; the "
+        "disagreements below come from the Green's frames.",
     ]
-    ranges = {n: (min(over[n]), max(over[n])) for n in names}
-    rng = "; ".join(f"{n} {lo:+.1f} to {hi:+.1f} %" for n, (lo, hi) in ranges.items())
+    rng = "; ".join(f"{n} {min(over[n]):+.1f} to {max(over[n]):+.1f} %" for n in names)
     if all_above:
-        lines += [f"- On the Green's frames every estimate of |u1| and |v2| exceeds the input, in",
-                  f"  this run, for all three estimators ({rng}). A plausible cause, not proven",
-                  "  here: the filter's phase lag exceeds the exact shift by about (ωU)²/6 for",
-                  "  fine texture; the size of the excess depends on the estimator."]
+        lines += ["- On the Green's frames every estimate of |u1| and |v2| exceeds the input, in "
+                  f"this run, for all three estimators ({rng}). A plausible cause, not proven "
+                  "here: the filter's phase lag exceeds the exact shift by about (ωU)²/6 on "
+                  "fine texture (on a smooth texture, σ = 10 px, ECC finds the Green's frames' "
+                  "u1 and v2 within 0.7 % of the input: tests/test_fidelity.py); the size of "
+                  "the excess depends on the estimator, and the paper's estimator put Table "
+                  "1's u1 below the input."]
     else:
-        lines += [f"- On the Green's frames the estimates of |u1| and |v2| fall on both sides of",
-                  f"  the input ({rng}): which side depends on the case and the estimator."]
+        lines += ["- On the Green's frames the estimates of |u1| and |v2| fall on both sides of "
+                  f"the input ({rng}): which side depends on the case and the estimator."]
     lines += [
-        f"- The estimators agree with each other (spread of the u1/v2 errors, in points) within",
-        "  " + ", ".join(f"{c.key} {spread[c.key]:.1f}" for c in CASES) + ".",
-        f"  The largest spread is {worst_case}'s: its Green's frame is not an affine warp of the",
-        "  input (the filter spreads the silhouette's edges over the black background and rings",
-        "  there), so each estimator's answer depends on which pixels it weighs and which image",
-        "  it resamples; for an affine warp both ECC directions coincide (exact rows).",
+        "- The estimators agree with each other within (spread of the u1/v2 errors, in "
+        "points) " + ", ".join(f"{c.key} {spread[c.key]:.1f}" for c in CASES) + ". "
+        f"The largest spread is {worst_case}'s: its Green's frame is not an affine warp of the "
+        "input (the filter spreads the silhouette's edges over the black background and rings "
+        "there), so each estimator's answer depends on which pixels it weighs and which image "
+        "it resamples; for an affine warp both ECC directions coincide (exact columns).",
         "",
     ]
     summary = ["| case | param | input | " + " | ".join(f"{n}, green" for n in names)
