@@ -395,8 +395,8 @@ DIFFERS = {
        "the whole kernel (it is about 4·U(0) long).",
     4: "The paper's panels are schematic (no parameters printed); here u0 = 1, u1 = ±0.25 "
        "are chosen and the kernels drawn to scale. The lower panels (x < x_U) use the mirror "
-       "image of eq. (12), not eqs. (14)–(15) as printed, which do not solve eq. (11) (see "
-       "README.md): the printed G− would put weight on the wrong side for a contraction.",
+       "image of eq. (12) (what motionfx computes), not eqs. (14)–(15) as printed, which "
+       "do not solve eq. (11) (see README.md).",
     5: "Same function and parameters; the crosses are motionfx's filter on a 0.001 grid. "
        "The curves meet at x_U = 2 as the paper says; near it f1 * G follows M_U[f1], away "
        "from it it lags, smooths and damps the fast oscillation (the blur the paper "
