@@ -202,10 +202,10 @@ def smooth_texture():
     return ((img - img.min()) / np.ptp(img)).astype(np.float32)
 
 
-def _ecc_interior(f1, f2, crop=12):
+def _ecc_interior(f1, f2, crop=12, template="frame"):
     """ECC (frame as template) on the interior, away from the replicated borders; the origin
     moved back to the full image's bottom-left corner (x and y both shift by ``crop``)."""
-    e = ecc_affine(f1[crop:-crop, crop:-crop], f2[crop:-crop, crop:-crop])
+    e = ecc_affine(f1[crop:-crop, crop:-crop], f2[crop:-crop, crop:-crop], template=template)
     e["u0"] -= (e["u1"] + e["u2"]) * crop
     e["v0"] -= (e["v1"] + e["v2"]) * crop
     return e
@@ -241,8 +241,16 @@ def test_green_frames_move_as_the_flow_says_by_ecc(smooth_texture, name):
     scaled = lambda f: Flow1D(1.02 * f.u0, 1.02 * f.u1)
     bad = _ecc_interior(f1, green_filter(f1, scaled(x), scaled(y)))
     assert min(_slope_errors(bad, x, y)) > ECC_TOL, bad
-    good = _ecc_interior(f1, exact_warp(f1, x, y))
-    assert max(_slope_errors(good, x, y)) < ECC_TOL, good
+    warped = exact_warp(f1, x, y)
+    for template in ("frame", "input"):  # the two ECC directions agree on an affine warp
+        good = _ecc_interior(f1, warped, template=template)
+        assert max(_slope_errors(good, x, y)) < ECC_TOL, (template, good)
+        assert good["v0"] == pytest.approx(y.u0, abs=0.05), (template, good)
+
+
+def test_ecc_affine_rejects_an_unknown_template():
+    with pytest.raises(ValueError, match="template"):
+        ecc_affine(np.zeros((8, 8)), np.zeros((8, 8)), template="both")
 
 
 def test_edge_shifts_measure_the_exact_warp():
