@@ -17,6 +17,11 @@ $(STAMP): pyproject.toml
 test: $(STAMP)
 	$(PY) -m pytest -q
 
+# Plays the rendered .mp4/.webm/.gif (and controls) in headless Chromium: tests/browser/.
+.PHONY: test-browser
+test-browser: $(STAMP)
+	$(PY) tests/browser/run_check.py
+
 bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
 	$(PY) benchmarks/bench_render.py

@@ -6,12 +6,13 @@ Usage::
     check_playback.py [--timeout S] [--browser PATH] FILE=WIDTHxHEIGHT[:FRAMES] ...
                       [--unplayable FILE ...]
 
-Each ``FILE=WxH`` must play: a video (``.mp4``, ``.webm``, ``.mkv``, ``.mov``) reaches
+Each ``FILE=WxH`` must play. A video (``.mp4``, ``.webm``, ``.mkv``, ``.mov``) reaches
 ``readyState`` >= 2 (HAVE_CURRENT_DATA) with ``videoWidth`` x ``videoHeight`` = W x H, no
-media error, and its ``currentTime`` advances until it ends; an image animation (``.gif``,
-``.webp``, ``.apng``, ``.png``) loads (``complete``, ``naturalWidth`` x ``naturalHeight`` =
-W x H) and, through WebCodecs' ``ImageDecoder``, every one of its frames decodes at that size
-(``:FRAMES`` also asserts the browser's frame count). Each ``--unplayable FILE`` must NOT play
+media error, and its ``currentTime`` advances until it ends; ``:FRAMES`` also asserts the frames
+it decoded in playing (``getVideoPlaybackQuality().totalVideoFrames``). An image animation
+(``.gif``, ``.webp``, ``.apng``, ``.png``) loads (``complete``, ``naturalWidth`` x
+``naturalHeight`` = W x H) and, through WebCodecs' ``ImageDecoder``, every one of its frames
+decodes at that size; ``:FRAMES`` also asserts the browser's frame count. Each ``--unplayable FILE`` must NOT play
 (a media error, or never reaching readyState 2): a negative control that shows the check can
 fail. One line per file; exit status 0 when every file behaved as expected, 1 otherwise, 2 on a
 usage error or when no Chromium is found.
@@ -416,6 +417,8 @@ def _video_problems(e: Expect, r: dict) -> list[str]:
         elif not r["ended"]:
             problems.append(f"did not play to its end within the time limit "
                             f"(reached {r['maxTime']:.3f} of {r['duration']} s)")
+    if e.frames is not None and r["ended"] and r["decodedFrames"] != e.frames:
+        problems.append(f"{r['decodedFrames']} frames decoded in playing it, expected {e.frames}")
     if r.get("playRejected") and not r["playing"]:
         problems.append(f"play() rejected: {r['playRejected']}")
     return problems
