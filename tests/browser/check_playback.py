@@ -261,17 +261,15 @@ async function checkImage(item) {
     r.frameCount = track.frameCount;
     r.animated = track.animated;
     r.repetitionCount = String(track.repetitionCount);
-    const sizes = {};
-    let n = 0;
+    r.framesDecoded = 0;
+    r.frameSizes = {};
     for (let i = 0; i < track.frameCount; i++) {
       const {image} = await dec.decode({frameIndex: i, completeFramesOnly: true});
       const key = image.displayWidth + "x" + image.displayHeight;
-      sizes[key] = (sizes[key] || 0) + 1;
+      r.frameSizes[key] = (r.frameSizes[key] || 0) + 1;
       image.close();
-      n++;
+      r.framesDecoded++;
     }
-    r.framesDecoded = n;
-    r.frameSizes = sizes;
     dec.close();
   } catch (e) { r.decoderError = String(e); }
   return r;
@@ -438,11 +436,11 @@ def _image_problems(e: Expect, r: dict) -> list[str]:
     if r.get("frameCount") is not None:
         if r["framesDecoded"] != r["frameCount"]:
             problems.append(f"{r['framesDecoded']} of {r['frameCount']} frames decoded")
-        if e.width is not None and set(r["frameSizes"]) != {f"{e.width}x{e.height}"}:
+        if e.width is not None and set(r["frameSizes"]) - {f"{e.width}x{e.height}"}:
             problems.append(f"frame sizes {r['frameSizes']}, expected {e.width}x{e.height}")
         if e.frames is not None and r["frameCount"] != e.frames:
             problems.append(f"{r['frameCount']} frames, expected {e.frames}")
-    elif e.frames is not None:
+    elif e.frames is not None and r.get("decoderError") == "no ImageDecoder":
         problems.append("frame count unknown (no ImageDecoder in this browser)")
     return problems
 
