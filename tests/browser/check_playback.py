@@ -67,9 +67,11 @@ class Expect:
     width: int | None = None
     height: int | None = None
     frames: int | None = None
+    label: str = ""  # how the report names it (default: the path)
     kind: str = field(init=False)
 
     def __post_init__(self):
+        self.label = self.label or str(self.path)
         suffix = self.path.suffix.lower()
         if suffix in VIDEO_TYPES:
             self.kind = "video"
@@ -495,11 +497,11 @@ def check(expects: list[Expect], browser: str | None = None, timeout: float = 60
     print(f"browser: {found} ({run.user_agent}); {run.seconds:.1f} s, "
           f"{run.range_requests} Range requests served", file=out)
     all_ok = True
-    width = max(len(str(e.path)) for e in expects)
+    width = max(len(e.label) for e in expects)
     for i, e in enumerate(expects):
         ok, line = judge(e, run.results.get(f"m{i}"))
         all_ok &= ok
-        print(f"{str(e.path):<{width}}  {line}", file=out)
+        print(f"{e.label:<{width}}  {line}", file=out)
     return all_ok
 
 

@@ -122,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
                 return 1
             print(f"rendered {target.name} in {time.monotonic() - start:.1f} s")
             expects.append(check_playback.Expect(target, width=SIZE[0], height=SIZE[1],
-                                                 frames=count_frames(target)))
+                                                 frames=count_frames(target), label=target.name))
 
         frames = control_frames()
         w, h = CONTROL_SIZE
@@ -134,9 +134,11 @@ def main(argv: list[str] | None = None) -> int:
             write_pyav(out / "control-anim.webp", "libwebp_anim", "yuv420p", frames),
         ]
         for path in controls:
-            expects.append(check_playback.Expect(path, width=w, height=h, frames=count_frames(path)))
-        expects.append(check_playback.Expect(write_mp4v(out / "control-mp4v.mp4", frames),
-                                             playable=False))
+            expects.append(check_playback.Expect(path, width=w, height=h, frames=count_frames(path),
+                                                 label=path.name))
+        mp4v = write_mp4v(out / "control-mp4v.mp4", frames)
+        expects.append(check_playback.Expect(mp4v, playable=False, label=mp4v.name))
+        print(f"files in {out}")
         try:
             ok = check_playback.check(expects, args.browser, args.timeout)
         except RuntimeError as exc:
