@@ -390,7 +390,8 @@ def run_page(expects: list[Expect], browser: str, timeout: float = 60.0) -> Run:
             why = (f"the browser exited with status {proc.returncode}" if proc.returncode
                    not in (None, -signal.SIGTERM, -signal.SIGKILL) and not server.result_ready.is_set()
                    else f"no result within {timeout:g} s")
-            raise RuntimeError(f"{browser}: {why}; its output:\n{browser_log[-3000:]}")
+            tail = browser_log[-3000:].strip()
+            raise RuntimeError(f"{browser}: {why}" + (f"; its output:\n{tail}" if tail else ""))
         if "page_error" in result:
             raise RuntimeError(f"the check page failed: {result['page_error']}")
         return Run(results={r["id"]: r for r in result["results"]},
@@ -488,6 +489,9 @@ def check(expects: list[Expect], browser: str | None = None, timeout: float = 60
           out=sys.stdout) -> bool:
     """Run the browser on ``expects``; print one line per file; True when all behaved as expected."""
     found = find_browser(browser)
+    if found is None and (browser or os.environ.get("CHROMIUM")):
+        raise FileNotFoundError(f"{browser or os.environ['CHROMIUM']!r} (from "
+                                f"{'--browser' if browser else '$CHROMIUM'}) is not an executable")
     if found is None:
         raise FileNotFoundError(
             "no Chromium found (looked for $CHROMIUM, " + ", ".join(BROWSER_NAMES) + " on PATH, "
