@@ -318,17 +318,17 @@ def browser_command(browser: str, user_data_dir: str, url: str) -> list[str]:
 
 
 def _stop(proc: subprocess.Popen) -> None:
-    """End the browser we started: its own process group, TERM, then KILL after 5 s."""
-    if proc.poll() is not None:
-        return
-    try:
-        os.killpg(proc.pid, signal.SIGTERM)
-        proc.wait(timeout=5)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=5)
-    except ProcessLookupError:
-        pass
+    """End the browser we started: TERM to its own process group, then KILL what is left of it."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)  # the group: its renderer and GPU processes too
+        except ProcessLookupError:
+            break
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            continue
+    proc.poll()
 
 
 @dataclass
@@ -387,9 +387,10 @@ def run_page(expects: list[Expect], browser: str, timeout: float = 60.0) -> Run:
         browser_log = log_path.read_text(errors="replace")
         result = server.result
         if result is None:
-            why = (f"the browser exited with status {proc.returncode}" if proc.returncode
-                   not in (None, -signal.SIGTERM, -signal.SIGKILL) and not server.result_ready.is_set()
-                   else f"no result within {timeout:g} s")
+            # a negative status is the signal we stopped it with, or one that crashed it
+            why = (f"no result within {timeout:g} s"
+                   if proc.returncode in (None, -signal.SIGTERM, -signal.SIGKILL)
+                   else f"the browser exited with status {proc.returncode}")
             tail = browser_log[-3000:].strip()
             raise RuntimeError(f"{browser}: {why}" + (f"; its output:\n{tail}" if tail else ""))
         if "page_error" in result:
