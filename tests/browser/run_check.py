@@ -13,7 +13,7 @@ FORMATS, makes the controls below, and runs check_playback.py on all of them:
 
 The expected frame count of every file is what an independent decoder counts in it: FFmpeg's
 (PyAV) for video, OpenCV's ``imreadanimation`` for GIF, WebP and APNG.
-Usage: ``run_check.py [--keep DIR] [--timeout S] [--browser PATH]``.
+Usage: ``run_check.py [--keep DIR] [--formats .mp4,.webm,...] [--timeout S] [--browser PATH]``.
 """
 
 from __future__ import annotations
@@ -100,7 +100,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--keep", type=Path, help="write the files here and keep them")
     parser.add_argument("--timeout", type=float, default=60.0, help="browser time limit, s")
     parser.add_argument("--browser", help="the Chromium binary (default: $CHROMIUM, then PATH)")
+    parser.add_argument("--formats", default=",".join(FORMATS),
+                        help=f"the output extensions to render and check (default {','.join(FORMATS)})")
     args = parser.parse_args(argv)
+    formats = ["." + ext.strip().lstrip(".") for ext in args.formats.split(",") if ext.strip()]
     if check_playback.find_browser(args.browser) is None:
         print("test-browser: no Chromium found; install one, e.g. "
               "apt-get install chromium-headless-shell (or set $CHROMIUM)", file=sys.stderr)
@@ -109,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
         out = args.keep or Path(tmp)
         out.mkdir(parents=True, exist_ok=True)
         expects = []
-        for ext in FORMATS:
+        for ext in formats:
             target = out / f"{PRESET}{ext}"
             cmd = [*motionfx_command(), "render", PRESET, "--size", f"{SIZE[0]}x{SIZE[1]}",
                    "-o", str(target)]
