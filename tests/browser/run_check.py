@@ -5,8 +5,8 @@ Renders ``motionfx render zoom-in --size 640x640 -o DIR/zoom-in<ext>`` for every
 FORMATS, makes the controls below, and runs check_playback.py on all of them:
 
 - positive controls written with PyAV (H.264 yuv420p ``+faststart`` .mp4, VP9 .webm, animated
-  .webp): they show that this browser plays what the outputs should be, so a failure of an output
-  is the output's fault and not a browser built without a codec;
+  .webp and .apng): they show that this browser plays what the outputs should be, so a failure
+  of an output is the output's fault and not a browser built without a codec;
 - a negative control, MPEG-4 Part 2 (``mp4v``) through ``cv2.VideoWriter``, which Chromium
   refuses (DEMUXER_ERROR_NO_SUPPORTED_STREAMS): it must be reported as not playable, which shows
   the check can fail.
@@ -135,6 +135,7 @@ def main(argv: list[str] | None = None) -> int:
             write_pyav(out / "control-vp9.webm", "libvpx-vp9", "yuv420p", frames,
                        {"deadline": "realtime", "cpu-used": "8"}),
             write_pyav(out / "control-anim.webp", "libwebp_anim", "yuv420p", frames),
+            write_pyav(out / "control-anim.apng", "apng", "rgb24", frames),
         ]
         for path in controls:
             expects.append(check_playback.Expect(path, width=w, height=h, frames=count_frames(path),
