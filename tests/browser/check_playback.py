@@ -12,14 +12,15 @@ media error, and its ``currentTime`` advances until it ends; ``:FRAMES`` also as
 it decoded in playing (``getVideoPlaybackQuality().totalVideoFrames``). An image animation
 (``.gif``, ``.webp``, ``.apng``, ``.png``) loads (``complete``, ``naturalWidth`` x
 ``naturalHeight`` = W x H) and, through WebCodecs' ``ImageDecoder``, every one of its frames
-decodes at that size; ``:FRAMES`` also asserts the browser's frame count. Each ``--unplayable FILE`` must NOT play
-(a media error, or never reaching readyState 2): a negative control that shows the check can
-fail. One line per file; exit status 0 when every file behaved as expected, 1 otherwise, 2 on a
-usage error or when no Chromium is found.
+decodes at that size; ``:FRAMES`` also asserts the browser's frame count. Each
+``--unplayable FILE`` must NOT play (a media error, or never reaching readyState 2): a negative
+control that shows the check can fail. One line per file; exit status 0 when every file
+behaved as expected, 1 otherwise, 2 on a usage error or when no Chromium is found.
 
 The page reports back by POSTing JSON to the same local server (no DevTools client needed and no
-race with ``--dump-dom``); the server answers HTTP Range requests, which Chromium's media stack
-uses to seek in ``.mp4`` and ``.webm``. This file is a standalone script: pytest does not collect
+race with ``--dump-dom``). The server answers HTTP Range requests as a web server does: Chromium's
+media stack asks for ranges (files of a few hundred kB were also seen to play without them, so
+this check does not show that an ``.mp4`` streams: that is ``moov`` before ``mdat``). This file is a standalone script: pytest does not collect
 it (its name does not match ``test_*.py``).
 """
 
@@ -487,8 +488,8 @@ def judge(e: Expect, r: dict | None) -> tuple[bool, str]:
 
 
 def check(expects: list[Expect], browser: str | None = None, timeout: float = 60.0,
-          out=sys.stdout) -> bool:
-    """Run the browser on ``expects``; print one line per file; True when all behaved as expected."""
+          out=sys.stdout) -> list[str]:
+    """Run the browser on ``expects``; print one line per file; the labels of those that failed."""
     found = find_browser(browser)
     if found is None and (browser or os.environ.get("CHROMIUM")):
         raise FileNotFoundError(f"{browser or os.environ['CHROMIUM']!r} (from "
@@ -501,13 +502,14 @@ def check(expects: list[Expect], browser: str | None = None, timeout: float = 60
     run = run_page(expects, found, timeout)
     print(f"browser: {found} ({run.user_agent}); {run.seconds:.1f} s, "
           f"{run.range_requests} Range requests served", file=out)
-    all_ok = True
+    failed = []
     width = max(len(e.label) for e in expects)
     for i, e in enumerate(expects):
         ok, line = judge(e, run.results.get(f"m{i}"))
-        all_ok &= ok
+        if not ok:
+            failed.append(e.label)
         print(f"{e.label:<{width}}  {line}", file=out)
-    return all_ok
+    return failed
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -528,16 +530,16 @@ def main(argv: list[str] | None = None) -> int:
         for e in expects:
             if not e.path.is_file():
                 raise ValueError(f"{e.path}: no such file")
-        ok = check(expects, args.browser, args.timeout)
+        failed = check(expects, args.browser, args.timeout)
     except (ValueError, FileNotFoundError) as exc:
         print(f"check_playback: {exc}", file=sys.stderr)
         return 2
     except RuntimeError as exc:
         print(f"check_playback: FAIL  {exc}", file=sys.stderr)
         return 1
-    print("check_playback: " + ("all files behaved as expected" if ok else "FAILED"),
-          file=sys.stderr)
-    return 0 if ok else 1
+    print("check_playback: " + (f"FAILED: {', '.join(failed)}" if failed
+                                else "all files behaved as expected"), file=sys.stderr)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

@@ -44,7 +44,7 @@ CONTROL_FPS = 12
 
 
 def motionfx_command() -> list[str]:
-    """The console script installed beside this interpreter (.venv/bin/motionfx), as a user runs it."""
+    """The console script beside this interpreter (.venv/bin/motionfx), as a user runs it."""
     script = Path(sys.executable).with_name("motionfx")
     return [str(script)] if script.is_file() else [sys.executable, "-m", "motionfx"]
 
@@ -101,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=60.0, help="browser time limit, s")
     parser.add_argument("--browser", help="the Chromium binary (default: $CHROMIUM, then PATH)")
     parser.add_argument("--formats", default=",".join(FORMATS),
-                        help=f"the output extensions to render and check (default {','.join(FORMATS)})")
+                        help="the output extensions to render and check "
+                             f"(default {','.join(FORMATS)})")
     args = parser.parse_args(argv)
     formats = ["." + ext.strip().lstrip(".") for ext in args.formats.split(",") if ext.strip()]
     if check_playback.find_browser(args.browser) is None:
@@ -144,13 +145,14 @@ def main(argv: list[str] | None = None) -> int:
         expects.append(check_playback.Expect(mp4v, playable=False, label=mp4v.name))
         print(f"files in {out}")
         try:
-            ok = check_playback.check(expects, args.browser, args.timeout)
+            failed = check_playback.check(expects, args.browser, args.timeout)
         except RuntimeError as exc:
             print(f"test-browser: FAIL  {exc}", file=sys.stderr)
             return 1
-    print("test-browser: " + ("every output plays in Chromium and the mp4v control is refused"
-                              if ok else "FAILED"), file=sys.stderr)
-    return 0 if ok else 1
+    print("test-browser: " + (f"FAILED: {', '.join(failed)}" if failed else
+                              "every output plays in Chromium and the mp4v control is refused"),
+          file=sys.stderr)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
