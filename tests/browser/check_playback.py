@@ -20,8 +20,10 @@ behaved as expected, 1 otherwise, 2 on a usage error or when no Chromium is foun
 The page reports back by POSTing JSON to the same local server (no DevTools client needed and no
 race with ``--dump-dom``). The server answers HTTP Range requests as a web server does: Chromium's
 media stack asks for ranges (files of a few hundred kB were also seen to play without them, so
-this check does not show that an ``.mp4`` streams: that is ``moov`` before ``mdat``). This file is a standalone script: pytest does not collect
-it (its name does not match ``test_*.py``).
+this check does not show that an ``.mp4`` streams: that is ``moov`` before ``mdat``).
+
+This file is a standalone script: pytest does not collect it (its name does not match
+``test_*.py``).
 """
 
 from __future__ import annotations
