@@ -102,10 +102,7 @@ class _AnimationWriter(FrameWriter):
         super().__init__(path, kind, fps, overwrite)
 
     def _create_temp(self) -> None:
-        fd, self._staging.file = tempfile.mkstemp(prefix=temp_prefix(self._target),
-                                                  suffix=f"tmp.{self.kind}",
-                                                  dir=self._target.parent)
-        os.close(fd)
+        os.close(self._temp_file())
 
     def _fail(self, err: BaseException, what: str = "encode") -> OutputError:
         return OutputError(f"{self.path}: cannot {what} the {self.kind.upper()}: {reason(err)}")

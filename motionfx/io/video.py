@@ -12,7 +12,6 @@ height is padded by one replicated column or row; VP9 and AV1 keep odd sizes.
 from __future__ import annotations
 
 import os
-import tempfile
 from fractions import Fraction
 from pathlib import Path
 
@@ -20,7 +19,6 @@ import cv2
 import numpy as np
 
 from ..errors import OutputError
-from .atomic import temp_prefix
 from .audio import AudioPass
 from .formats import Codec
 from .native import FFmpegError, av, quiet_native_stderr, reason
@@ -37,14 +35,24 @@ _ENCODER_OPTIONS = {
 }
 
 
-def _count_frames(path: str) -> tuple[int, bool]:
-    """Decode every video frame of ``path`` (an independent read-back through FFmpeg's
-    decoders): the number of frames, and whether it has an audio stream."""
-    with open(path, "rb") as handle, av.open(handle, "r") as container:
-        stream = container.streams.video[0]
-        stream.thread_type = "AUTO"
-        n = sum(1 for _ in container.decode(stream))
-        return n, bool(container.streams.audio)
+def _check_complete(writer: FrameWriter, audio: bool = False) -> None:
+    """Decode every video frame of the writer's temporary file (an independent read-back
+    through FFmpeg's decoders): OutputError unless all the frames written are there (and the
+    audio stream, if one was written)."""
+    try:
+        with open(writer._staging.file, "rb") as handle, av.open(handle, "r") as container:
+            stream = container.streams.video[0]
+            stream.thread_type = "AUTO"
+            n = sum(1 for _ in container.decode(stream))
+            has_audio = bool(container.streams.audio)
+    except (FFmpegError, OSError, IndexError, ValueError) as err:
+        raise OutputError(f"{writer.path}: the written video does not read back "
+                          f"({reason(err)}); disk full?") from None
+    if n != writer.frames_written:
+        raise OutputError(f"{writer.path}: the written video decodes to {n} of its "
+                          f"{writer.frames_written} frames; disk full?")
+    if audio and not has_audio:
+        raise OutputError(f"{writer.path}: the written video lost its audio stream")
 
 
 # The YUV matrix of every video written: BT.601 (SMPTE 170M), limited ("TV") range — what
@@ -86,9 +94,7 @@ class VideoWriter(FrameWriter):
         super().__init__(path, kind, fps, overwrite)
 
     def _create_temp(self) -> None:
-        fd, self._staging.file = tempfile.mkstemp(prefix=temp_prefix(self._target),
-                                                  suffix=f"tmp.{self.kind}",
-                                                  dir=self._target.parent)
+        fd = self._temp_file()
         # FFmpeg opens its output by name, UTF-8 only, and reopens it by name for the
         # faststart pass: on Linux the descriptor's /proc name serves both, whatever bytes the
         # real path holds.
@@ -202,20 +208,8 @@ class VideoWriter(FrameWriter):
         except (FFmpegError, OSError) as err:
             raise OutputError(f"{self.path}: cannot write the video: {reason(err)}") from None
         self._staging.release = None
-        self._verify(self._staging.file)
+        _check_complete(self, audio=self.audio_track is not None)
         self._commit()
-
-    def _verify(self, file: str) -> None:
-        try:
-            n, has_audio = _count_frames(file)
-        except (FFmpegError, OSError, IndexError, ValueError) as err:
-            raise OutputError(f"{self.path}: the written video does not read back "
-                              f"({reason(err)}); disk full?") from None
-        if n != self.frames_written:
-            raise OutputError(f"{self.path}: the written video decodes to {n} of its "
-                              f"{self.frames_written} frames; disk full?")
-        if self.audio_track is not None and not has_audio:
-            raise OutputError(f"{self.path}: the written video lost its audio stream")
 
 
 class OpenCVVideoWriter(FrameWriter):
@@ -229,10 +223,7 @@ class OpenCVVideoWriter(FrameWriter):
         super().__init__(path, kind, fps, overwrite)
 
     def _create_temp(self) -> None:
-        fd, self._staging.file = tempfile.mkstemp(prefix=temp_prefix(self._target),
-                                                  suffix=f"tmp.{self.kind}",
-                                                  dir=self._target.parent)
-        os.close(fd)
+        os.close(self._temp_file())
         try:
             self._staging.file.encode("utf-8")
         except UnicodeError:
@@ -262,12 +253,5 @@ class OpenCVVideoWriter(FrameWriter):
         self._staging.release = None
         with quiet_native_stderr():
             video.release()
-        try:
-            n, _ = _count_frames(self._staging.file)
-        except (FFmpegError, OSError, IndexError, ValueError) as err:
-            raise OutputError(f"{self.path}: the written video does not read back "
-                              f"({reason(err)}); disk full?") from None
-        if n != self.frames_written:
-            raise OutputError(f"{self.path}: the written video decodes to {n} of its "
-                              f"{self.frames_written} frames; disk full?")
+        _check_complete(self)
         self._commit()

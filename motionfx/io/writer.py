@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import os
 import stat
+import tempfile
 import weakref
 from fractions import Fraction
 from pathlib import Path
@@ -29,9 +30,11 @@ from .atomic import (
     make_parents,
     output_stat,
     resolve_output,
+    temp_prefix,
 )
 from .formats import GIF_MAX_FPS, GIF_MIN_FPS, codec_for, output_kind
 from .images import bgr8_frame, png_frame
+from .native import reason
 
 
 class FrameWriter:
@@ -112,8 +115,6 @@ class FrameWriter:
             self._create_temp()
         except OSError as err:
             staging.discard()
-            from .native import reason
-
             raise OutputError(f"{shown}: cannot write in {target.parent}: {reason(err)}") from None
         except BaseException:
             staging.discard()
@@ -124,6 +125,14 @@ class FrameWriter:
 
     def _create_temp(self) -> None:
         raise NotImplementedError
+
+    def _temp_file(self) -> int:
+        """Create the temporary output file beside the target (its name keeps the format's
+        extension, which FFmpeg and OpenCV go by); return its descriptor."""
+        fd, self._staging.file = tempfile.mkstemp(prefix=temp_prefix(self._target),
+                                                  suffix=f"tmp.{self.kind}",
+                                                  dir=self._target.parent)
+        return fd
 
     # -- frames
 
