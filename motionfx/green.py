@@ -30,11 +30,17 @@ every line; the sweep itself is a compiled (numba) loop.
 
 from __future__ import annotations
 
+import functools
 import math
+import threading
 from dataclasses import dataclass
+
+from . import jit  # noqa: F401  (first: it sets numba's cache folder for the kernels below)
+from . import threads
 
 import numba
 import numpy as np
+from numba.extending import overload
 
 from .flow import Flow1D
 from .imaging import check_image, restore_dtype, row_flow, to_float, work_dtype
@@ -194,125 +200,218 @@ def _plan(n: int, flow: Flow1D) -> _Plan:
 
 _CHUNK = 512  # lanes per task when the inner axis is long: the state stays in L1
 _BLOCK = 16  # outer lines gathered per task when the inner axis is short (an x pass)
+# Below this many samples a pass runs in the calling thread: handing tasks to helpers costs
+# tens of microseconds, more than the pass itself.
+_SERIAL_SAMPLES = 1 << 16
+# Coefficient tables kept for flows that come back (a looping schedule, a comparison grid).
+_PLAN_CACHE = 64
+
+# Every kernel has this argument layout after (f, out, task_lo, task_hi); a pass computes in
+# the dtype of ``coef``, reads ``f`` in its own dtype and writes ``out`` in its own, rounding
+# and clipping when that is an integer type. The set of (f, out) dtypes is fixed (see
+# :data:`KERNEL_DTYPES`), so the kernels compile once, for these, and are cached on disk.
+
+
+def _cast(value, ref):  # pragma: no cover - replaced by its overload in compiled code
+    raise NotImplementedError
+
+
+@overload(_cast, inline="always")
+def _cast_overload(value, ref):
+    """``value`` as it is to be stored in the array ``ref``: for an integer array rounded half
+    to even and clipped to its range, as :func:`motionfx.imaging.restore_dtype` does."""
+    if isinstance(ref.dtype, numba.types.Integer):
+        info = np.iinfo(np.dtype(str(ref.dtype)))
+        lo, hi = float(info.min), float(info.max)
+        return lambda value, ref: min(max(np.rint(value), lo), hi)
+    return lambda value, ref: value
+
+
+def _round_for(values, lanes, ref):  # pragma: no cover - replaced by its overload
+    raise NotImplementedError
+
+
+@overload(_round_for, inline="always")
+def _round_for_overload(values, lanes, ref):
+    """Round and clip lanes 0…lanes−1 of the (N, lanes) float array ``values`` in place as
+    :func:`_cast` would for the array ``ref``; nothing for a float ``ref``. Done on the
+    contiguous block it vectorises, where a strided scatter would not."""
+    if isinstance(ref.dtype, numba.types.Integer):
+        def impl(values, lanes, ref):
+            for k in range(values.shape[0]):
+                for q in range(lanes):
+                    values[k, q] = _cast(values[k, q], ref)
+        return impl
+    return lambda values, lanes, ref: None
 
 
 @numba.njit(cache=True, nogil=True, fastmath={"contract"})
-def _sweep_lanes(f, out, o, lo_, hi_, order, pr, pi, c0r, c0i, c1r, c1i, start, ia, ib, w, q0r,
-                 q0i, q1r, q1i, copy):  # pragma: no cover - compiled
+def _sweep_lanes(f, out, o_, lo_, hi_, order, coef, start, ends, sweep, copy):  # pragma: no cover
     """Run every sweep on lanes lo…hi−1 of the (outer, N, inner) arrays ``f`` → ``out``, line o.
 
-    The lane loop is innermost and contiguous, so it vectorises; the recursion runs over N.
-    Lane indices are unsigned, which spares numba's negative-index checks (they would stop
-    the vectoriser). ``out`` may be ``f`` itself: each row is copied to a private buffer before
-    its position is written, and the previous row is kept the same way.
+    ``coef`` holds (Re p, Im p, Re c0, Im c0, Re c1, Im c1) per entry of ``order``; ``sweep``
+    (w, Re q0, Im q0, Re q1, Im q1) and ``ends`` (ia, ib) per sweep. The lane loop is
+    innermost and contiguous, so it vectorises; the recursion runs over N. Lane indices are
+    unsigned, which spares numba's negative-index checks (they would stop the vectoriser).
+    ``out`` may be ``f`` itself: each row is copied to a private buffer before its position
+    is written, and the previous row is kept the same way.
     """
     lo = np.uint64(lo_)
     lanes = np.uint64(hi_) - lo
     n_sweeps = start.shape[0] - 1
-    dt = out.dtype  # f may be an integer image: everything is computed in out's float type
+    dt = coef.dtype
+    pr, pi, c0r, c0i, c1r, c1i = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
+    w, q0r, q0i, q1r, q1i = sweep[0], sweep[1], sweep[2], sweep[3], sweep[4]
     zr = np.empty(lanes, dt)
     zi = np.empty(lanes, dt)
     prev = np.empty(lanes, dt)
     cur = np.empty(lanes, dt)
     anchor = np.empty((n_sweeps, lanes), dt)  # start values, read before any write
+    o = np.uint64(o_)
     for s in range(n_sweeps):
-        fa, fb, an, wt = f[o, ia[s]], f[o, ib[s]], anchor[s], w[s]
+        ka, kb, wt = np.uint64(ends[0, s]), np.uint64(ends[1, s]), w[s]
         for q in range(lanes):
-            an[q] = (1.0 - wt) * fa[lo + q] + wt * fb[lo + q]
+            anchor[s, q] = (1.0 - wt) * f[o, ka, lo + q] + wt * f[o, kb, lo + q]
     for j in range(copy.shape[0]):
-        src, dst = f[o, copy[j]], out[o, copy[j]]
+        kc = np.uint64(copy[j])
         for q in range(lanes):
-            dst[lo + q] = src[lo + q]
+            out[o, kc, lo + q] = f[o, kc, lo + q]
     for s in range(n_sweeps):
         k0 = start[s]
-        fv, ov, an = f[o, order[k0]], out[o, order[k0]], anchor[s]
+        ks = np.uint64(order[k0])
         for q in range(lanes):
-            prev[q] = fv[lo + q]
+            prev[q] = f[o, ks, lo + q]
         for q in range(lanes):
-            zr[q] = q0r[s] * an[q] + q1r[s] * prev[q]
-            zi[q] = q0i[s] * an[q] + q1i[s] * prev[q]
-            ov[lo + q] = zi[q]
+            zr[q] = q0r[s] * anchor[s, q] + q1r[s] * prev[q]
+            zi[q] = q0i[s] * anchor[s, q] + q1i[s] * prev[q]
+            out[o, ks, lo + q] = _cast(zi[q], out)
         for k in range(k0 + 1, start[s + 1]):
             ar, ai = pr[k], pi[k]
             br, bi = c0r[k], c0i[k]
             cr, ci = c1r[k], c1i[k]
-            fk, ov = f[o, order[k]], out[o, order[k]]
+            kk = np.uint64(order[k])
             for q in range(lanes):
-                cur[q] = fk[lo + q]
+                cur[q] = f[o, kk, lo + q]
             for q in range(lanes):
                 r = zr[q]
                 i = zi[q]
                 zr[q] = ar * r - ai * i + br * prev[q] + cr * cur[q]
                 ni = ar * i + ai * r + bi * prev[q] + ci * cur[q]
                 zi[q] = ni
-                ov[lo + q] = ni
+                out[o, kk, lo + q] = _cast(ni, out)
             prev, cur = cur, prev
 
 
-@numba.njit(parallel=True, cache=True, nogil=True)
-def _sweep_inner(f, out, *coef):  # pragma: no cover - compiled
-    """(outer, N, inner) with a long inner axis: tasks are blocks of contiguous lanes."""
-    n_outer, _, n_inner = f.shape
+@numba.njit(cache=True, nogil=True)
+def _sweep_inner(f, out, t0, t1, order, coef, start, ends, sweep, copy):  # pragma: no cover
+    """(outer, N, inner) with a long inner axis: tasks t0…t1−1 of (line, block of lanes)."""
+    n_inner = f.shape[2]
     n_chunks = (n_inner + _CHUNK - 1) // _CHUNK
-    for task in numba.prange(n_outer * n_chunks):
+    for task in range(t0, t1):
         o = task // n_chunks
         lo = (task % n_chunks) * _CHUNK
-        _sweep_lanes(f, out, o, lo, min(lo + _CHUNK, n_inner), *coef)
+        _sweep_lanes(f, out, o, lo, min(lo + _CHUNK, n_inner), order, coef, start, ends,
+                     sweep, copy)
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
-def _copy_pixel(dst, d0, src, s0, width):  # pragma: no cover - compiled
-    """dst[d0 : d0 + width] = src[s0 : s0 + width]; unrolled for 1, 3 and 4 channels (a
+@numba.njit(cache=True, nogil=True)
+def _sweep_outer(f, out, t0, t1, order, coef, start, ends, sweep, copy):  # pragma: no cover
+    """(outer, N, inner) with a short inner axis, tasks t0…t1−1 of blocks of lines: gather a
+    block of lines into contiguous lanes (an in-cache transpose), sweep, scatter back.
+    Position-major copy loops keep the buffer's writes sequential and read the block's lines
+    as parallel streams. The pixel copies index the 3D arrays directly (a view per pixel
+    costs two atomic reference-count updates) and are unrolled for 1, 3 and 4 channels (a
     runtime-length loop of 3 costs as much as the whole recursion)."""
-    one = np.uint64(1)
-    if width == 3:
-        dst[d0] = src[s0]
-        dst[d0 + one] = src[s0 + one]
-        dst[d0 + one + one] = src[s0 + one + one]
-    elif width == 1:
-        dst[d0] = src[s0]
-    elif width == 4:
-        for c in range(4):
-            dst[d0 + np.uint64(c)] = src[s0 + np.uint64(c)]
-    else:
-        for c in range(width):
-            dst[d0 + c] = src[s0 + c]
-
-
-@numba.njit(parallel=True, cache=True, nogil=True)
-def _sweep_outer(f, out, *coef):  # pragma: no cover - compiled
-    """(outer, N, inner) with a short inner axis: gather a block of lines into contiguous
-    lanes (an in-cache transpose), sweep, scatter back. Position-major copy loops keep the
-    buffer's writes sequential and read the block's lines as parallel streams."""
     n_outer, n, n_inner = f.shape
     width = np.uint64(n_inner)
-    zero = np.uint64(0)
-    n_blocks = (n_outer + _BLOCK - 1) // _BLOCK
-    for blk in numba.prange(n_blocks):
-        lo = blk * _BLOCK
-        nb = min(lo + _BLOCK, n_outer) - lo
-        buf = np.empty((1, n, nb * n_inner), out.dtype)
+    buf = np.empty((1, n, _BLOCK * n_inner), coef.dtype)
+    row = buf[0]
+    for blk in range(t0, t1):
+        lo = np.uint64(blk * _BLOCK)
+        nb = np.uint64(min(blk * _BLOCK + _BLOCK, n_outer)) - lo
         for k in range(n):
-            row = buf[0, k]
+            uk = np.uint64(k)
             for b in range(nb):
-                _copy_pixel(row, np.uint64(b) * width, f[lo + b, k], zero, width)
-        _sweep_lanes(buf, buf, 0, 0, nb * n_inner, *coef)
+                ub, d = lo + b, b * width
+                if width == 3:
+                    row[uk, d] = f[ub, uk, 0]
+                    row[uk, d + 1] = f[ub, uk, 1]
+                    row[uk, d + 2] = f[ub, uk, 2]
+                elif width == 1:
+                    row[uk, d] = f[ub, uk, 0]
+                elif width == 4:
+                    row[uk, d] = f[ub, uk, 0]
+                    row[uk, d + 1] = f[ub, uk, 1]
+                    row[uk, d + 2] = f[ub, uk, 2]
+                    row[uk, d + 3] = f[ub, uk, 3]
+                else:
+                    for c in range(width):
+                        row[uk, d + c] = f[ub, uk, c]
+        _sweep_lanes(buf, buf, 0, 0, nb * width, order, coef, start, ends, sweep, copy)
+        _round_for(row, nb * width, out)  # then the scatter's casts are exact
         for k in range(n):
-            row = buf[0, k]
+            uk = np.uint64(k)
             for b in range(nb):
-                _copy_pixel(out[lo + b, k], zero, row, np.uint64(b) * width, width)
+                ub, d = lo + b, b * width
+                if width == 3:
+                    out[ub, uk, 0] = row[uk, d]
+                    out[ub, uk, 1] = row[uk, d + 1]
+                    out[ub, uk, 2] = row[uk, d + 2]
+                elif width == 1:
+                    out[ub, uk, 0] = row[uk, d]
+                elif width == 4:
+                    out[ub, uk, 0] = row[uk, d]
+                    out[ub, uk, 1] = row[uk, d + 1]
+                    out[ub, uk, 2] = row[uk, d + 2]
+                    out[ub, uk, 3] = row[uk, d + 3]
+                else:
+                    for c in range(width):
+                        out[ub, uk, c] = row[uk, d + c]
 
 
-def _run(f3: np.ndarray, plan: _Plan, out: np.ndarray) -> np.ndarray:
-    """Apply ``plan`` along axis 1 of the (outer, N, inner) array ``f3`` into the float array
-    ``out`` of the same shape (``f3`` itself is allowed, for an in-place pass). The kernels
-    compute in ``out``'s dtype and read ``f3`` in its own, so an 8- or 16-bit image needs no
-    separate conversion pass."""
-    dt = out.dtype
-    parts = lambda z: (np.ascontiguousarray(z.real, dt), np.ascontiguousarray(z.imag, dt))
-    kernel = _sweep_inner if f3.shape[2] >= 64 else _sweep_outer
-    kernel(f3, out, plan.order, *parts(plan.p), *parts(plan.c0), *parts(plan.c1), plan.start,
-           plan.ia, plan.ib, plan.w.astype(dt), *parts(plan.q0), *parts(plan.q1), plan.copy)
+#: The (input, output) dtypes the kernels are compiled for, and the dtype they compute in.
+#: A first pass reads the image into the working float type, a last pass writes the image's
+#: own type; a single pass does both.
+KERNEL_DTYPES = tuple(
+    (np.dtype(a), np.dtype(b), np.dtype(w)) for a, b, w in (
+        ("float32", "float32", "float32"), ("float64", "float64", "float64"),
+        ("uint8", "float32", "float32"), ("uint16", "float32", "float32"),
+        ("float32", "uint8", "float32"), ("float32", "uint16", "float32"),
+        ("uint8", "uint8", "float32"), ("uint16", "uint16", "float32"),
+    ))
+
+
+@functools.lru_cache(maxsize=_PLAN_CACHE)
+def _tables(n: int, flow: Flow1D, dtype: np.dtype) -> tuple[np.ndarray, ...]:
+    """The kernels' arguments for a pass of ``n`` positions: ``_plan`` packed in ``dtype``,
+    read-only (they are shared by every call with the same flow)."""
+    plan = _plan(n, flow)
+    coef = np.stack([plan.p.real, plan.p.imag, plan.c0.real, plan.c0.imag,
+                     plan.c1.real, plan.c1.imag]).astype(dtype)
+    sweep = np.stack([plan.w, plan.q0.real, plan.q0.imag, plan.q1.real, plan.q1.imag]
+                     ).astype(dtype).reshape(5, -1)
+    if not (np.isfinite(coef).all() and np.isfinite(sweep).all()):
+        # finite coefficients and finite input give finite output: the fused integer store
+        # relies on it (it has no NaN to report)
+        raise ArithmeticError(f"non-finite Green coefficients for {flow} over {n} samples")
+    tables = (plan.order, coef, plan.start, np.stack([plan.ia, plan.ib]).reshape(2, -1),
+              sweep, plan.copy)
+    tables = tuple(np.ascontiguousarray(t) for t in tables)
+    for t in tables:
+        t.setflags(write=False)
+    return tables
+
+
+def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
+    """Apply a pass along axis 1 of the (outer, N, inner) array ``f3`` into ``out`` (same
+    shape, any kernel dtype; ``f3`` itself for an in-place pass), threads permitting."""
+    n_outer, _, n_inner = f3.shape
+    if n_inner >= 64:
+        kernel, n_tasks = _sweep_inner, n_outer * -(-n_inner // _CHUNK)
+    else:
+        kernel, n_tasks = _sweep_outer, -(-n_outer // _BLOCK)
+    threads.parallel_for(lambda t0, t1: kernel(f3, out, t0, t1, *tables), n_tasks,
+                         serial=f3.size < _SERIAL_SAMPLES)
     return out
 
 
@@ -339,22 +438,30 @@ def green_filter_1d(a: np.ndarray, flow: Flow1D, axis: int = -1) -> np.ndarray:
     dt = np.float64 if a.dtype == np.float64 else np.float32
     if a.ndim == 0:
         raise ValueError("green_filter_1d needs at least one axis")
-    return _filter_axis(a.astype(dt, copy=False), flow, axis % a.ndim)
+    a = a.astype(dt, copy=False)
+    return _filter_axis(a, flow, axis % a.ndim, np.empty(a.shape, dt))
 
 
-def _filter_axis(a: np.ndarray, flow: Flow1D, axis: int, in_place: bool = False,
-                 dtype: np.dtype | None = None) -> np.ndarray:
-    """The operator along ``axis`` of ``a``, into a new array of ``dtype`` (default a's, which
-    must then be float), or into ``a`` itself if ``in_place`` (a C-contiguous float array)."""
+def _kernel_input(a: np.ndarray) -> np.ndarray:
+    """``a`` as the kernels take it: C-contiguous and writeable (a read-only array would be
+    another compiled specialisation; one copy costs less than compiling one)."""
+    return np.require(a, requirements=("C", "W"))
+
+
+def _filter_axis(a: np.ndarray, flow: Flow1D, axis: int, out: np.ndarray) -> np.ndarray:
+    """The operator along ``axis`` of ``a`` into ``out`` (a C-contiguous array of a's shape,
+    or ``a`` itself for an in-place pass), computed in the working float type of the pair."""
     n = a.shape[axis]
-    dtype = np.dtype(dtype or a.dtype)
     if flow.is_identity or a.size == 0:
-        return a if in_place else a.astype(dtype)
+        if out is not a:
+            out[...] = a  # only float outputs reach here with a different dtype
+        return out
     outer = int(np.prod(a.shape[:axis], dtype=np.int64))
     inner = int(np.prod(a.shape[axis + 1:], dtype=np.int64))
-    f3 = np.ascontiguousarray(a).reshape(outer, n, inner)
-    out = f3 if in_place else np.empty(f3.shape, dtype)
-    return _run(f3, _plan(n, flow), out).reshape(a.shape)
+    f3 = _kernel_input(a).reshape(outer, n, inner)
+    work = np.float64 if np.float64 in (a.dtype, out.dtype) else np.float32
+    _run(f3, _tables(n, flow, np.dtype(work)), out.reshape(f3.shape))
+    return out
 
 
 def green_filter(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = None) -> np.ndarray:
@@ -381,18 +488,33 @@ def green_filter(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = 
     matter.
     """
     image = check_image(image)
-    dtype = work_dtype(image.dtype)
     moves = [(flow, axis) for flow, axis in ((x, 1), (y, 0)) if flow is not None and not flow.is_identity]
     if not moves:
         return image.copy()
-    out = image
-    for k, (flow, axis) in enumerate(moves):
-        if axis == 0:
-            flow = row_flow(flow, image.shape[0])
-        # the first pass reads the image (any dtype) into a new float array; the second
-        # overwrites that array
-        out = _filter_axis(out, flow, axis, in_place=k > 0, dtype=dtype)
-    return restore_dtype(out, image.dtype, overwrite=True)
+    moves = [(row_flow(flow, image.shape[0]) if axis == 0 else flow, axis) for flow, axis in moves]
+    image = _kernel_input(image)
+    out = np.empty(image.shape, image.dtype)
+    if len(moves) == 1:  # one pass, reading and writing the image's own dtype
+        return _filter_axis(image, *moves[0], out)
+    (fx, ax), (fy, ay) = moves
+    if image.dtype.kind == "f":  # the first pass writes the result, the second overwrites it
+        return _filter_axis(_filter_axis(image, fx, ax, out), fy, ay, out)
+    # integers: the first pass reads them into a float scratch frame, the last rounds and
+    # clips into the output as it writes it
+    scratch = _scratch(image.shape, work_dtype(image.dtype))
+    return _filter_axis(_filter_axis(image, fx, ax, scratch), fy, ay, out)
+
+
+_local = threading.local()
+
+
+def _scratch(shape: tuple[int, ...], dtype: np.dtype) -> np.ndarray:
+    """A float frame reused from call to call by this thread (a fresh 1080p float frame costs
+    thousands of page faults)."""
+    buf = getattr(_local, "scratch", None)
+    if buf is None or buf.shape != shape or buf.dtype != dtype:
+        buf = _local.scratch = np.empty(shape, dtype)
+    return buf
 
 
 def directional_green_filter(image: np.ndarray, u: float, theta: float) -> np.ndarray:

@@ -1,0 +1,96 @@
+"""Compiling the kernels once per machine: where numba caches them, and ``motionfx warmup``.
+
+The Green filter's kernels are numba functions with ``cache=True``, compiled for the fixed
+set of dtype pairs of :data:`motionfx.green.KERNEL_DTYPES` (every input is brought to one of
+them, so nothing else is ever compiled). Their cache lives in a user cache folder,
+``$XDG_CACHE_HOME/motionfx/numba`` (default ``~/.cache/motionfx/numba``), so that it works
+when the package folder is read-only (an installed wheel) and survives reinstalls of the
+same version; a ``NUMBA_CACHE_DIR`` of the user's own takes precedence. :func:`warmup`
+compiles (or loads) all of them; ``make venv`` runs it. When a kernel must be compiled
+during a call (a cold cache), one line on stderr says so, once per process.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import numba
+from numba.core import event
+
+
+def cache_dir() -> Path:
+    """The folder numba caches motionfx's kernels in."""
+    own = os.environ.get("NUMBA_CACHE_DIR")
+    if own:
+        return Path(own)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "motionfx" / "numba"
+
+
+def _configure_cache() -> None:
+    # numba reads config.CACHE_DIR when a cache=True function is decorated, so this must run
+    # before motionfx.green defines its kernels; setting the config rather than the
+    # environment also works when numba was imported first, and leaves child processes alone.
+    if not os.environ.get("NUMBA_CACHE_DIR"):
+        numba.config.CACHE_DIR = str(cache_dir())
+
+
+_configure_cache()
+
+_notice_shown = False
+_ours: set = set()  # the dispatchers whose compiling is announced
+
+
+class _CompileNotice(event.Listener):
+    def on_start(self, ev):
+        global _notice_shown
+        if _notice_shown or ev.data.get("dispatcher") not in _ours:
+            return
+        _notice_shown = True
+        print("motionfx: compiling the filter kernels for this machine (once; "
+              "'motionfx warmup' does it ahead)", file=sys.stderr, flush=True)
+
+    def on_end(self, ev):
+        pass
+
+
+def announce(*dispatchers) -> None:
+    """Print the one-line notice when any of ``dispatchers`` starts compiling."""
+    if not _ours:
+        event.register("numba:compile", _CompileNotice())
+    _ours.update(dispatchers)
+
+
+def warmup(quiet: bool = False) -> dict:
+    """Compile, or load from the cache, every kernel specialisation motionfx uses.
+
+    Runs both sweep kernels on tiny arrays for every dtype pair of
+    :data:`motionfx.green.KERNEL_DTYPES`.
+
+    Returns
+    -------
+    dict
+        ``seconds`` taken, ``signatures`` (number of kernel specialisations now loaded),
+        ``compiled`` (how many of them had to be compiled rather than loaded), ``cache``
+        (the cache folder).
+    """
+    import numpy as np
+
+    from . import green
+    from .flow import Flow1D
+
+    kernels = (green._sweep_inner, green._sweep_outer)
+    misses_before = sum(sum(k._cache_misses.values()) for k in kernels)
+    t0 = time.perf_counter()
+    flow = Flow1D.from_fixed_point(-1.5, 3.5)
+    for src, dst, work in green.KERNEL_DTYPES:
+        tables = green._tables(9, flow, work)
+        for shape in ((2, 9, 1), (1, 9, 64)):  # a short inner axis, then a long one
+            green._run(np.zeros(shape, src), tables, np.zeros(shape, dst))
+    seconds = time.perf_counter() - t0
+    misses = sum(sum(k._cache_misses.values()) for k in kernels) - misses_before
+    return dict(seconds=seconds, signatures=sum(len(k.signatures) for k in kernels),
+                compiled=misses, cache=str(cache_dir()))
