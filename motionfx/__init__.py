@@ -43,6 +43,9 @@ _EXPORTS = {
     "check_image_output": "video_io",
     "estimate_affine": "estimate",
     "AffineParams": "estimate",
+    "warmup": "jit",
+    "set_threads": "threads",
+    "get_threads": "threads",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -77,6 +77,9 @@ def _methods(text: str) -> list[str]:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="motionfx", description="Motion from a single still image through "
                      "the 1D affine Green's filter.")
+    parser.add_argument("--threads", type=_non_negative_int, metavar="N",
+                        help="threads to compute with (default: $MOTIONFX_THREADS, else one per "
+                             "CPU; 0: one per CPU)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def io_options(p, output_help):
@@ -124,6 +127,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("validate-all", help="write the paper's six validation cases to a Markdown file")
     p.add_argument("--output", default="docs/validation.md")
 
+    sub.add_parser("warmup", help="compile the filter kernels now (once per machine; cached)")
+
     p = sub.add_parser("render-all", help="render every bundled preset as .mp4 and .gif")
     p.add_argument("--out", default="out", help="output directory (default out)")
     p.add_argument("--formats", default="mp4,gif", help="comma-separated extensions (default mp4,gif)")
@@ -141,6 +146,7 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGTERM, on_term)
     try:
+        _set_threads(args.threads)
         return _COMMANDS[args.command](args) or 0
     except MotionfxError as exc:
         print(f"motionfx: error: {exc}", file=sys.stderr)
@@ -156,6 +162,24 @@ def main(argv: list[str] | None = None) -> int:
         return 141  # 128 + SIGPIPE, as a shell reports a pipeline writer stopped by it
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+def _set_threads(count: int | None) -> None:
+    """--threads, else MOTIONFX_THREADS (a malformed value is a one-line error), else the
+    default, which needs no setting."""
+    from . import threads
+
+    if count is not None or os.environ.get(threads.ENV_VAR, "").strip():
+        threads.set_threads(count)
+
+
+def cmd_warmup(args) -> int:
+    from .jit import warmup
+
+    info = warmup()
+    print(f"motionfx: {info['signatures']} kernel specialisations ready ({info['compiled']} "
+          f"compiled, the rest loaded) in {info['seconds']:.1f} s; cache {info['cache']}")
+    return 0
 
 
 def _render_kwargs(args) -> dict:
@@ -324,6 +348,7 @@ _COMMANDS = {
     "compare-all": cmd_compare_all,
     "validate": cmd_validate,
     "validate-all": cmd_validate_all,
+    "warmup": cmd_warmup,
 }
 
 

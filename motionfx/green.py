@@ -369,6 +369,8 @@ def _sweep_outer(f, out, t0, t1, order, coef, start, ends, sweep, copy):  # prag
                         out[ub, uk, c] = row[uk, d + c]
 
 
+jit.announce(_sweep_inner, _sweep_outer)
+
 #: The (input, output) dtypes the kernels are compiled for, and the dtype they compute in.
 #: A first pass reads the image into the working float type, a last pass writes the image's
 #: own type; a single pass does both.

@@ -12,11 +12,14 @@ R(r) = −V(H − 1 − r) (:meth:`motionfx.flow.Flow1D.reversed`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .flow import Flow1D
 
 SUPPORTED_DTYPES = (np.uint8, np.uint16, np.float32, np.float64)
+_CV_DEPTH = {np.dtype(np.uint8): 0, np.dtype(np.uint16): 2}  # cv2.CV_8U, cv2.CV_16U
 
 
 def check_image(image: np.ndarray, name: str = "image") -> np.ndarray:
@@ -65,14 +68,32 @@ def restore_dtype(result: np.ndarray, dtype: np.dtype, *, overwrite: bool = Fals
     """
     dtype = np.dtype(dtype)
     if dtype.kind in "ui":
+        if dtype in _CV_DEPTH and result.size:
+            return _saturate(result, dtype)
         info = np.iinfo(dtype)
         work = np.rint(result, out=result if overwrite else None)
         try:
             with np.errstate(invalid="raise"):  # NumPy flags a NaN cast: no extra pass
                 return np.clip(work, info.min, info.max, out=work).astype(dtype)
         except FloatingPointError:
-            raise ValueError(f"the result has NaN values; cannot cast it to {dtype}") from None
+            raise _nan_error(dtype) from None
     return result.astype(dtype, copy=False)
+
+
+def _nan_error(dtype: np.dtype) -> ValueError:
+    return ValueError(f"the result has NaN values; cannot cast it to {dtype}")
+
+
+def _saturate(result: np.ndarray, dtype: np.dtype) -> np.ndarray:
+    """round-half-even and clip in one multithreaded OpenCV pass (``saturate_cast``, which
+    rounds like ``np.rint``), instead of NumPy's three. OpenCV turns NaN into 0, so a sum
+    (a read-only pass, and the cheapest one OpenCV has) looks for one first."""
+    import cv2
+
+    flat = np.ascontiguousarray(result).reshape(result.shape[0] if result.ndim > 1 else 1, -1)
+    if not math.isfinite(sum(cv2.sumElems(flat))) and np.isnan(flat).any():  # ±inf just clip
+        raise _nan_error(dtype)
+    return cv2.add(flat, 0.0, dtype=_CV_DEPTH[dtype]).reshape(result.shape)
 
 
 def full_scale(dtype: np.dtype) -> float:

@@ -13,7 +13,7 @@ import numpy as np
 from scipy.ndimage import affine_transform
 
 from .flow import Flow1D
-from .imaging import check_image, restore_dtype, row_flow, to_float
+from .imaging import check_image, row_flow
 
 
 _FAR = 1e9
@@ -58,16 +58,19 @@ def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = No
     Notes
     -----
     8-bit, 16-bit and float32 images go through ``cv2.warpAffine`` (``INTER_LINEAR``,
-    ``BORDER_REPLICATE``) in float32, which OpenCV 5 interpolates with exact weights (OpenCV 4
-    quantises them to 1/32 pixel). OpenCV quantises float64 too, so float64 images go through
-    ``scipy.ndimage.affine_transform`` (order 1, ``mode='nearest'``: the same bilinear
-    interpolation and replicated border, with exact weights).
+    ``BORDER_REPLICATE``) in their own dtype, which OpenCV 5 interpolates with exact weights
+    (OpenCV 4 quantises them to 1/32 pixel). For 8 and 16 bits its fixed-point arithmetic
+    rounds to within 0.53 of the exact value instead of 0.5 (measured at most 0.524 on random
+    and binary-edge images: the nearest integer except within 0.03 of a tie), for a third of
+    the cost of converting to float32 and back. OpenCV quantises float64 too, so float64
+    images go through ``scipy.ndimage.affine_transform`` (order 1, ``mode='nearest'``: the
+    same bilinear interpolation and replicated border, with exact weights).
     """
     image = check_image(image)
     if (x is None or x.is_identity) and (y is None or y.is_identity):
         return image.copy()
     matrix = warp_matrix(image.shape, x, y)
-    src = to_float(image)
+    src = image
     if src.dtype == np.float64:
         # ndimage works in (row, column[, channel]) order: the 2×3 matrix's rows swapped
         scale = [matrix[1, 1], matrix[0, 0]] + [1.0] * (src.ndim - 2)
@@ -80,7 +83,7 @@ def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = No
         out = _warp(src, matrix, width, height)
     else:
         out = np.stack([_warp(src[..., k], matrix, width, height) for k in range(channels)], axis=-1)
-    return restore_dtype(out.reshape(image.shape), image.dtype)
+    return out.reshape(image.shape)
 
 
 def _warp(src: np.ndarray, matrix: np.ndarray, width: int, height: int) -> np.ndarray:
