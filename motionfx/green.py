@@ -275,7 +275,7 @@ def _sweep_lanes(f, out, o_, lo_, hi_, order, coef, start, ends, sweep, copy):  
     for j in range(copy.shape[0]):
         kc = np.uint64(copy[j])
         for q in range(lanes):
-            out[o, kc, lo + q] = f[o, kc, lo + q]
+            out[o, kc, lo + q] = _cast(f[o, kc, lo + q], out)
     for s in range(n_sweeps):
         k0 = start[s]
         ks = np.uint64(order[k0])
