@@ -222,7 +222,9 @@ def _cast_overload(value, ref):
     to even and clipped to its range, as :func:`motionfx.imaging.restore_dtype` does."""
     if isinstance(ref.dtype, numba.types.Integer):
         info = np.iinfo(np.dtype(str(ref.dtype)))
-        lo, hi = float(info.min), float(info.max)
+        # bounds in the value's own type: float64 constants would halve the vector width
+        ftype = np.float32 if value == numba.types.float32 else np.float64
+        lo, hi = ftype(info.min), ftype(info.max)
         return lambda value, ref: min(max(np.rint(value), lo), hi)
     return lambda value, ref: value
 
