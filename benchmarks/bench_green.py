@@ -2,9 +2,11 @@
 
 Everything is measured in one run and reported as medians and ratios. Candidates are
 interleaved round-robin, so that a burst of load on this shared machine hits them alike; the
-"idle" and "loaded" phases alternate too, block by block: two CPU-bound processes
-(``python -c 'while 1: pass'``) run beside the benchmark for the whole run and are paused
-(SIGSTOP) for the idle blocks, resumed (SIGCONT) for the loaded ones, and killed at the end.
+"idle" and "loaded" phases alternate too, block by block: for each loaded block two
+CPU-bound processes (``python -c 'while 1: pass'``) are started beside the benchmark, and
+killed after it. (Pausing them with SIGSTOP between blocks instead is not fair: a resumed
+process gets the scheduler's credit for the time it was stopped, and took our single-thread
+640×360 filter from 1.9 to 13.7 ms, where steadily running ones cost 1.24×.)
 
 Frames are random BGR, the flow the zoom-in preset's first frame (Fig. 14:
 (u0, u1, x_U) = (v0, v2, y_V) = (−2, 0.031, 64) on 128×128) scaled to the frame. Targets
@@ -21,7 +23,6 @@ and, from before: the filter / cv2.warpAffine ≤ 4, and the cost flat in the mo
 from __future__ import annotations
 
 import os
-import signal
 import statistics
 import subprocess
 import sys
@@ -57,6 +58,10 @@ def candidates() -> tuple[dict, dict]:
         x, y = zoom(w, h)
         both[f"green f32 {label}"] = lambda f=f32, x=x, y=y: green_filter(f, x, y)
         both[f"green f32 {label}, 1 thread"] = ("serial", lambda f=f32, x=x, y=y: green_filter(f, x, y))
+    # a plain single-threaded NumPy pass that takes about as long as the small-frame filter:
+    # what the scheduler alone does to a call of that length under load
+    f32, _ = frames(*SIZES["640x360"])
+    both["np.sin 640x360 (reference)"] = lambda f=f32: np.sin(f)
     w, h = SIZES["1080p"]
     f32, u8 = frames(w, h)
     x, y = zoom(w, h)
@@ -80,6 +85,15 @@ def candidates() -> tuple[dict, dict]:
     return both, idle
 
 
+HOG = [sys.executable, "-c", "while 1: pass"]
+
+
+def stop(hogs: list[subprocess.Popen]) -> None:
+    for hog in hogs:
+        hog.kill()
+        hog.wait()
+
+
 def timed(fn) -> float:
     serial = isinstance(fn, tuple)
     if serial:
@@ -100,25 +114,23 @@ def main() -> None:
     both, idle_only = candidates()
     for fn in list(both.values()) + list(idle_only.values()):
         timed(fn)  # compile (or load) and warm caches
-    hogs = [subprocess.Popen([sys.executable, "-c", "while 1: pass"]) for _ in range(2)]
+    hogs: list[subprocess.Popen] = []
     times = {("idle", n): [] for n in list(both) + list(idle_only)}
     times.update({("loaded", n): [] for n in both})
     per_block = max(1, REPEATS // ROUNDS)
     try:
         for _ in range(ROUNDS):
             for phase in ("idle", "loaded"):
-                for hog in hogs:
-                    hog.send_signal(signal.SIGSTOP if phase == "idle" else signal.SIGCONT)
-                time.sleep(0.2)  # let the scheduler see the change
+                stop(hogs)
+                hogs = [subprocess.Popen(HOG) for _ in range(2)] if phase == "loaded" else []
+                time.sleep(0.3)  # let them start
                 names = list(both) + (list(idle_only) if phase == "idle" else [])
                 for _ in range(per_block):
                     for name in names:
                         fn = both.get(name) or idle_only[name]
                         times[(phase, name)].append(timed(fn))
     finally:
-        for hog in hogs:
-            hog.kill()
-            hog.wait()
+        stop(hogs)
     med = {key: statistics.median(t) * 1e3 for key, t in times.items()}
     idle = {n: v for (p, n), v in med.items() if p == "idle"}
     loaded = {n: v for (p, n), v in med.items() if p == "loaded"}
@@ -143,6 +155,8 @@ def main() -> None:
     for label in SIZES:
         row(f"    the same with 1 thread: loaded / idle (default threads) {label}",
             loaded[f"green f32 {label}, 1 thread"] / idle[f"green f32 {label}"], None)
+    row("    np.sin of the same duration, loaded / idle (reference)",
+        loaded["np.sin 640x360 (reference)"] / idle["np.sin 640x360 (reference)"], None)
     row("(b) per pixel, 640x360 / 1080p",
         (idle["green f32 640x360"] / px["640x360"]) / (idle["green f32 1080p"] / px["1080p"]), 1.5)
     row("(c) green u8 / green f32, 1080p", idle["green u8 1080p"] / idle["green f32 1080p"], 1.1)

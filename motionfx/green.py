@@ -200,9 +200,12 @@ def _plan(n: int, flow: Flow1D) -> _Plan:
 
 _CHUNK = 512  # lanes per task when the inner axis is long: the state stays in L1
 _BLOCK = 16  # outer lines gathered per task when the inner axis is short (an x pass)
-# Below this many samples a pass runs in the calling thread: handing tasks to helpers costs
-# tens of microseconds, more than the pass itself.
-_SERIAL_SAMPLES = 1 << 16
+# Below this many samples (a 1280×540 BGR frame) a pass runs in the calling thread. A helper
+# must be woken, and on a busy machine it can wait a time slice for a core or be preempted
+# holding a piece the caller then waits for: measured at 640×360 BGR under load, 2 threads
+# took 7.9 ms where 1 took 1.9 (benchmarks/README.md). The passes are memory-bound, so a
+# second thread pays only on large frames.
+_SERIAL_SAMPLES = 1 << 21
 # Coefficient tables kept for flows that come back (a looping schedule, a comparison grid).
 _PLAN_CACHE = 64
 

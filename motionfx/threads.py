@@ -143,16 +143,29 @@ def parallel_for(fn: Callable[[int, int], object], n_tasks: int, serial: bool = 
     pieces = min(n_tasks, threads * _PIECES_PER_THREAD)
     bounds = [n_tasks * k // pieces for k in range(pieces + 1)]
     claim = itertools.count()  # next() is atomic under the GIL
+    state = {"done": 0, "error": None}
+    finished = threading.Event()
+    lock = threading.Lock()
 
     def work() -> None:
         while (k := next(claim)) < pieces:
-            fn(bounds[k], bounds[k + 1])
+            try:
+                fn(bounds[k], bounds[k + 1])
+            except BaseException as exc:  # noqa: BLE001 - handed to the caller
+                state["error"] = state["error"] or exc
+            with lock:
+                state["done"] += 1
+                if state["done"] == pieces:
+                    finished.set()
 
+    # The caller waits for the pieces, not for the helpers: a helper that wakes late (on a
+    # busy machine it may wait a whole time slice for a core) finds nothing left and the
+    # caller has not waited for it.
     pool = _helpers(threads - 1)
     futures = [pool.submit(work) for _ in range(min(threads, pieces) - 1)]
-    try:
-        work()
-    finally:
-        for future in futures:
-            if not future.cancel():  # started: wait for the pieces it took
-                future.result()
+    work()
+    finished.wait()
+    for future in futures:
+        future.cancel()  # one that has not started need not run
+    if state["error"] is not None:
+        raise state["error"]
