@@ -32,7 +32,7 @@ import cv2
 import numpy as np
 
 import motionfx
-from motionfx import Flow1D, exact_warp, green_filter
+from motionfx import Flow1D, exact_warp, green_filter, threads
 from motionfx.warp import warp_matrix
 
 SIZES = {"640x360": (640, 360), "1080p": (1920, 1080)}
@@ -97,20 +97,22 @@ def stop(hogs: list[subprocess.Popen]) -> None:
 def timed(fn) -> float:
     serial = isinstance(fn, tuple)
     if serial:
-        fn = fn[1]
-        threads = motionfx.get_threads()
-        motionfx.set_threads(1)
+        # motionfx's own count only: set_threads would also resize OpenCV's pool at every
+        # switch, whose restarted workers spin for a while beside the next candidates
+        fn, count = fn[1], threads._count
+        threads._count = 1
     try:
         t0 = time.perf_counter()
         fn()
         return time.perf_counter() - t0
     finally:
         if serial:
-            motionfx.set_threads(threads)
+            threads._count = count
 
 
 def main() -> None:
     load_before = os.getloadavg()[0]
+    threads.get_threads()  # resolve the default
     both, idle_only = candidates()
     for fn in list(both.values()) + list(idle_only.values()):
         timed(fn)  # compile (or load) and warm caches

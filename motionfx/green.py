@@ -200,7 +200,7 @@ def _plan(n: int, flow: Flow1D) -> _Plan:
 
 _CHUNK = 512  # lanes per task when the inner axis is long: the state stays in L1
 _BLOCK = 16  # outer lines gathered per task when the inner axis is short (an x pass)
-# Below this many samples (a 1280×540 BGR frame) a pass runs in the calling thread. A helper
+# Below this many samples (about 1280×546 BGR pixels) a pass runs in the calling thread. A helper
 # must be woken, and on a busy machine it can wait a time slice for a core or be preempted
 # holding a piece the caller then waits for: measured at 640×360 BGR under load, 2 threads
 # took 7.9 ms where 1 took 1.9 (benchmarks/README.md). The passes are memory-bound, so a
@@ -209,8 +209,8 @@ _SERIAL_SAMPLES = 1 << 21
 # Coefficient tables kept for flows that come back (a looping schedule, a comparison grid).
 _PLAN_CACHE = 64
 
-# Every kernel has this argument layout after (f, out, task_lo, task_hi); a pass computes in
-# the dtype of ``coef``, reads ``f`` in its own dtype and writes ``out`` in its own, rounding
+# The kernels take (f, out, task_lo, task_hi, *_tables(...)); a pass computes in the dtype of
+# ``coef``, reads ``f`` in its own dtype and writes ``out`` in its own, rounding
 # and clipping when that is an integer type. The set of (f, out) dtypes is fixed (see
 # :data:`KERNEL_DTYPES`), so the kernels compile once, for these, and are cached on disk.
 
