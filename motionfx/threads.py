@@ -162,7 +162,12 @@ def parallel_for(fn: Callable[[int, int], object], n_tasks: int, serial: bool = 
     # busy machine it may wait a whole time slice for a core) finds nothing left and the
     # caller has not waited for it.
     pool = _helpers(threads - 1)
-    futures = [pool.submit(work) for _ in range(min(threads, pieces) - 1)]
+    futures = []
+    for _ in range(min(threads, pieces) - 1):
+        try:
+            futures.append(pool.submit(work))
+        except RuntimeError:  # set_threads replaced the pool meanwhile: do with fewer helpers
+            break
     work()
     finished.wait()
     for future in futures:
