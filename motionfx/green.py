@@ -35,8 +35,7 @@ import math
 import threading
 from dataclasses import dataclass
 
-from . import jit  # noqa: F401  (first: it sets numba's cache folder for the kernels below)
-from . import threads
+from . import jit, threads
 
 import numba
 import numpy as np
@@ -197,6 +196,8 @@ def _plan(n: int, flow: Flow1D) -> _Plan:
         copy=np.array(copy, np.int64),
     )
 
+
+jit.claim_cache_dir()  # the kernels below are cached in motionfx's user cache folder
 
 _CHUNK = 512  # lanes per task when the inner axis is long: the state stays in L1
 _BLOCK = 16  # outer lines gathered per task when the inner axis is short (an x pass)
@@ -374,6 +375,7 @@ def _sweep_outer(f, out, t0, t1, order, coef, start, ends, sweep, copy):  # prag
                         out[ub, uk, c] = row[uk, d + c]
 
 
+jit.release_cache_dir()
 jit.announce(_sweep_inner, _sweep_outer)
 
 #: The (input, output) dtypes the kernels are compiled for, and the dtype they compute in.

@@ -30,15 +30,27 @@ def cache_dir() -> Path:
     return Path(base) / "motionfx" / "numba"
 
 
-def _configure_cache() -> None:
-    # numba reads config.CACHE_DIR when a cache=True function is decorated, so this must run
-    # before motionfx.green defines its kernels; setting the config rather than the
-    # environment also works when numba was imported first, and leaves child processes alone.
+_previous_cache_dir: str | None = None
+
+
+def claim_cache_dir() -> None:
+    """Point numba's cache at :func:`cache_dir` for the functions decorated from now on.
+
+    numba reads ``config.CACHE_DIR`` when a ``cache=True`` function is decorated, so
+    motionfx.green calls this before defining its kernels and :func:`release_cache_dir`
+    after: other numba code in the same process keeps its own cache. Setting the config
+    rather than the environment also works when numba was imported first, and leaves child
+    processes alone.
+    """
+    global _previous_cache_dir
+    _previous_cache_dir = numba.config.CACHE_DIR
     if not os.environ.get("NUMBA_CACHE_DIR"):
         numba.config.CACHE_DIR = str(cache_dir())
 
 
-_configure_cache()
+def release_cache_dir() -> None:
+    """Give ``numba.config.CACHE_DIR`` back its value before :func:`claim_cache_dir`."""
+    numba.config.CACHE_DIR = _previous_cache_dir
 
 _notice_shown = False
 _ours: set = set()  # the dispatchers whose compiling is announced

@@ -194,3 +194,16 @@ def test_warmup_leaves_nothing_to_compile():
     motionfx.warmup()
     info = motionfx.warmup()
     assert info["compiled"] == 0 and info["signatures"] == 2 * len(green.KERNEL_DTYPES)
+
+
+def test_kernel_cache_folder_and_numba_config_left_alone():
+    """The kernels cache in motionfx's folder; other numba code keeps numba's own setting."""
+    from pathlib import Path
+
+    import numba
+
+    from motionfx import green, jit
+
+    for kernel in (green._sweep_inner, green._sweep_outer):
+        assert Path(kernel._cache._cache_path).is_relative_to(jit.cache_dir())
+    assert numba.config.CACHE_DIR == os.environ.get("NUMBA_CACHE_DIR", "")
