@@ -199,7 +199,12 @@ def _plan(n: int, flow: Flow1D) -> _Plan:
 
 jit.claim_cache_dir()  # the kernels below are cached in motionfx's user cache folder
 
-_CHUNK = 512  # lanes per task when the inner axis is long: the state stays in L1
+# Lanes per task when the inner axis is long. Longer runs per row pay the row's cache and TLB
+# miss over more lanes: at 1080p, 2048 lanes took 12.1–13.5 ms where 512 took 15.2–15.8
+# (both filters, one thread, three alternating runs); the state (4 rows of lanes) then fills
+# L1. Shorter when threads need more tasks to share (_lane_chunk).
+_CHUNK = 2048
+_MIN_CHUNK = 512
 _BLOCK = 16  # outer lines gathered per task when the inner axis is short (an x pass)
 # Below this many samples (about 1280×546 BGR pixels) a pass runs in the calling thread. A helper
 # must be woken, and on a busy machine it can wait a time slice for a core or be preempted
@@ -210,8 +215,8 @@ _SERIAL_SAMPLES = 1 << 21
 # Coefficient tables kept for flows that come back (a looping schedule, a comparison grid).
 _PLAN_CACHE = 64
 
-# The kernels take (f, out, task_lo, task_hi, *_tables(...)); a pass computes in the dtype of
-# ``coef``, reads ``f`` in its own dtype and writes ``out`` in its own, rounding
+# The kernels take (f, out, task_lo, task_hi, chunk, *_tables(...)); a pass computes in the
+# dtype of ``coef``, reads ``f`` in its own dtype and writes ``out`` in its own, rounding
 # and clipping when that is an integer type. The set of (f, out) dtypes is fixed (see
 # :data:`KERNEL_DTYPES`), so the kernels compile once, for these, and are cached on disk.
 
@@ -309,19 +314,19 @@ def _sweep_lanes(f, out, o_, lo_, hi_, order, coef, start, ends, sweep, copy):  
 
 
 @numba.njit(cache=True, nogil=True)
-def _sweep_inner(f, out, t0, t1, order, coef, start, ends, sweep, copy):  # pragma: no cover
-    """(outer, N, inner) with a long inner axis: tasks t0…t1−1 of (line, block of lanes)."""
+def _sweep_inner(f, out, t0, t1, chunk, order, coef, start, ends, sweep, copy):  # pragma: no cover
+    """(outer, N, inner) with a long inner axis: tasks t0…t1−1 of (line, ``chunk`` lanes)."""
     n_inner = f.shape[2]
-    n_chunks = (n_inner + _CHUNK - 1) // _CHUNK
+    n_chunks = (n_inner + chunk - 1) // chunk
     for task in range(t0, t1):
         o = task // n_chunks
-        lo = (task % n_chunks) * _CHUNK
-        _sweep_lanes(f, out, o, lo, min(lo + _CHUNK, n_inner), order, coef, start, ends,
+        lo = (task % n_chunks) * chunk
+        _sweep_lanes(f, out, o, lo, min(lo + chunk, n_inner), order, coef, start, ends,
                      sweep, copy)
 
 
 @numba.njit(cache=True, nogil=True)
-def _sweep_outer(f, out, t0, t1, order, coef, start, ends, sweep, copy):  # pragma: no cover
+def _sweep_outer(f, out, t0, t1, chunk, order, coef, start, ends, sweep, copy):  # pragma: no cover
     """(outer, N, inner) with a short inner axis, tasks t0…t1−1 of blocks of lines: gather a
     block of lines into contiguous lanes (an in-cache transpose), sweep, scatter back.
     Position-major copy loops keep the buffer's writes sequential and read the block's lines
@@ -415,13 +420,24 @@ def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
     """Apply a pass along axis 1 of the (outer, N, inner) array ``f3`` into ``out`` (same
     shape, any kernel dtype; ``f3`` itself for an in-place pass), threads permitting."""
     n_outer, _, n_inner = f3.shape
+    serial = f3.size < _SERIAL_SAMPLES
+    chunk = _lane_chunk(n_outer, n_inner, 1 if serial else threads.get_threads())
     if n_inner >= 64:
-        kernel, n_tasks = _sweep_inner, n_outer * -(-n_inner // _CHUNK)
+        kernel, n_tasks = _sweep_inner, n_outer * -(-n_inner // chunk)
     else:
         kernel, n_tasks = _sweep_outer, -(-n_outer // _BLOCK)
-    threads.parallel_for(lambda t0, t1: kernel(f3, out, t0, t1, *tables), n_tasks,
-                         serial=f3.size < _SERIAL_SAMPLES)
+    threads.parallel_for(lambda t0, t1: kernel(f3, out, t0, t1, chunk, *tables), n_tasks,
+                         serial=serial)
     return out
+
+
+def _lane_chunk(n_outer: int, n_inner: int, n_threads: int) -> int:
+    """Lanes per task of ``_sweep_inner``: ``_CHUNK``, cut (down to ``_MIN_CHUNK``, in
+    multiples of 64) until there are 2 tasks per thread to share out."""
+    chunk = _CHUNK
+    while chunk > _MIN_CHUNK and n_outer * -(-n_inner // chunk) < 2 * n_threads:
+        chunk -= 64
+    return chunk
 
 
 def green_filter_1d(a: np.ndarray, flow: Flow1D, axis: int = -1) -> np.ndarray:
