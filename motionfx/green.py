@@ -200,17 +200,17 @@ def _plan(n: int, flow: Flow1D) -> _Plan:
 jit.claim_cache_dir()  # the kernels below are cached in motionfx's user cache folder
 
 # Lanes per task when the inner axis is long. Longer runs per row pay the row's cache and TLB
-# miss over more lanes: at 1080p, 2048 lanes took 12.1–13.5 ms where 512 took 15.2–15.8
-# (both filters, one thread, three alternating runs); the state (4 rows of lanes) then fills
-# L1. Shorter when threads need more tasks to share (_lane_chunk).
+# miss over more lanes: the 1080p float32 filter took 12.1–13.5 ms with 2048 where it took
+# 15.2–15.8 with 512 (three alternating runs); the state (4 rows of lanes) then fills L1.
+# Shorter when threads need more tasks to share (_lane_chunk).
 _CHUNK = 2048
 _MIN_CHUNK = 512
 _BLOCK = 16  # outer lines gathered per task when the inner axis is short (an x pass)
-# Below this many samples (about 1280×546 BGR pixels) a pass runs in the calling thread. A helper
-# must be woken, and on a busy machine it can wait a time slice for a core or be preempted
-# holding a piece the caller then waits for: measured at 640×360 BGR under load, 2 threads
-# took 7.9 ms where 1 took 1.9 (benchmarks/README.md). The passes are memory-bound, so a
-# second thread pays only on large frames.
+# Below this many samples (about 1280×546 BGR pixels) a pass runs in the calling thread. A
+# helper must be woken, and on a busy machine it can wait a time slice for a core or be
+# preempted holding a piece the caller then waits for: at 640×360 BGR on a busy machine, 2
+# threads took 7.9 ms where 1 took 1.9 (benchmarks/README.md). The passes are memory-bound,
+# so a second thread pays only on large frames.
 _SERIAL_SAMPLES = 1 << 21
 # Coefficient tables kept for flows that come back (a looping schedule, a comparison grid).
 _PLAN_CACHE = 64
