@@ -44,6 +44,9 @@ _EXPORTS = {
     "check_image_output": "io",
     "estimate_affine": "estimate",
     "AffineParams": "estimate",
+    "warmup": "jit",
+    "set_threads": "threads",
+    "get_threads": "threads",
 }
 
 __all__ = sorted(_EXPORTS)
