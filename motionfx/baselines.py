@@ -26,6 +26,7 @@ from scipy.special import dawsn
 from .flow import Flow1D
 from .imaging import check_image, restore_dtype, to_float
 from .presets import METHODS  # noqa: F401  (the names apply_method understands, re-exported)
+from .presets import MARTINSEN_MAX_LENGTH, METHOD_OPTIONS, check_option, martinsen_length
 from .warp import exact_warp
 
 
@@ -381,6 +382,7 @@ def apply_method(
     if unknown:
         allowed = ", ".join(_OPTION_KEYS[name]) or "none"
         raise ValueError(f"method {name!r} has no option {unknown[0]!r}; allowed: {allowed}")
+    _check_options(name, options)
     image = check_image(image)
     x = None if x is None or x.is_identity else x
     y = None if y is None or y.is_identity else y
@@ -397,6 +399,10 @@ def apply_method(
     if name == "martinsen":
         step = options.get("step", 0.02)
         center, length, inward = martinsen_parameters(image.shape, x, y, step)
+        if "length" not in options and length > MARTINSEN_MAX_LENGTH:
+            raise ValueError(f"martinsen: step {step:g} makes the default length {length} "
+                             f"samples for this frame, more than {MARTINSEN_MAX_LENGTH}; give "
+                             "a larger step or a length")
         return martinsen_zoom(
             image,
             options.get("center", center),
@@ -445,12 +451,28 @@ def martinsen_parameters(
     cy = y.fixed_point if y is not None and y.fixed_point is not None else height / 2.0
     gradients = [f.u1 for f in (x, y) if f is not None] or [0.0]
     k = max(gradients, key=abs)
-    length = max(1, round(1.0 + 2.0 * abs(k) / step))
-    return (cx, cy), length, k > 0.0
+    return (cx, cy), martinsen_length(k, step), k > 0.0
 
 
 # --------------------------------------------------------------------------------------------
 # argument checks
+
+
+def _check_options(name: str, options: Mapping[str, Any]) -> None:
+    """The ranges of :data:`motionfx.presets.METHOD_OPTIONS` (what a preset may give), and
+    the API-only options: martinsen's ``center`` (a finite pair) and ``inward`` (a bool),
+    freeman's ``theta`` (finite degrees). Bounded, so no option asks for unbounded work."""
+    for key, value in options.items():
+        if key in METHOD_OPTIONS[name]:
+            problem = check_option(name, key, value)
+            if problem is not None:
+                raise ValueError(f"{name} option {key!r}: {problem}")
+        elif key == "center":
+            _point(value, "center")
+        elif key == "inward" and not isinstance(value, (bool, np.bool_)):
+            raise ValueError(f"{name} option 'inward' must be True or False, got {value!r}")
+        elif key == "theta":
+            _finite(value, "theta")
 
 
 def _finite(value: Any, name: str) -> float:

@@ -18,8 +18,14 @@ from __future__ import annotations
 
 import difflib
 import math
+import numbers
+import os
 import re
+import select
+import stat
 import sys
+import time
+import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -39,20 +45,102 @@ PRESETS_DIR = Path(__file__).resolve().parent.parent / "presets"
 METHODS = ("green", "exact", "acha-peleg", "martinsen", "freeman")
 #: ``none``: play once; ``loop``: repeat; ``pingpong``: forward then back (see schedule()).
 LOOPS = ("none", "loop", "pingpong")
-#: Options each method accepts under ``options: {method: {...}}``, with the kind of value.
-METHOD_OPTIONS: Mapping[str, Mapping[str, str]] = MappingProxyType({
+
+
+@dataclass(frozen=True, slots=True)
+class OptionRange:
+    """The values one method option accepts, and why (ranges justified in presets/README.md).
+
+    ``low`` is excluded when ``open_low``; ``high`` is always included. ``integer``: a whole
+    number (a YAML integer), else any real number in the range.
+    """
+
+    integer: bool
+    low: float
+    high: float
+    open_low: bool = False
+    why: str = ""
+
+    def __contains__(self, value: float) -> bool:
+        return (self.low < value if self.open_low else self.low <= value) and value <= self.high
+
+    @property
+    def text(self) -> str:
+        return f"{'(' if self.open_low else '['}{self.low:g}, {self.high:g}]"
+
+
+#: Longest Martinsen average (samples per pixel): the default rule needs at most
+#: round(1 + 2·2/0.02) = 201 (|u1| < 2, step 0.02); each sample is one remap of the image.
+MARTINSEN_MAX_LENGTH = 256
+#: Martinsen's default step (the GIMP plug-in's 2 % per sample).
+MARTINSEN_STEP = 0.02
+#: Options each method accepts under ``options: {method: {...}}``, with their ranges.
+METHOD_OPTIONS: Mapping[str, Mapping[str, OptionRange]] = MappingProxyType({
     "green": MappingProxyType({}),
     "exact": MappingProxyType({}),
-    "acha-peleg": MappingProxyType({"sigma": "positive"}),  # Gaussian std, px (Fig. 8a: 5)
-    "martinsen": MappingProxyType({"length": "count", "step": "positive"}),  # Fig. 8b: 7
-    "freeman": MappingProxyType({"sigma": "positive", "amplitude": "positive"}),
+    "acha-peleg": MappingProxyType({  # Gaussian std, px (Fig. 8a: 5)
+        "sigma": OptionRange(False, 0.0, 100.0, True,
+                             "the Gaussian's std in pixels; its kernel has 2*ceil(4*sigma)+1 "
+                             "taps, at most 801"),
+    }),
+    "martinsen": MappingProxyType({  # Fig. 8b: 7
+        "length": OptionRange(True, 1, MARTINSEN_MAX_LENGTH, False,
+                              "a positive integer: samples averaged per pixel, one image remap each"),
+        "step": OptionRange(False, 0.001, 1.0, False,
+                            "relative distance between successive samples; default 0.02"),
+    }),
+    "freeman": MappingProxyType({
+        "sigma": OptionRange(False, 0.5, 64.0, False,
+                             "the filters' scale in pixels: below 0.5 they alias, and their "
+                             "2D kernels have (2*ceil(6*sigma)+1)^2 taps, at most 769x769"),
+        "amplitude": OptionRange(False, 0.0, 10.0, True,
+                                 "the gain of the added band; 1 doubles its contrast"),
+    }),
 })
+
+
+def check_option(method: str, key: str, value) -> str | None:
+    """Why ``value`` is not a valid ``key`` option of ``method``, or None when it is.
+
+    The text completes "option '...': " (presets and :func:`motionfx.baselines.apply_method`
+    use the same ranges, :data:`METHOD_OPTIONS`).
+    """
+    bound = METHOD_OPTIONS[method][key]
+    kind = numbers.Integral if bound.integer else numbers.Real
+    if isinstance(value, bool) or not isinstance(value, kind):
+        what = "an integer" if bound.integer else "a number"
+        return f"must be {what} in {bound.text} ({bound.why}), got {value!r}"
+    value = int(value) if bound.integer else float(value)
+    if not math.isfinite(value):
+        return f"must be a finite number in {bound.text} ({bound.why}), got {value}"
+    if value not in bound:
+        shown = str(value) if bound.integer else f"{value:g}"
+        return f"{shown} is out of range (allowed: {bound.text}; {bound.why})"
+    return None
+
+
+def martinsen_length(slope: float, step: float) -> int:
+    """Martinsen's default sample count for a frame: max(1, round(1 + 2|k|/step)), k the
+    larger of |u1|, |v2| (derivation in :func:`motionfx.baselines.apply_method`)."""
+    return max(1, round(1.0 + 2.0 * abs(slope) / step))
+
 
 #: Relative tolerance between a given u1 and −u0/x_U when all three are given (the paper
 #: prints u1 rounded: heart 0.015 for 2/137 = 0.0146).
 CONSISTENCY_TOLERANCE = 0.05
 #: Largest ``tween`` of one frame, so that a typo cannot ask for a billion frames.
 MAX_TWEEN = 1000
+#: Largest schedule, after tweens and pingpong: 55 min at 30 fps, a 15 MB table.
+MAX_FRAMES = 100_000
+#: Largest side of ``reference_size``: the JPEG and GIF limit, beyond any image within the
+#: default 50-megapixel limit whose other side exceeds 763 pixels.
+MAX_REFERENCE_SIDE = 65535
+#: A preset's name becomes a file name (``out/NAME.mp4``): plain characters only, no folder.
+NAME_RE = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")
+NAME_RULE = ("a plain file name: 1 to 64 letters A-Z a-z, digits, '-', '_' or '.', "
+             "not starting with '.'")
+#: A preset read from a pipe (``<(curl ...)``, a FIFO) must reach its end within this time.
+PIPE_SECONDS = 5.0
 #: Bounds on the document, checked before any value is built (alias bombs, deep nesting).
 MAX_FILE_BYTES = 64 * 1024
 MAX_NODES = 20_000
@@ -303,10 +391,11 @@ def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
 
 def _compose(doc: _Doc, path: Path) -> Node:
     try:
-        if path.stat().st_size > MAX_FILE_BYTES:
+        data = _read_bounded(path)
+        if len(data) > MAX_FILE_BYTES:
             raise doc.error(None, None, f"the file is larger than {MAX_FILE_BYTES} bytes; "
                                         "a preset is a small text file")
-        text = path.read_text(encoding="utf-8")
+        text = data.decode("utf-8")
     except PresetError:
         raise
     except FileNotFoundError:
@@ -338,6 +427,60 @@ def _compose(doc: _Doc, path: Path) -> Node:
         raise PresetError(f"{path}:1: the file is empty; a preset is a mapping with keys "
                           f"{', '.join(_TOP_KEYS)}")
     return root
+
+
+def _read_bounded(path: Path) -> bytes:
+    """At most ``MAX_FILE_BYTES + 1`` bytes of a regular file or a pipe, never blocking.
+
+    The read itself is bounded (``st_size`` is 0 for /dev/zero and /proc files). A pipe
+    (a FIFO, ``<(...)``, a piped /dev/stdin) must reach its end within :data:`PIPE_SECONDS`:
+    a FIFO with no writer would block an open or a read forever, so it is opened
+    non-blocking and polled. Anything else (a terminal, /dev/zero, a device) is refused.
+    """
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY | os.O_CLOEXEC)
+    try:
+        mode = os.fstat(fd).st_mode
+        if stat.S_ISDIR(mode):
+            raise IsADirectoryError
+        if stat.S_ISREG(mode):
+            os.set_blocking(fd, True)
+            return _read_upto(fd, MAX_FILE_BYTES + 1)
+        if not stat.S_ISFIFO(mode):
+            kind = ("a character device" if stat.S_ISCHR(mode) else
+                    "a block device" if stat.S_ISBLK(mode) else
+                    "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+            raise PresetError(f"{path}: is {kind}, not a preset file (a preset is a regular "
+                              "file, or a pipe that ends)")
+        chunks, size = [], 0
+        deadline = time.monotonic() + PIPE_SECONDS
+        while size <= MAX_FILE_BYTES:
+            left = deadline - time.monotonic()
+            if left <= 0 or not select.select([fd], [], [], left)[0]:
+                raise PresetError(f"{path}: the pipe did not end within {PIPE_SECONDS:g} s "
+                                  "(a FIFO with no writer?); a preset is a regular file, or "
+                                  "a pipe that ends")
+            try:
+                chunk = os.read(fd, MAX_FILE_BYTES + 1 - size)
+            except BlockingIOError:  # woken without data: poll again
+                continue
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
+def _read_upto(fd: int, limit: int) -> bytes:
+    chunks, size = [], 0
+    while size < limit:
+        chunk = os.read(fd, limit - size)
+        if not chunk:
+            break
+        chunks.append(chunk)
+        size += len(chunk)
+    return b"".join(chunks)
 
 
 class _TooDeep(Exception):
@@ -535,9 +678,15 @@ def _core_value(doc: _Doc, node: ScalarNode, field: str) -> int | float:
 
 def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
     top = _keys(doc, root, None, _TOP_KEYS, _REQUIRED, what="a preset: a mapping")
-    name = _string(doc, top["name"][1], "name")
+    name_node = top["name"][1]
+    name = _string(doc, name_node, "name")
+    if not NAME_RE.fullmatch(name):
+        raise doc.error(name_node, "name", f"{_shown(ascii(name))} is not {NAME_RULE} (the "
+                                           "name picks the default output, out/NAME.mp4)")
     description = (_string(doc, top["description"][1], "description", empty=True)
                    if "description" in top else "")
+    if "description" in top:
+        _printable(doc, top["description"][1], "description", description)
 
     sample_node = top["sample"][1]
     try:
@@ -557,6 +706,11 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
     width, height = (_integer(doc, n, f"reference_size[{i}]", minimum=1,
                               what="a positive integer (pixels)")
                      for i, n in enumerate(size_node.value))
+    for i, (node, side) in enumerate(zip(size_node.value, (width, height))):
+        if side > MAX_REFERENCE_SIDE:
+            raise doc.error(node, f"reference_size[{i}]", f"{side} pixels is larger than any "
+                                                          f"image (allowed: 1 to "
+                                                          f"{MAX_REFERENCE_SIDE})")
 
     fps_node = top["fps"][1]
     fps = _number(doc, fps_node, "fps")
@@ -567,6 +721,7 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
     method = _choice(doc, top["method"][1], "method", METHODS) if "method" in top else "green"
     options = _options(doc, top["options"][1]) if "options" in top else MappingProxyType({})
     keyframes = _frames(doc, top["frames"][1], loop)
+    _check_martinsen_length(doc, top, options, keyframes)
     return Preset(name=name, description=description, path=path, sample=sample,
                   reference_size=(width, height), fps=fps, loop=loop, method=method,
                   options=options, keyframes=keyframes)
@@ -583,14 +738,16 @@ def _options(doc: _Doc, node: Node) -> Mapping[str, Mapping[str, float | int]]:
             for key, (_, option_node) in _keys(doc, value_node, f"options.{method}",
                                                tuple(allowed)).items():
                 field = f"options.{method}.{key}"
-                if allowed[key] == "count":
-                    values[key] = _integer(doc, option_node, field, minimum=1,
-                                           what="a positive integer")
+                bound = allowed[key]
+                if bound.integer:
+                    value = _integer(doc, option_node, field, minimum=-sys.maxsize,
+                                     what=f"an integer in {bound.text} ({bound.why})")
                 else:
                     value = _number(doc, option_node, field)
-                    if value <= 0:
-                        raise doc.error(option_node, field, f"must be > 0, got {value:g}")
-                    values[key] = value
+                problem = check_option(method, key, value)
+                if problem is not None:
+                    raise doc.error(option_node, field, problem)
+                values[key] = value
         result[method] = MappingProxyType(values)
     return MappingProxyType(result)
 
@@ -625,7 +782,50 @@ def _frames(doc: _Doc, node: Node, loop: str) -> tuple[Keyframe, ...]:
                                 "the last frame has no next keyframe to tween to (allowed "
                                 "only with loop: loop, where it tweens back to frames[0])")
         keyframes.append(Keyframe(flows["x"], flows["y"], tween, line))
+    total = sum(1 + k.tween for k in keyframes)
+    if loop == "pingpong":
+        total += max(0, total - 2)  # the way back, without the two end frames
+    if total > MAX_FRAMES:
+        how = " with tweens" + (" and pingpong" if loop == "pingpong" else "")
+        raise doc.error(node, "frames", f"the schedule has {total} frames{how}, more than "
+                                        f"{MAX_FRAMES} (allowed: at most {MAX_FRAMES} frames)")
     return tuple(keyframes)
+
+
+def _check_martinsen_length(doc: _Doc, top, options, keyframes) -> None:
+    """Martinsen's default length grows as 1/step: bound it for every frame of the schedule
+    (a tween's u1 lies between its keyframes', so the keyframes give the largest)."""
+    given = options.get("martinsen", {})
+    if "length" in given or "step" not in given:  # the default step gives at most 201
+        return
+    step = given["step"]
+    slopes = [(abs(f.u1), i) for i, k in enumerate(keyframes) for f in (k.x, k.y)
+              if f is not None]
+    slope, index = max(slopes, default=(0.0, 0))
+    length = martinsen_length(slope, step)
+    if length > MARTINSEN_MAX_LENGTH:
+        step_node = _keys(doc, top["options"][1], "options", METHODS)["martinsen"][1]
+        step_node = _keys(doc, step_node, "options.martinsen",
+                          tuple(METHOD_OPTIONS["martinsen"]))["step"][1]
+        least = 2.0 * slope / (MARTINSEN_MAX_LENGTH - 0.5)
+        raise doc.error(step_node, "options.martinsen.step",
+                        f"{step:g} makes Martinsen's default length round(1 + 2*k/step) = "
+                        f"{length} samples for frames[{index}] (k = {slope:.4g}), more than "
+                        f"{MARTINSEN_MAX_LENGTH} (allowed: step >= {least:.3g} for this "
+                        f"schedule, or give length)")
+
+
+_BIDI = {chr(c) for c in (*range(0x202A, 0x202F), *range(0x2066, 0x206A))}
+
+
+def _printable(doc: _Doc, node: Node, field: str, text: str) -> None:
+    """Refuse what would act on a terminal when printed: control characters other than tab
+    and newline (ESC sequences from a double-quoted "\\e"), bidirectional overrides and lone
+    surrogates (from "\\ud800", which cannot even be encoded)."""
+    for ch in text:
+        if (ch not in "\t\n" and unicodedata.category(ch) in ("Cc", "Cs")) or ch in _BIDI:
+            raise doc.error(node, field, f"holds the control character {ascii(ch)}; allowed: "
+                                         "printable text, tabs and newlines")
 
 
 def _axis(doc: _Doc, node: Node, field: str, axis: str) -> Flow1D | None:
