@@ -2,15 +2,22 @@
 
 User errors (:class:`motionfx.errors.MotionfxError`) print one line, ``motionfx: error: …``,
 and exit with status 2; Ctrl-C exits with 130 and SIGTERM with 143, after the writer has
-removed its temporary file. Anything else is a bug and keeps its traceback (status 1).
+removed its temporary file, at any moment of the run (a signal that arrives while numba
+compiles is held until the compiler returns). A stdout whose reader left exits with 141,
+quietly; a stdout that is full, closed or failing exits with 74 (EX_IOERR) and one line. A
+closed stdin, stdout or stderr is reopened on /dev/null first, so that no output file can take
+its number. Anything else is a bug and keeps its traceback (status 1).
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import signal
 import sys
+import threading
+import unicodedata
 from pathlib import Path
 
 from .errors import EstimationError, MotionfxError
@@ -24,7 +31,165 @@ class _Terminated(BaseException):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, status 2, like every other user error
-        self.exit(2, f"motionfx: error: {message} (see '{self.prog} --help')\n")
+        self.exit(2, f"motionfx: error: {one_line(message)} (see '{self.prog} --help')\n")
+
+
+#: Exit status when stdout cannot be written (full, closed, an I/O error): sysexits' EX_IOERR.
+EXIT_IOERR = 74
+#: Exit status when stdout's reader has gone (EPIPE), as a shell reports 128 + SIGPIPE.
+EXIT_PIPE = 141
+
+
+def one_line(text: str) -> str:
+    """``text`` as one printable line: control and format characters, line and paragraph
+    separators and lone surrogates (undecodable file names) are escaped as Python does in
+    ``repr`` (a newline in a path becomes the two characters ``\\n``)."""
+    if text.isprintable():
+        return text
+    return "".join(ch if ch.isprintable() else ascii(ch)[1:-1] for ch in text)
+
+
+class _StreamError(OSError):
+    """Writing stdout failed: raised from :class:`_Stdout` so that main() can tell it from
+    an OSError elsewhere (which would be a bug)."""
+
+
+class _Stdout:
+    """``sys.stdout`` during a command: an OSError on write or flush becomes a _StreamError
+    (remembered, since argparse's --help swallows it); ``stream`` None means fd 1 was closed
+    at start."""
+
+    def __init__(self, stream):
+        self._stream = stream
+        self.failure: _StreamError | None = None
+
+    def _fail(self, exc: OSError):
+        self.failure = _StreamError(exc.errno, exc.strerror or str(exc))
+        raise self.failure from None
+
+    def write(self, text: str) -> int:
+        if self._stream is None:
+            self._fail(OSError(errno.EBADF, os.strerror(errno.EBADF)))
+        try:
+            return self._stream.write(text)
+        except OSError as exc:
+            self._fail(exc)
+
+    def flush(self) -> None:
+        if self._stream is not None:
+            try:
+                self._stream.flush()
+            except OSError as exc:
+                self._fail(exc)
+
+    def isatty(self) -> bool:
+        return self._stream is not None and self._stream.isatty()
+
+    def __getattr__(self, name):  # encoding, fileno, ...: the real stream's
+        return getattr(self._stream, name)
+
+
+def _reopen_closed_std_fds() -> set[int]:
+    """Open /dev/null on each of fds 0, 1, 2 that is closed; return the closed ones.
+
+    Otherwise the next file opened would take the number: an output's temporary file on fd 2
+    would receive what is printed to stderr (and be swapped out under the writer by the
+    native-stderr capture). Python sets sys.stdin/stdout/stderr to None for a closed fd.
+    """
+    closed = set()
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            closed.add(fd)
+    for fd in sorted(closed):
+        null = os.open(os.devnull, os.O_RDWR)
+        if null != fd:
+            os.dup2(null, fd)
+            os.close(null)
+    if 2 in closed or sys.stderr is None:  # messages are lost, the work is still done
+        sys.stderr = open(os.devnull, "w", encoding="utf-8")
+    return closed
+
+
+def _report(line: str) -> None:
+    """Print one line on stderr; a full or failing stderr does not change the exit status."""
+    try:
+        print(one_line(line), file=sys.stderr, flush=True)
+    except (OSError, ValueError, AttributeError):
+        _quiet_fd(2)
+
+
+def _quiet_fd(fd: int) -> None:
+    """Point ``fd`` at /dev/null, so that the interpreter's final flush of what is still
+    buffered for it succeeds instead of printing "Exception ignored" and exiting with 120."""
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, fd)
+        os.close(null)
+    except OSError:
+        pass
+
+
+def _deferring(frame) -> bool:
+    """Whether the main thread is inside numba's or llvmlite's Python code (compiling,
+    loading a cached kernel), an import, or a ``__del__``.
+
+    An exception raised there is swallowed (llvmlite's finalizers and callbacks print
+    "Exception ignored" and carry on, so the render finished and replaced the output; a bare
+    ``except:`` in a library's import does the same silently) or leaves LLVM in a state that
+    crashed at exit (SIGSEGV after SIGTERM).
+    """
+    roots = tuple(os.path.dirname(module.__file__) + os.sep
+                  for module in map(sys.modules.get, ("numba", "llvmlite"))
+                  if module is not None and getattr(module, "__file__", None))
+    while frame is not None:
+        code = frame.f_code
+        if (code.co_name == "__del__" or code.co_filename.startswith("<frozen importlib")
+                or (roots and code.co_filename.startswith(roots))):
+            return True
+        frame = frame.f_back
+    return False
+
+
+class _Signals:
+    """SIGINT raises KeyboardInterrupt and SIGTERM _Terminated in the main thread, except
+    while :func:`_deferring`: then the signal is held and looked at again every
+    :attr:`TICK` seconds (SIGALRM) until the compiler has returned. Held at the Python level:
+    blocking with pthread_sigmask would not hold it back from numba's worker threads."""
+
+    TICK = 0.05
+    _NAMES = (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)
+
+    def __init__(self):
+        self.pending: int | None = None
+        self.raised = 0  # signals turned into exceptions
+        self._previous: dict = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {n: signal.signal(n, self._handle) for n in self._NAMES}
+        return self
+
+    def __exit__(self, *exc):
+        if self._previous:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            for signum, handler in self._previous.items():
+                if handler is not None:  # None: installed outside Python, cannot be restored
+                    signal.signal(signum, handler)
+        return False
+
+    def _handle(self, signum, frame):
+        if signum != signal.SIGALRM and self.pending is None:
+            self.pending = signum
+        if self.pending is None:
+            return
+        if _deferring(frame):
+            signal.setitimer(signal.ITIMER_REAL, self.TICK)
+            return
+        signum, self.pending = self.pending, None
+        self.raised += 1
+        raise KeyboardInterrupt if signum == signal.SIGINT else _Terminated()
 
 
 def _positive_float(text: str) -> float:
@@ -132,30 +297,65 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    previous = signal.getsignal(signal.SIGTERM)
-
-    def on_term(signum, frame):
-        raise _Terminated()
-
-    signal.signal(signal.SIGTERM, on_term)
+    _reopen_closed_std_fds()
+    real_stdout = sys.stdout
+    out = sys.stdout = _Stdout(real_stdout)
     try:
-        return _COMMANDS[args.command](args) or 0
+        with _Signals() as signals:
+            status = _run(argv, out)
+            if signals.pending is not None or (status == 0 and signals.raised):
+                # a signal held to the very end, or one whose exception a library swallowed
+                interrupted = signals.pending or signal.SIGINT
+                _report("motionfx: interrupted" if interrupted == signal.SIGINT
+                        else "motionfx: terminated")
+                status = 130 if interrupted == signal.SIGINT else 143
+            return status
+    finally:
+        sys.stdout = real_stdout
+        if out.failure is not None and real_stdout is not None:
+            _quiet_fd(real_stdout.fileno() if _has_fd(real_stdout) else 1)
+
+
+def _has_fd(stream) -> bool:
+    try:
+        stream.fileno()
+        return True
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def _run(argv, out: _Stdout) -> int:
+    try:
+        try:
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            status = _COMMANDS[args.command](args) or 0
+            out.flush()
+            return status
+        except SystemExit:  # --help into a full stdout: argparse swallows the error
+            if out.failure is None:
+                out.flush()
+            if out.failure is not None:
+                raise out.failure from None
+            raise
+    except _StreamError as exc:
+        if exc.errno == errno.EPIPE:  # the reader left ('motionfx show ... | head'): quietly
+            return EXIT_PIPE  # 128 + SIGPIPE, as a shell reports a pipeline writer stopped by it
+        _report(f"motionfx: error: standard output: cannot write "
+                f"({(exc.strerror or 'I/O error').lower()})")
+        return EXIT_IOERR
     except MotionfxError as exc:
-        print(f"motionfx: error: {exc}", file=sys.stderr)
+        _report(f"motionfx: error: {exc}")
         return 2
     except KeyboardInterrupt:
-        print("motionfx: interrupted", file=sys.stderr)
+        _report("motionfx: interrupted")
         return 130
     except _Terminated:
-        print("motionfx: terminated", file=sys.stderr)
+        _report("motionfx: terminated")
         return 143
-    except BrokenPipeError:  # stdout's reader left ('motionfx show ... | head'): stop quietly
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit
-        return 141  # 128 + SIGPIPE, as a shell reports a pipeline writer stopped by it
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    except BrokenPipeError:  # a pipe other than stdout
+        _quiet_fd(1)
+        return EXIT_PIPE
 
 
 def _render_kwargs(args) -> dict:
