@@ -131,9 +131,9 @@ def _quiet_fd(fd: int) -> None:
         pass
 
 
-def _deferring(frame) -> bool:
-    """Whether the main thread is inside numba's or llvmlite's Python code (compiling,
-    loading a cached kernel), an import, or a ``__del__``.
+def _deferring(frame):
+    """The outermost frame of the main thread's stack that is numba's or llvmlite's Python
+    code (compiling, loading a cached kernel), an import, or a ``__del__``; None if none is.
 
     An exception raised there is swallowed (llvmlite's finalizers and callbacks print
     "Exception ignored" and carry on, so the render finished and replaced the output; a bare
@@ -143,23 +143,35 @@ def _deferring(frame) -> bool:
     roots = tuple(os.path.dirname(module.__file__) + os.sep
                   for module in map(sys.modules.get, ("numba", "llvmlite"))
                   if module is not None and getattr(module, "__file__", None))
+    outermost = None
     while frame is not None:
         code = frame.f_code
         if (code.co_name == "__del__" or code.co_filename.startswith("<frozen importlib")
                 or (roots and code.co_filename.startswith(roots))):
-            return True
+            outermost = frame
         frame = frame.f_back
-    return False
+    return outermost
 
 
 class _Signals:
     """SIGINT raises KeyboardInterrupt and SIGTERM _Terminated in the main thread, except
-    while :func:`_deferring`: then the signal is held and looked at again every
-    :attr:`TICK` seconds (SIGALRM) until the compiler has returned. Held at the Python level:
-    blocking with pthread_sigmask would not hold it back from numba's worker threads."""
+    while :func:`_deferring`: then the signal is held, and raised at the first of
+
+    - a SIGALRM every :attr:`TICK` s that finds the main thread out of the compiler;
+    - a rename (``os.replace``, ``os.rename``: how every writer commits its output) outside
+      the compiler: an audit hook raises it there, before the rename, so a held signal
+      never lets an output be replaced (the render can finish computing within a tick of
+      the compile's end).
+
+    Held at the Python level: blocking with pthread_sigmask would not hold it back from
+    numba's worker threads. (A profile hook on the compiler's return is not reliable on
+    Python 3.11: it is not called in the outer C frames.)
+    """
 
     TICK = 0.05
     _NAMES = (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)
+    _active: "_Signals | None" = None
+    _audit_installed = False
 
     def __init__(self):
         self.pending: int | None = None
@@ -169,24 +181,39 @@ class _Signals:
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
             self._previous = {n: signal.signal(n, self._handle) for n in self._NAMES}
+            if not _Signals._audit_installed:  # an audit hook cannot be removed: install once
+                sys.addaudithook(_Signals._audit)
+                _Signals._audit_installed = True
+            _Signals._active = self
         return self
 
     def __exit__(self, *exc):
         if self._previous:
+            _Signals._active = None
             signal.setitimer(signal.ITIMER_REAL, 0)
             for signum, handler in self._previous.items():
                 if handler is not None:  # None: installed outside Python, cannot be restored
                     signal.signal(signum, handler)
         return False
 
+    @staticmethod
+    def _audit(event: str, args) -> None:
+        self = _Signals._active
+        if (event == "os.rename" and self is not None and self.pending is not None
+                and threading.current_thread() is threading.main_thread()):
+            self._deliver(sys._getframe(1))
+
     def _handle(self, signum, frame):
         if signum != signal.SIGALRM and self.pending is None:
             self.pending = signum
-        if self.pending is None:
-            return
-        if _deferring(frame):
+        if self.pending is not None:
+            self._deliver(frame)
+
+    def _deliver(self, frame) -> None:
+        if _deferring(frame) is not None:
             signal.setitimer(signal.ITIMER_REAL, self.TICK)
             return
+        signal.setitimer(signal.ITIMER_REAL, 0)
         signum, self.pending = self.pending, None
         self.raised += 1
         raise KeyboardInterrupt if signum == signal.SIGINT else _Terminated()
