@@ -375,12 +375,16 @@ def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
     ------
     PresetError
         One line ``FILE:LINE: field '...': problem (what is allowed)`` for an unreadable
-        file, malformed YAML, a non-core tag (``!!python/object`` ...), a document too large,
+        file, a device or a pipe that does not end within :data:`PIPE_SECONDS`, malformed
+        YAML, a non-core tag (``!!python/object`` ...), a document too large,
         too deep or expanding too much through aliases, an unknown or duplicate key, a
         missing field, a wrong type (a boolean is not a number), NaN or infinity, a flow
         outside the valid range of u1 (2 − 2√2, 2) of eq. (9), an inconsistent
-        (u0, u1, x_U), a non-positive fps, an empty schedule, a bad tween, a bad
-        reference_size, or a missing sample.
+        (u0, u1, x_U), a non-positive fps, an empty schedule, a bad tween, a schedule of
+        more than :data:`MAX_FRAMES` frames, a bad reference_size, a method option outside
+        its range (:data:`METHOD_OPTIONS`, and Martinsen's derived length), a name that is
+        not a plain file name (:data:`NAME_RE`), a description with control characters, or
+        a missing sample.
     """
     path = Path(path).absolute()
     doc = _Doc(path)
