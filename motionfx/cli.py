@@ -17,7 +17,6 @@ import os
 import signal
 import sys
 import threading
-import unicodedata
 from pathlib import Path
 
 from .errors import EstimationError, MotionfxError
@@ -339,8 +338,8 @@ def main(argv: list[str] | None = None) -> int:
             return status
     finally:
         sys.stdout = real_stdout
-        if out.failure is not None and real_stdout is not None:
-            _quiet_fd(real_stdout.fileno() if _has_fd(real_stdout) else 1)
+        if out.failure is not None and _has_fd(real_stdout):
+            _quiet_fd(real_stdout.fileno())
 
 
 def _has_fd(stream) -> bool:
@@ -380,9 +379,6 @@ def _run(argv, out: _Stdout) -> int:
     except _Terminated:
         _report("motionfx: terminated")
         return 143
-    except BrokenPipeError:  # a pipe other than stdout
-        _quiet_fd(1)
-        return EXIT_PIPE
 
 
 def _render_kwargs(args) -> dict:
