@@ -13,7 +13,7 @@ during a call (a cold cache), one line on stderr says so, once per process.
 from __future__ import annotations
 
 import os
-import sys
+import logging
 import time
 from pathlib import Path
 
@@ -62,8 +62,11 @@ class _CompileNotice(event.Listener):
         if _notice_shown or ev.data.get("dispatcher") not in _ours:
             return
         _notice_shown = True
-        print("motionfx: compiling the filter kernels for this machine (once; "
-              "'motionfx warmup' does it ahead)", file=sys.stderr, flush=True)
+        # Through the package's logger: the CLI shows it on stderr (not with -q), as
+        # "motionfx: compiling ...".
+        logging.getLogger("motionfx").info(
+            "compiling the filter kernels for this machine (once; 'motionfx warmup' does it "
+            "ahead)")
 
     def on_end(self, ev):
         pass

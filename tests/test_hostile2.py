@@ -12,6 +12,7 @@ layer).
 from __future__ import annotations
 
 import errno
+import json
 import os
 import signal
 import subprocess
@@ -354,9 +355,10 @@ def test_a_full_stdout_is_one_line_and_status_74(tmp_path, case):
 
 
 def test_render_into_a_full_stdout_keeps_its_complete_output(tmp_path):
-    """The video is complete and in place; only the summary line could not be printed."""
+    """The video is complete and in place; only the summary (asked on stdout with --json)
+    could not be printed."""
     with open("/dev/full", "w") as full:
-        proc = motionfx("render", "zoom-in", "-o", "out.mp4", "--quiet", cwd=tmp_path,
+        proc = motionfx("render", "zoom-in", "-o", "out.mp4", "--quiet", "--json", cwd=tmp_path,
                         stdout=full, stderr=subprocess.PIPE)
     one_error_line(proc, "standard output", "no space left on device", status=74)
     assert sorted(os.listdir(tmp_path)) == ["out.mp4"]
@@ -378,10 +380,10 @@ def test_a_closed_stdout_is_one_line_and_status_74(tmp_path):
 def test_render_with_closed_stderr_still_works(tmp_path, closed):
     """No file may take the closed numbers: the video must hold only frames (a message
     printed to fd 2 would otherwise land in it)."""
-    proc = motionfx("render", "zoom-in", "-o", "out.mp4", cwd=tmp_path,
+    proc = motionfx("render", "zoom-in", "-o", "out.mp4", "--json", cwd=tmp_path,
                     stdout=subprocess.PIPE, preexec_fn=_closing(*closed))
     assert proc.returncode == 0
-    assert proc.stdout.decode().startswith("motionfx: zoom-in: 16 frames")
+    assert json.loads(proc.stdout)["frames"] == 16
     assert sorted(os.listdir(tmp_path)) == ["out.mp4"]
     assert frame_count(tmp_path / "out.mp4") == 16
 

@@ -176,16 +176,18 @@ def test_uint8_warp_within_its_stated_rounding():
 
 def test_cold_cache_compiles_once_with_one_notice(tmp_path):
     """A cold cache (here a fresh NUMBA_CACHE_DIR, which motionfx respects) compiles with a
-    one-line notice; the next process loads from it silently."""
-    code = ("import numpy as np, motionfx;"
-            "motionfx.green_filter(np.zeros((4, 4), np.uint8), motionfx.Flow1D(1.0))")
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-    cold = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    one-line notice on the CLI's stderr (-q hides it); the next process loads from it
+    silently."""
+    cache = tmp_path / "cache"
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    cmd = [sys.executable, "-m", "motionfx", "render", "zoom-in", "--size", "8x8", "--frame",
+           "3", "-o", str(tmp_path / "f.png")]
+    cold = subprocess.run(cmd, env=env, capture_output=True, text=True)
     assert cold.returncode == 0, cold.stderr
-    assert cold.stderr.count("compiling the filter kernels") == 1
-    assert any(tmp_path.rglob("*.nbi"))  # the index files went to the cache folder
-    warm = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
-    assert warm.returncode == 0 and warm.stderr == ""
+    assert cold.stderr.count("motionfx: compiling the filter kernels") == 1
+    assert any(cache.rglob("*.nbi"))  # the index files went to the cache folder
+    warm = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    assert warm.returncode == 0 and "compiling" not in warm.stderr
 
 
 def test_warmup_leaves_nothing_to_compile():
