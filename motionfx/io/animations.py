@@ -304,14 +304,36 @@ class WebPWriter(_StreamingAnimation):
         return {"quality": f"{WEBP_QUALITY if self.quality is None else self.quality:g}"}
 
     def _count(self) -> int:
-        # FFmpeg does not decode animated WebP; OpenCV's libwebp reader does.
+        """The frames of the written WebP: its ANMF chunks, counted by walking the RIFF
+        structure (a truncated file fails the walk), then decoded up to the last one by
+        OpenCV's libwebp reader (FFmpeg does not decode animated WebP). Asking for the last
+        frame alone decodes them all in turn but keeps one, so memory stays flat."""
         try:
             data = np.fromfile(self._staging.file, np.uint8)
-            ok, animation = cv2.imdecodeanimation(data)
+            frames = _webp_frames(data.tobytes())
+            if frames:
+                ok, animation = cv2.imdecodeanimation(data, frames - 1, 1)
+                if not ok or len(animation.frames) != 1:
+                    return 0
+            return frames
         except (cv2.error, OSError) as err:
             raise OutputError(f"{self.path}: the written WebP does not read back "
                               f"({reason(err)}); disk full?") from None
-        return len(animation.frames) if ok else 0
+
+
+def _webp_frames(data: bytes) -> int:
+    """Number of ANMF (animation frame) chunks of a WebP file; 0 if its RIFF structure is
+    broken or cut short."""
+    if len(data) < 12 or data[:4] != b"RIFF" or data[8:12] != b"WEBP":
+        return 0
+    if int.from_bytes(data[4:8], "little") + 8 != len(data):
+        return 0
+    pos, frames = 12, 0
+    while pos + 8 <= len(data):
+        size = int.from_bytes(data[pos + 4:pos + 8], "little")
+        frames += data[pos:pos + 4] == b"ANMF"
+        pos += 8 + size + (size & 1)  # chunks are padded to an even size
+    return frames if pos == len(data) else 0
 
 
 class ApngWriter(_StreamingAnimation):
