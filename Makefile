@@ -26,6 +26,7 @@ test-browser: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
 	$(PY) benchmarks/bench_render.py
+	$(PY) benchmarks/bench_formats.py
 
 presets: $(STAMP)
 	$(PY) -m motionfx render-all --out out

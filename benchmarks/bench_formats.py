@@ -5,7 +5,8 @@ own (``getrusage(RUSAGE_SELF)`` read by the child at its end). In each child the
 are compiled first on a tiny frame; three things are timed on the same frames, in one run:
 
 - the filter alone: every frame of the schedule computed and dropped;
-- the encoder alone: the same frames, computed beforehand, written to the format;
+- the encoder alone: the same frames, computed beforehand, written to the format (the first
+  30, cycled, for a longer schedule, so that memory stays bounded);
 - the render: ``motionfx.render`` to the format, filter and encoder one after the other, in
   a process of its own (its peak RSS is the render's).
 
@@ -35,13 +36,17 @@ out = Path(tempfile.mkdtemp()) / ("frames" if fmt == "png" else f"out.{fmt}")
 list(render_frames(preset, size=(32, 24)))  # compile the kernels for this dtype
 result = {}
 if mode == "stages":  # the filter alone, then the encoder alone on the same frames
+    kept, n = [], 0
     t = time.perf_counter()
-    frames = list(render_frames(preset, size=size))
+    for f in render_frames(preset, size=size):
+        n += 1
+        if len(kept) < 30:  # memory: the encoder gets these 30, cycled, for a long schedule
+            kept.append(f)
     result["filter"] = time.perf_counter() - t
     t = time.perf_counter()
     with open_writer(out, 30) as w:
-        for f in frames:
-            w.write(f)
+        for i in range(n):
+            w.write(kept[i % len(kept)])
     result["encoder"] = time.perf_counter() - t
 else:  # the render, in a process of its own so that its peak RSS is its own
     t = time.perf_counter()
@@ -89,14 +94,18 @@ def measure(preset: Path, size: str, fmt: str) -> dict:
 
 def main() -> None:
     quick = "--quick" in sys.argv
-    plan = [("1920x1080", 30 if quick else 60), ("3840x2160", 8 if quick else 20)]
+    # (size, format) -> frames: the .mp4 renders are the 300-frame ones of issue 11's target;
+    # the other formats, much slower to encode, render fewer.
+    long, short = (30, 30) if quick else (300, 60)
+    long4k, short4k = (8, 8) if quick else (300, 20)
+    plan = [("1920x1080", f, long if f == "mp4" else short) for f in FORMATS]
+    plan += [("3840x2160", f, long4k if f == "mp4" else short4k) for f in FORMATS]
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for size, n in plan:
+        for size, fmt, n in plan:
             preset = Path(tmp) / f"bench-{n}.yaml"
             preset.write_text(preset_text(n))
-            for fmt in FORMATS:
-                results[size, fmt] = measure(preset, size, fmt)
+            results[size, fmt] = measure(preset, size, fmt)
     print("| size | format | frames | render frames/s | peak RSS | filter ms/frame | "
           "encoder ms/frame | render ms/frame | render / (filter + encoder) |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -110,7 +119,7 @@ def main() -> None:
           "(target <= 2)")
     worst = max(r["rss_mb"] for r in results.values())
     print(f"largest peak RSS: {worst:.0f} MB (target < 600 MB)")
-    for size, _ in plan:
+    for size in ("1920x1080", "3840x2160"):
         r = results[size, "mp4"]
         print(f".mp4 at {size}: render / (filter + encoder) = "
               f"{r['render'] / (r['filter'] + r['encoder']):.2f} (target <= 1.15); "
