@@ -115,8 +115,8 @@ def main() -> None:
         print(f"| {size} | {fmt} | {n} | {n / r['render']:.1f} | {r['rss_mb']:.0f} MB | "
               f"{f:.1f} | {e:.1f} | {t:.1f} | {t / (f + e):.2f} |")
     mp4, webm = results["1920x1080", "mp4"], results["1920x1080", "webm"]
-    print(f"\n.webm / .mp4 render time at 1080p: {webm['render'] / mp4['render']:.2f} "
-          "(target <= 2)")
+    per_frame = (webm["render"] / webm["frames"]) / (mp4["render"] / mp4["frames"])
+    print(f"\n.webm / .mp4 render time per frame at 1080p: {per_frame:.2f} (target <= 2)")
     worst = max(r["rss_mb"] for r in results.values())
     print(f"largest peak RSS: {worst:.0f} MB (target < 600 MB)")
     for size in ("1920x1080", "3840x2160"):

@@ -187,12 +187,16 @@ class GifWriter(_AnimationWriter):
 
     def _palette(self):
         graph, src, _, sink = self._graph(False)
+        palettes = []
         for i, image in enumerate(self._spooled()):
             frame = av.VideoFrame.from_ndarray(image, format="bgr24")
             frame.pts = i
             src.push(frame)
+            # A pull runs the graph: palettegen takes the frame in (it only answers at the
+            # end), instead of the source queueing every frame of the animation in memory.
+            palettes += _graph_frames(sink)
         src.push(None)
-        palettes = list(_graph_frames(sink))
+        palettes += _graph_frames(sink)
         if not palettes:
             raise OutputError(f"{self.path}: FFmpeg's palettegen gave no palette")
         return palettes[-1]
