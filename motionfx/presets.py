@@ -368,6 +368,30 @@ class _Doc:
         return PresetError(" ".join(text.split()))  # one line, whatever the parts contain
 
 
+def _sample_problem(sample: Path) -> str | None:
+    """Why ``sample`` cannot be the input, in words that name the real cause; None if it can
+    (a regular file, or a folder of frames: an image sequence)."""
+    try:
+        st = os.stat(sample)
+    except FileNotFoundError:
+        return "no such image file"
+    if stat.S_ISDIR(st.st_mode):
+        return None if _has_images(sample) else "is a directory with no image frames"
+    if not stat.S_ISREG(st.st_mode):
+        return "is not a regular file (a device, FIFO or socket); give an image file"
+    return None
+
+
+def _has_images(folder: Path) -> bool:
+    from .io.formats import IMAGE_EXTENSIONS
+
+    try:
+        return any(e.is_file() and Path(e.name).suffix.lower() in IMAGE_EXTENSIONS
+                   for e in os.scandir(folder))
+    except OSError:
+        return False
+
+
 def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
     """Load and validate a preset file.
 
@@ -707,13 +731,15 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
     sample_node = top["sample"][1]
     try:
         sample = (path.parent / _string(doc, sample_node, "sample")).resolve()
-        found = not check_sample or sample.is_file()
+        problem = _sample_problem(sample) if check_sample else None
     except (OSError, ValueError) as exc:  # a NUL byte, a name the file system refuses
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
         raise doc.error(sample_node, "sample", f"not a usable path ({reason})") from None
-    if not found:
-        raise doc.error(sample_node, "sample", f"no such image file: {sample} (the path is "
-                                               f"relative to the preset's folder)")
+    if problem is not None:
+        where = f"{problem}: {sample}" if problem == "no such image file" else \
+            f"{sample}: {problem}"
+        raise doc.error(sample_node, "sample", f"{where} (the path is relative to the preset's "
+                                               "folder)")
 
     size_node = top["reference_size"][1]
     if not (isinstance(size_node, SequenceNode) and len(size_node.value) == 2):

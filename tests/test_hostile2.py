@@ -477,3 +477,27 @@ def test_one_line_escapes_what_is_not_printable():
     assert one_line("plain / é ü 日本") == "plain / é ü 日本"
     assert one_line("a\nb\tc\rd\x1be\x7ff\u2028g\u202eh\udcffi") == (
         "a\\nb\\tc\\rd\\x1be\\x7ff\\u2028g\\u202eh\\udcffi")
+
+
+# ------------------------------------------- 7. an input or sample that is not an image file
+
+
+@pytest.mark.parametrize("kind, needle", [
+    ("dev-zero", "is not a regular file"), ("fifo", "is not a regular file"),
+    ("empty-dir", "is a directory with no image frames"), ("missing", "no such")])
+def test_a_sample_that_is_not_an_image_file_names_the_real_cause(tmp_path, kind, needle):
+    """A ``sample:`` (or ``-i``) that is /dev/zero, a FIFO with no writer, an empty folder or
+    a missing file: one line with the real cause, before anything is read or written (no hang
+    on the FIFO, no read of /dev/zero)."""
+    sample = {"dev-zero": Path("/dev/zero"), "fifo": tmp_path / "pipe.png",
+              "empty-dir": tmp_path / "frames", "missing": tmp_path / "absent.png"}[kind]
+    if kind == "fifo":
+        os.mkfifo(sample)
+    if kind == "empty-dir":
+        sample.mkdir()
+    (tmp_path / "p.yaml").write_text(preset_text(sample=sample))
+    before = listing(tmp_path)
+    for args in (["p.yaml"], ["zoom-in", "-i", str(sample)]):
+        proc = motionfx("render", *args, "-o", "out.mp4", cwd=tmp_path, timeout=30)
+        one_error_line(proc, needle)
+        assert listing(tmp_path) == before

@@ -28,6 +28,10 @@ ANIMATION_KINDS = ("gif", "webp", "apng")
 #: Extensions that :func:`is_video` takes for a video input (a GIF is read as a video).
 VIDEO_EXTENSIONS = (".mp4", ".m4v", ".mov", ".avi", ".mkv", ".webm", ".gif", ".apng")
 
+#: Extensions of the frames of an image sequence (a folder input).
+IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr", ".pnm",
+                    ".ppm", ".pgm", ".jp2")
+
 #: Default pixel limit (width × height) of an input image or video frame: 50 megapixels.
 DEFAULT_MAX_PIXELS = 50_000_000
 

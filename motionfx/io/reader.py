@@ -21,7 +21,14 @@ import cv2
 import numpy as np
 
 from ..errors import InputError
-from .formats import DEFAULT_MAX_PIXELS, VIDEO_EXTENSIONS, check_pixels, sequence_pattern, stat_input
+from .formats import (
+    DEFAULT_MAX_PIXELS,
+    IMAGE_EXTENSIONS,
+    VIDEO_EXTENSIONS,
+    check_pixels,
+    sequence_pattern,
+    stat_input,
+)
 from .images import read_image
 from .native import FFmpegError, av, quiet_native_stderr, reason
 
@@ -262,10 +269,6 @@ def resample(timed: Iterator[tuple[np.ndarray, Fraction]], fps: float,
         yield previous[0], Fraction(0)
 
 
-_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr", ".pnm",
-                   ".ppm", ".pgm", ".jp2")
-
-
 def _natural(name: str) -> list:
     return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", name)]
 
@@ -315,7 +318,7 @@ class ImageSequence:
             return files
         try:
             entries = [e for e in os.scandir(self.path)
-                       if e.is_file() and Path(e.name).suffix.lower() in _IMAGE_SUFFIXES
+                       if e.is_file() and Path(e.name).suffix.lower() in IMAGE_EXTENSIONS
                        and not e.name.startswith(".")]
         except OSError as err:
             raise InputError(f"{self.path}: cannot list the folder: {reason(err)}") from None
