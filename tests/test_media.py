@@ -195,12 +195,19 @@ def test_mp4_psnr_against_png_frames(tmp_path):
     """H.264 at the default CRF 18 against the PNG frames of the same render, decoded by
     FFmpeg: measured 43.0 dB mean (FFmpeg's YUV→BGR) on zoom-in at 640×640; 40 dB is the
     floor asserted here at 256×256."""
-    render("zoom-in", output=[tmp_path / "z.mp4", tmp_path / "frames"], size=(256, 256))
-    ref = [cv2.imread(str(p)) for p in sorted((tmp_path / "frames").iterdir())]
-    with av.open(str(tmp_path / "z.mp4")) as c:
+    assert psnr_against_png_frames(tmp_path / "z.mp4", (256, 256)) >= 40.0
+
+
+def psnr_against_png_frames(target: Path, size) -> float:
+    """Mean PSNR of ``target``'s frames, decoded by FFmpeg, against the PNG frames of the same
+    zoom-in render (one render writes both)."""
+    frames = target.with_name("frames")
+    render("zoom-in", output=[target, frames], size=size)
+    ref = [cv2.imread(str(p)) for p in sorted(frames.iterdir())]
+    with av.open(str(target)) as c:
         out = [f.to_ndarray(format="bgr24") for f in c.decode(video=0)]
     assert len(out) == len(ref)
-    assert np.mean([cv2.PSNR(a, b) for a, b in zip(ref, out)]) >= 40.0
+    return float(np.mean([cv2.PSNR(a, b) for a, b in zip(ref, out)]))
 
 
 # ---------------------------------------------------------------------------------- audio
@@ -313,12 +320,7 @@ def test_gif_palette_psnr_and_loop(tmp_path):
     """FFmpeg's palettegen/paletteuse, one palette for the animation: at least 40 dB mean
     PSNR against the PNG frames of zoom-in at 640×640 (measured 40.4 dB; OpenCV's octree GIF
     gave 37.5 dB on the same frames)."""
-    render("zoom-in", output=[tmp_path / "z.gif", tmp_path / "frames"], size=(640, 640))
-    ref = [cv2.imread(str(p)) for p in sorted((tmp_path / "frames").iterdir())]
-    with av.open(str(tmp_path / "z.gif")) as c:
-        out = [f.to_ndarray(format="bgr24") for f in c.decode(video=0)]
-    assert len(out) == len(ref)
-    assert np.mean([cv2.PSNR(a, b) for a, b in zip(ref, out)]) >= 40.0
+    assert psnr_against_png_frames(tmp_path / "z.gif", (640, 640)) >= 40.0
     assert b"NETSCAPE2.0" in (tmp_path / "z.gif").read_bytes()  # zoom-in loops
 
 
