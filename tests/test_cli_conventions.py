@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import tomllib
@@ -177,6 +178,10 @@ def test_version_is_the_distributions(capsys):
         main(["--version"])
     assert exit_.value.code == 0
     assert capsys.readouterr() == (f"motionfx {expected}\n", "")
+    # CHANGELOG.md's newest released section (after [Unreleased]) is the same version.
+    changelog = (PYPROJECT.parent / "CHANGELOG.md").read_text()
+    released = re.findall(r"^## \[(\d[^\]]*)\]", changelog, flags=re.MULTILINE)
+    assert released and released[0] == expected, released[:2]
 
 
 def test_quiet_render_prints_nothing_but_errors(tmp_path):
