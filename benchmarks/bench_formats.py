@@ -31,7 +31,8 @@ from pathlib import Path
 from motionfx.rendering import render, render_frames
 from motionfx.io import open_writer
 
-preset, size, fmt, mode = sys.argv[1], tuple(map(int, sys.argv[2].split("x"))), sys.argv[3], sys.argv[4]
+preset, fmt, mode = sys.argv[1], sys.argv[3], sys.argv[4]
+size = tuple(map(int, sys.argv[2].split("x")))
 out = Path(tempfile.mkdtemp()) / ("frames" if fmt == "png" else f"out.{fmt}")
 list(render_frames(preset, size=(32, 24)))  # compile the kernels for this dtype
 result = {}

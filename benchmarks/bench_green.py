@@ -57,7 +57,8 @@ def candidates() -> tuple[dict, dict]:
         f32, u8 = frames(w, h)
         x, y = zoom(w, h)
         both[f"green f32 {label}"] = lambda f=f32, x=x, y=y: green_filter(f, x, y)
-        both[f"green f32 {label}, 1 thread"] = ("serial", lambda f=f32, x=x, y=y: green_filter(f, x, y))
+        both[f"green f32 {label}, 1 thread"] = ("serial",
+                                                lambda f=f32, x=x, y=y: green_filter(f, x, y))
     # a plain single-threaded NumPy pass that takes about as long as the small-frame filter:
     # what the scheduler alone does to a call of that length under load
     f32, _ = frames(*SIZES["640x360"])
@@ -146,7 +147,8 @@ def main() -> None:
         print(f"  {name:<32} {idle[name]:6.2f} ms {extra:>9}")
 
     def row(label: str, value: float, target: float | None) -> None:
-        verdict = "" if target is None else f"(target <= {target:g}: {'met' if value <= target else 'NOT met'})"
+        met = "met" if target is not None and value <= target else "NOT met"
+        verdict = "" if target is None else f"(target <= {target:g}: {met})"
         print(f"  {label:<52} {value:6.2f}  {verdict}")
 
     px = {label: w * h for label, (w, h) in SIZES.items()}
@@ -165,10 +167,12 @@ def main() -> None:
     row("(c) green f32 / two cv2.add, 1080p",
         idle["green f32 1080p"] / idle["two cv2.add 1080p f32"], 2.0)
     print("earlier targets:")
-    row("green f32 / warpAffine f32, 1080p", idle["green f32 1080p"] / idle["warpAffine 1080p f32"], 4)
+    row("green f32 / warpAffine f32, 1080p",
+        idle["green f32 1080p"] / idle["warpAffine 1080p f32"], 4)
     row("u0 = 32 / u0 = 1, fixed point at the centre",
         idle["green u0=32, x_U centre"] / idle["green u0=1, x_U centre"], 1.2)
-    row("u0 = 32 / u0 = 1, uniform flow", idle["green uniform u0=32"] / idle["green uniform u0=1"], 1.2)
+    row("u0 = 32 / u0 = 1, uniform flow",
+        idle["green uniform u0=32"] / idle["green uniform u0=1"], 1.2)
     print("for reference:")
     row("exact_warp u8 / exact_warp f32, 1080p",
         idle["exact_warp 1080p u8"] / idle["exact_warp 1080p f32"], None)

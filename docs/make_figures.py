@@ -73,7 +73,8 @@ def kernel(x: np.ndarray, xi: float | np.ndarray, u0: float, u1: float) -> np.nd
     same_side = np.sign(x - x_u) == np.sign(xi - x_u)
     with np.errstate(divide="ignore", invalid="ignore"):
         delta = np.log(np.abs(x - x_u) / np.abs(xi - x_u)) * (1 if u1 > 0 else -1)
-        g = 2.0 / (u1 * u1 * beta * np.abs(xi - x_u)) * np.exp(-abs(alpha) * delta) * np.sin(beta * delta)
+        g = (2.0 / (u1 * u1 * beta * np.abs(xi - x_u)) * np.exp(-abs(alpha) * delta)
+             * np.sin(beta * delta))
     return np.where(same_side & (delta > 0), g, 0.0)
 
 

@@ -25,10 +25,14 @@ from scipy.special import dawsn
 
 from .flow import Flow1D
 from .imaging import check_image, restore_dtype, to_float
-from .presets import METHODS  # noqa: F401  (the names apply_method understands, re-exported)
-from .presets import MARTINSEN_MAX_LENGTH, METHOD_OPTIONS, check_option, martinsen_length
+from .presets import (
+    MARTINSEN_MAX_LENGTH,
+    METHOD_OPTIONS,
+    METHODS,  # noqa: F401  (the names apply_method understands, re-exported)
+    check_option,
+    martinsen_length,
+)
 from .warp import exact_warp
-
 
 #: Gaussian kernels are cut at this many standard deviations (and renormalised to unit sum).
 GAUSS_TRUNCATE = 4.0
@@ -274,8 +278,9 @@ def freeman_motion(
     the band (measured), which makes the detail pulse in contrast as φ turns; the exact pair,
     cut at 6σ, keeps the two gains within 7 % wherever the response exceeds a tenth of its
     peak, and within 2 % where it exceeds half (measured on gratings, σ = 2 and 4; at σ = 1
-    the sampled odd filter falls 30 % short near the Nyquist frequency). A Gabor pair would not be zero-mean on its even part without
-    a correction, and G2/H2 have no free frequency parameter besides σ.
+    the sampled odd filter falls 30 % short near the Nyquist frequency). A Gabor pair would not
+    be zero-mean on its even part without a correction, and G2/H2 have no free frequency
+    parameter besides σ.
 
     Parameters
     ----------

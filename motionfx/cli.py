@@ -31,7 +31,6 @@ from .errors import EstimationError, MotionfxError
 from .presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
 from .presets import PRESETS_DIR
 
-
 _log = logging.getLogger("motionfx")
 
 
@@ -223,7 +222,7 @@ class _Signals:
 
     TICK = 0.05
     _NAMES = (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)
-    _active: "_Signals | None" = None
+    _active: _Signals | None = None
     _audit_installed = False
 
     def __init__(self):
@@ -661,9 +660,9 @@ def cmd_compare_all(args) -> int:
 
 def cmd_validate(args) -> int:
     from .estimate import format_table, to_json
+    from .io import read_image
     from .rendering import DEFAULT_MAX_PIXELS, as_preset
     from .validation import validate_frame
-    from .io import read_image
 
     preset = as_preset(args.preset)
     _detail_preset(preset, args)

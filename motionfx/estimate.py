@@ -185,7 +185,8 @@ def estimate_affine(
             raise ValueError(f"mask must be {g1.shape} like f1, got shape {user.shape}")
         user = user.astype(bool)
         if not user.any():
-            raise EstimationError("the mask is empty: there are no pixels to estimate the motion from")
+            raise EstimationError("the mask is empty: there are no pixels to estimate the motion "
+                                  "from")
     for name, image in (("f1", g1), ("f2", g2)):
         inner = _gradient_magnitude(image)[2:-2, 2:-2]
         if inner.size == 0 or float(inner.max(initial=0.0)) <= _FLAT_GRADIENT:
@@ -495,7 +496,8 @@ def validation_table(estimated: AffineParams, given: dict, paper: dict | None = 
     """
     unknown = set(given) - set(PARAMETERS) | set(paper or {}) - set(PARAMETERS)
     if unknown:
-        raise ValueError(f"unknown parameter(s) {sorted(unknown)}; allowed: {', '.join(PARAMETERS)}")
+        raise ValueError(f"unknown parameter(s) {sorted(unknown)}; "
+                         f"allowed: {', '.join(PARAMETERS)}")
     rows = []
     for name in PARAMETERS:
         value = float(getattr(estimated, name))

@@ -58,7 +58,7 @@ class Flow1D:
             )
 
     @classmethod
-    def from_fixed_point(cls, u0: float, fixed_point: float) -> "Flow1D":
+    def from_fixed_point(cls, u0: float, fixed_point: float) -> Flow1D:
         """Build the flow from u0 and its fixed point x_U = −u0/u1, i.e. u1 = −u0/x_U.
 
         Raises
@@ -93,7 +93,7 @@ class Flow1D:
         """U(x) = u0 + u1·x."""
         return self.u0 + self.u1 * x
 
-    def reversed(self, n: int) -> "Flow1D":
+    def reversed(self, n: int) -> Flow1D:
         """The same motion seen on the reversed axis x' = n − 1 − x (U' = −U(n − 1 − x')).
 
         Used to express the paper's y-up flow on image rows, and for the mirror-symmetry test.

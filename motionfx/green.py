@@ -35,12 +35,11 @@ import math
 import threading
 from dataclasses import dataclass
 
-from . import jit, threads
-
 import numba
 import numpy as np
 from numba.extending import overload
 
+from . import jit, threads
 from .flow import Flow1D
 from .imaging import check_image, restore_dtype, row_flow, to_float, work_dtype
 
@@ -180,8 +179,9 @@ def _plan(n: int, flow: Flow1D) -> _Plan:
                 sweeps.append((sel, p, c0, c1, sel[0], sel[0], 0.0, -gain / m, 0.0))
 
     lengths = [len(s[0]) for s in sweeps]
-    cat = lambda i, dt: (np.concatenate([s[i] for s in sweeps]).astype(dt) if sweeps
-                         else np.zeros(0, dt))
+    def cat(i, dt):
+        return np.concatenate([s[i] for s in sweeps]).astype(dt) if sweeps else np.zeros(0, dt)
+
     return _Plan(
         order=cat(0, np.int64),
         p=cat(1, np.complex128),
@@ -513,7 +513,8 @@ def green_filter(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = 
     matter.
     """
     image = check_image(image)
-    moves = [(flow, axis) for flow, axis in ((x, 1), (y, 0)) if flow is not None and not flow.is_identity]
+    moves = [(flow, axis) for flow, axis in ((x, 1), (y, 0))
+             if flow is not None and not flow.is_identity]
     if not moves:
         return image.copy()
     moves = [(row_flow(flow, image.shape[0]) if axis == 0 else flow, axis) for flow, axis in moves]

@@ -12,8 +12,8 @@ during a call (a cold cache), one line on stderr says so, once per process.
 
 from __future__ import annotations
 
-import os
 import logging
+import os
 import time
 from pathlib import Path
 

@@ -4,8 +4,9 @@ A preset names a sample image, the image size its parameters were written for, a
 frames, each with an optional horizontal flow ``x: {u0, u1, x_U}`` (eq. 6) and vertical flow
 ``y: {v0, v2, y_V}`` (the y pass of eq. 22, in the paper's y-up frame). Every frame is filtered
 from the input image, never from the previous frame. The schema is documented with a complete
-example in ``motionfx/data/presets/README.md``; this module loads it, validates it and turns it into a
-per-frame schedule (:meth:`Preset.schedule`) with tweening, looping and size scaling resolved.
+example in ``motionfx/data/presets/README.md``; this module loads it, validates it and turns it
+into a per-frame schedule (:meth:`Preset.schedule`) with tweening, looping and size scaling
+resolved.
 
 Loading is safe: the YAML is *composed* with :class:`yaml.SafeLoader` into a node tree, the tree
 is bounded (size, depth, alias expansion) before anything is built, and the values are built
@@ -27,10 +28,10 @@ import stat
 import sys
 import time
 import unicodedata
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import Mapping
 
 import yaml
 from yaml.constructor import SafeConstructor
@@ -97,7 +98,8 @@ METHOD_OPTIONS: Mapping[str, Mapping[str, OptionRange]] = MappingProxyType({
     }),
     "martinsen": MappingProxyType({  # Fig. 8b: 7
         "length": OptionRange(True, 1, MARTINSEN_MAX_LENGTH, False,
-                              "a positive integer: samples averaged per pixel, one image remap each"),
+                              "a positive integer: samples averaged per pixel, one image remap "
+                              "each"),
         "step": OptionRange(False, 0.001, 1.0, False,
                             "relative distance between successive samples; default 0.02"),
     }),
@@ -590,7 +592,8 @@ def _check_tree(doc: _Doc, root: Node) -> None:
             done[key] = (size, height)
         if size > MAX_NODES:
             raise doc.error(node, None, f"the document expands to more than {MAX_NODES} "
-                                        "values (aliases expanding: an alias bomb?); a preset is small")
+                                        "values (aliases expanding: an alias bomb?); a preset is "
+                                        "small")
         if depth + height - 1 > MAX_DEPTH:
             raise doc.error(node, None, f"nested deeper than {MAX_DEPTH} levels")
         return size, height

@@ -11,9 +11,9 @@ import contextlib
 import itertools
 import sys
 import time
-from fractions import Fraction
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import cv2
@@ -56,7 +56,8 @@ def parse_size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(part) for part in str(text).lower().split("x"))
     except ValueError:
-        raise InputError(f"size {text!r} must be WxH with two positive integers, e.g. 640x480") from None
+        raise InputError(f"size {text!r} must be WxH with two positive integers, "
+                         "e.g. 640x480") from None
     if w <= 0 or h <= 0:
         raise InputError(f"size {text!r} must be WxH with two positive integers, e.g. 640x480")
     return w, h
@@ -104,7 +105,8 @@ def _resize(image: np.ndarray, size: tuple[int, int] | None) -> np.ndarray:
     if size is None or (image.shape[1], image.shape[0]) == tuple(size):
         return image
     shrink = size[0] * size[1] < image.shape[0] * image.shape[1]
-    return cv2.resize(image, tuple(size), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_CUBIC)
+    return cv2.resize(image, tuple(size),
+                      interpolation=cv2.INTER_AREA if shrink else cv2.INTER_CUBIC)
 
 
 @dataclass
@@ -203,8 +205,9 @@ def render_frames(
         source.close()
 
 
-def _scheduled(preset: Preset, source: _Source,
-               only: int | None = None) -> Iterator[tuple[np.ndarray, FrameFlow, int, Fraction | None]]:
+def _scheduled(
+    preset: Preset, source: _Source, only: int | None = None,
+) -> Iterator[tuple[np.ndarray, FrameFlow, int, Fraction | None]]:
     """(input frame, its schedule frame, schedule length, time): once through the schedule
     for a still image, the schedule repeating over a video's frames. With ``only``, just
     output frame ``only`` (the frames before it are read, not filtered)."""
@@ -431,7 +434,8 @@ def _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixel
                          tuple(notes))
 
 
-def comparison_frames(preset: Preset, source: "_Source", methods: Sequence[str]) -> Iterator[np.ndarray]:
+def comparison_frames(preset: Preset, source: _Source,
+                      methods: Sequence[str]) -> Iterator[np.ndarray]:
     """The grids of a comparison: input first, then each method, per schedule frame."""
     from .compare import compare_grid, method_tiles
 

@@ -197,8 +197,8 @@ ESTIMATORS = {
 def case_frames(case: Case) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """The input image of ``case`` and its frame rendered by the Green's filter and the
     exact warp (uint8, as the product renders it)."""
-    from .rendering import render_frame
     from .io import read_image
+    from .rendering import render_frame
 
     image = read_image(DATA_DIR / case.sample)
     frame = FrameFlow(case.x, case.y, 0)
@@ -308,7 +308,8 @@ def validation_report() -> str:
                                                 for n in names)
                            + f" | {_signed(paper[p], given[p])} |")
         body += [f"## {case.title}", "",
-                 f"Sample `motionfx/data/{case.sample}`; the paper's centre (cx, cy) = {table['centre']}; the "
+                 f"Sample `motionfx/data/{case.sample}`; "
+                 f"the paper's centre (cx, cy) = {table['centre']}; the "
                  f"paper's printed input {table['input']}.", "",
                  "| parameter | input | " + " | ".join(f"{n}, green" for n in names)
                  + " | " + " | ".join(f"{n}, exact" for n in names) + " | paper |",
@@ -327,13 +328,15 @@ def validation_report() -> str:
             shifts = {m: edge_shifts(image, f) for m, f in frames.items()}
             s = shifts["green"]
             body.append(f"| U at the edge (input flow) | {case.x(s['x_left']):.2f} at x = "
-                        f"{s['x_left']:.1f} | {case.x(s['x_right']):.2f} at x = {s['x_right']:.1f} |")
+                        f"{s['x_left']:.1f} | {case.x(s['x_right']):.2f} "
+                        f"at x = {s['x_right']:.1f} |")
             for m in ("green", "exact"):
                 s = shifts[m]
                 body.append(f"| {m} | {s['left_min']:.2f} to {s['left_max']:.2f} | "
                             f"{s['right_min']:.2f} to {s['right_max']:.2f} |")
             s = shifts["exact"]
-            off = max(abs(s["left_min"] - case.x(s["x_left"])), abs(s["left_max"] - case.x(s["x_left"])),
+            off = max(abs(s["left_min"] - case.x(s["x_left"])),
+                      abs(s["left_max"] - case.x(s["x_left"])),
                       abs(s["right_min"] - case.x(s["x_right"])),
                       abs(s["right_max"] - case.x(s["x_right"])))
             body += ["", f"The exact warp's edges move by U at the edge to within {off:.2f} px "

@@ -15,7 +15,6 @@ from scipy.ndimage import affine_transform
 from .flow import Flow1D
 from .imaging import check_image, row_flow
 
-
 _FAR = 1e9
 
 
@@ -82,7 +81,8 @@ def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = No
     if channels <= 4:
         out = _warp(src, matrix, width, height)
     else:
-        out = np.stack([_warp(src[..., k], matrix, width, height) for k in range(channels)], axis=-1)
+        out = np.stack([_warp(src[..., k], matrix, width, height) for k in range(channels)],
+                       axis=-1)
     return out.reshape(image.shape)
 
 

@@ -352,8 +352,8 @@ _EDGE = {
 
 @pytest.mark.parametrize("method", ["green", "exact", "acha-peleg", "martinsen", "freeman"])
 def test_no_nan_or_inf_for_valid_flows(method):
-    from motionfx.rendering import render_frame
     from motionfx.presets import FrameFlow
+    from motionfx.rendering import render_frame
 
     for name, flow in _EDGE.items():
         out = render_frame(_IMG, FrameFlow(flow, flow, 3), method, 8)

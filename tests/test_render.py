@@ -10,9 +10,9 @@ import pytest
 
 from motionfx import Flow1D, exact_warp, green_filter, render, render_frames
 from motionfx.errors import MotionfxError
-from motionfx.presets import load_preset, resolve_preset
-from motionfx.rendering import comparison_still, render_comparison, write_frames
 from motionfx.io import open_video, open_writer, read_image
+from motionfx.presets import resolve_preset
+from motionfx.rendering import comparison_still, render_comparison, write_frames
 
 
 def count_frames(path: Path) -> tuple[int, tuple[int, int]]:

@@ -171,7 +171,8 @@ class FrameWriter:
             t = Fraction(0) if self._last_time is None else self._last_time + self._step
         else:
             t = Fraction(time)
-            if not math.isfinite(t) or t < 0 or (self._last_time is not None and t <= self._last_time):
+            if (not math.isfinite(t) or t < 0
+                    or (self._last_time is not None and t <= self._last_time)):
                 raise ValueError(f"{self.path}: frame times must increase from 0, got {float(t)} "
                                  f"after {float(self._last_time or 0)}")
         self._encode(frame, t)
