@@ -18,6 +18,14 @@ $(STAMP): pyproject.toml
 test: $(STAMP)
 	$(PY) -m pytest -q
 
+# ruff and mypy as configured in pyproject.toml (installs the lint extra on first use).
+.PHONY: lint
+lint: $(STAMP)
+	$(VENV)/bin/ruff --version >/dev/null 2>&1 && $(VENV)/bin/mypy --version >/dev/null 2>&1 \
+		|| $(PY) -m pip install --quiet -e '.[lint]'
+	$(VENV)/bin/ruff check motionfx tests benchmarks docs
+	$(VENV)/bin/mypy motionfx
+
 # Plays the rendered .mp4/.webm/.gif (and controls) in headless Chromium: tests/browser/.
 .PHONY: test-browser
 test-browser: $(STAMP)

@@ -408,8 +408,8 @@ def _tables(n: int, flow: Flow1D, dtype: np.dtype) -> tuple[np.ndarray, ...]:
         # finite coefficients and finite input give finite output: the fused integer store
         # relies on it (it has no NaN to report)
         raise ArithmeticError(f"non-finite Green coefficients for {flow} over {n} samples")
-    tables = (plan.order, coef, plan.start, np.stack([plan.ia, plan.ib]).reshape(2, -1),
-              sweep, plan.copy)
+    tables: tuple[np.ndarray, ...] = (plan.order, coef, plan.start,
+                                      np.stack([plan.ia, plan.ib]).reshape(2, -1), sweep, plan.copy)
     tables = tuple(np.ascontiguousarray(t) for t in tables)
     for t in tables:
         t.setflags(write=False)

@@ -435,8 +435,9 @@ def _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixel
 
 
 def comparison_frames(preset: Preset, source: _Source,
-                      methods: Sequence[str]) -> Iterator[np.ndarray]:
-    """The grids of a comparison: input first, then each method, per schedule frame."""
+                      methods: Sequence[str]) -> Iterator[tuple[np.ndarray, Fraction | None]]:
+    """The grids of a comparison, input first, then each method, per schedule frame, each with
+    its time or None."""
     from .compare import compare_grid, method_tiles
 
     options = {m: preset.method_options(m) for m in methods}

@@ -197,7 +197,7 @@ def clear_stale(target: Path, *, now: float | None = None) -> list[str]:
     not changed for :data:`STALE_SECONDS`. Returns the names removed."""
     pattern = _stale_pattern(target.name)
     now = time.time() if now is None else now
-    removed = []
+    removed: list[str] = []
     try:
         entries = list(os.scandir(target.parent))
     except OSError:
