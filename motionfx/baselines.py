@@ -84,6 +84,20 @@ def acha_peleg(
     floating point so integer images are rounded once, at the end. The blur is
     ``cv2.sepFilter2D`` with ``cv2.getGaussianKernel`` truncated at ±ceil(4σ) pixels
     (renormalised; the discarded tail mass is 6e-5) and ``BORDER_REPLICATE``.
+
+    Examples
+    --------
+    A point is moved by the exact warp, then blurred along the motion (rows only, here):
+
+    >>> import numpy as np
+    >>> from motionfx import Flow1D, acha_peleg
+    >>> img = np.zeros((9, 9), np.float32)
+    >>> img[4, 4] = 255.0
+    >>> out = acha_peleg(img, x=Flow1D(2.0), sigma=1.0)
+    >>> out.dtype, tuple(int(i) for i in np.unravel_index(out.argmax(), out.shape))
+    (dtype('float32'), (4, 6))
+    >>> bool(np.all(out[[0, 8]] == 0))   # nothing spreads across rows
+    True
     """
     image = check_image(image)
     sigma = _non_negative(sigma, "sigma")
@@ -163,6 +177,16 @@ def martinsen_zoom(
     rectangle, see the code); sums and counts are accumulated. OpenCV 5 interpolates float32
     (the working type of uint8, uint16 and float32 images) exactly; for float64, and in
     OpenCV 4, it rounds sample positions to 1/32 pixel (error ≤ 1/64 pixel).
+
+    Examples
+    --------
+    Averaging along rays from the centre leaves a flat image flat, in its own dtype:
+
+    >>> import numpy as np
+    >>> from motionfx import martinsen_zoom
+    >>> out = martinsen_zoom(np.full((9, 9), 50, np.uint8), center=(4.0, 4.0), length=3)
+    >>> out.dtype, np.unique(out)
+    (dtype('uint8'), array([50], dtype=uint8))
     """
     image = check_image(image)
     length = _positive_int(length, "length")
@@ -304,6 +328,19 @@ def freeman_motion(
     Notes
     -----
     ``cv2.filter2D`` (a correlation, hence the flipped kernels) with ``BORDER_REPLICATE``.
+
+    Examples
+    --------
+    The phase cycles: φ and φ + 2π give the same frame, φ + π another one.
+
+    >>> import numpy as np
+    >>> from motionfx import freeman_motion
+    >>> img = np.random.default_rng(0).random((16, 16)).astype(np.float32)
+    >>> a, b = freeman_motion(img, phase=0.0), freeman_motion(img, phase=2 * np.pi)
+    >>> a.dtype, bool(np.allclose(a, b, atol=1e-5))
+    (dtype('float32'), True)
+    >>> bool(np.allclose(a, freeman_motion(img, phase=np.pi)))
+    False
     """
     image = check_image(image)
     phase = _finite(phase, "phase")
@@ -321,6 +358,12 @@ def freeman_phases(n: int) -> np.ndarray:
     """``n`` phases evenly spaced over one cycle, 2πk/n for k = 0 … n − 1 (radians).
 
     The endpoint 2π is excluded, so a looping animation repeats without a doubled frame.
+
+    Examples
+    --------
+    >>> from motionfx import freeman_phases
+    >>> freeman_phases(4).round(4)
+    array([0.    , 1.5708, 3.1416, 4.7124])
     """
     n = _positive_int(n, "n")
     return 2.0 * np.pi * np.arange(n) / n
@@ -379,6 +422,15 @@ def apply_method(
     ------
     ValueError
         For an unknown method name or option key (the message lists what is allowed).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from motionfx import Flow1D, apply_method, exact_warp
+    >>> img = np.random.default_rng(0).random((16, 16)).astype(np.float32)
+    >>> out = apply_method("exact", img, Flow1D(2.0), None)
+    >>> bool(np.array_equal(out, exact_warp(img, x=Flow1D(2.0))))
+    True
     """
     if name not in _OPTION_KEYS:
         raise ValueError(f"unknown method {name!r}; allowed: {', '.join(METHODS)}")

@@ -32,6 +32,21 @@ class Flow1D:
     ------
     ValueError
         If a parameter is not a finite real number or u1 is outside its range.
+
+    Examples
+    --------
+    >>> from motionfx import Flow1D
+    >>> Flow1D(2.0)                      # uniform flow: every sample moves 2 to the right
+    Flow1D(u0=2.0, u1=0.0)
+    >>> zoom = Flow1D.from_fixed_point(-4, 64)   # the paper's Fig. 8 case
+    >>> zoom.u1, zoom.fixed_point
+    (0.0625, 64.0)
+    >>> zoom(0.0), zoom(64.0)            # U(x) = u0 + u1*x
+    (-4.0, 0.0)
+    >>> Flow1D(1.0, 3.0)
+    Traceback (most recent call last):
+        ...
+    ValueError: u1 = 3 is outside (2 - 2*sqrt(2), 2) = (-0.8284, 2): ...
     """
 
     u0: float

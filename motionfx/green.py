@@ -458,6 +458,21 @@ def green_filter_1d(a: np.ndarray, flow: Flow1D, axis: int = -1) -> np.ndarray:
         f2 = ∫ G(x, ξ) f1(ξ) dξ with f1 linear between samples and replicated beyond the ends:
         float64 for float64 input, float32 otherwise. The fixed point keeps its value, a
         constant stays constant (unit gain, ∫ g = 1 since α² + β² = 1/a).
+
+    Examples
+    --------
+    A unit impulse under the uniform flow u0 = 2 becomes the blurred, displaced response of
+    eq. (12): its mass stays 1 and its centre of mass moves by about u0.
+
+    >>> import numpy as np
+    >>> from motionfx import Flow1D, green_filter_1d
+    >>> a = np.zeros(32)
+    >>> a[8] = 1.0
+    >>> g = green_filter_1d(a, Flow1D(2.0))
+    >>> round(float(g.sum()), 3), round(float((np.arange(32) * g).sum() / g.sum()), 1)
+    (1.0, 10.0)
+    >>> bool(np.all(g[:8] == 0))         # causal: nothing moves against the flow
+    True
     """
     a = np.asarray(a)
     dt = np.float64 if a.dtype == np.float64 else np.float32
@@ -511,6 +526,18 @@ def green_filter(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = 
     -----
     The two passes commute (each is linear and acts on its own axis), so their order does not
     matter.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from motionfx import Flow1D, green_filter
+    >>> img = np.full((8, 10), 100, np.uint8)
+    >>> img[3:5, 2:4] = 200
+    >>> out = green_filter(img, x=Flow1D(1.5))
+    >>> out.dtype, out.shape             # same dtype and shape as the input
+    (dtype('uint8'), (8, 10))
+    >>> out[3]                           # the bright block smeared to the right
+    array([100, 100, 111, 149, 172, 150, 122, 104,  98,  97], dtype=uint8)
     """
     image = check_image(image)
     moves = [(flow, axis) for flow, axis in ((x, 1), (y, 0))
@@ -569,6 +596,17 @@ def directional_green_filter(image: np.ndarray, u: float, theta: float) -> np.nd
     -------
     ndarray
         Same shape and dtype.
+
+    Examples
+    --------
+    Along θ = 0 it is the horizontal uniform-flow filter:
+
+    >>> import numpy as np
+    >>> from motionfx import Flow1D, directional_green_filter, green_filter
+    >>> img = np.random.default_rng(0).random((16, 16)).astype(np.float32)
+    >>> out = directional_green_filter(img, 1.5, 0.0)
+    >>> out.dtype, bool(np.allclose(out, green_filter(img, x=Flow1D(1.5)), atol=1e-4))
+    (dtype('float32'), True)
     """
     import cv2
 

@@ -64,6 +64,17 @@ def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = No
     the cost of converting to float32 and back. OpenCV quantises float64 too, so float64
     images go through ``scipy.ndimage.affine_transform`` (order 1, ``mode='nearest'``: the
     same bilinear interpolation and replicated border, with exact weights).
+
+    Examples
+    --------
+    A uniform flow of 2 pixels moves content exactly 2 columns to the right:
+
+    >>> import numpy as np
+    >>> from motionfx import Flow1D, exact_warp
+    >>> img = np.full((8, 10), 100, np.uint8)
+    >>> img[3:5, 2:4] = 200
+    >>> exact_warp(img, x=Flow1D(2.0))[3]
+    array([100, 100, 100, 100, 200, 200, 100, 100, 100, 100], dtype=uint8)
     """
     image = check_image(image)
     if (x is None or x.is_identity) and (y is None or y.is_identity):
