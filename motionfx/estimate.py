@@ -66,6 +66,13 @@ class AffineParams:
     residual : float
         Robust RMS of the residual f1(X) − f2(X + U) over those pixels, intensities in
         [0, 1] (diagnostic).
+
+    Examples
+    --------
+    >>> from motionfx import AffineParams
+    >>> p = AffineParams(u0=-4, u1=0.0625, u2=0, v0=0, v1=0, v2=0)
+    >>> p.u0 + p.u1 * 64                 # U at x = 64: the fixed point of this zoom
+    0.0
     """
 
     u0: float
@@ -172,6 +179,19 @@ def estimate_affine(
         motion along one direction only, or the iteration diverges.
     ValueError
         If the frames have different sizes or an unsupported dtype or shape.
+
+    Examples
+    --------
+    The exact warp by a uniform flow of one pixel, recovered:
+
+    >>> import cv2
+    >>> import numpy as np
+    >>> from motionfx import Flow1D, estimate_affine, exact_warp
+    >>> rng = np.random.default_rng(1)
+    >>> f1 = cv2.GaussianBlur(rng.random((64, 64)).astype(np.float32) * 255, (0, 0), 2)
+    >>> p = estimate_affine(f1, exact_warp(f1, x=Flow1D(1.0)))
+    >>> round(p.u0, 2), round(p.v0, 2), round(p.u1, 3)
+    (1.0, 0.0, 0.0)
     """
     g1 = _gray(f1, "f1")
     g2 = _gray(f2, "f2")

@@ -224,6 +224,13 @@ class FrameFlow:
     keyframe : int or None
         Index in the preset's ``frames`` list when the frame is a keyframe, None for an
         in-between.
+
+    Examples
+    --------
+    >>> from motionfx import resolve_preset
+    >>> frame = resolve_preset("zoom-in").schedule()[-1]
+    >>> frame.index, frame.x == frame.y, frame.x.fixed_point
+    (15, True, 64.0)
     """
 
     x: Flow1D | None
@@ -256,6 +263,16 @@ class Preset:
     options : mapping
         Read-only ``{method: {option: value}}``; see :meth:`method_options`.
     keyframes : tuple of Keyframe
+
+    Examples
+    --------
+    >>> from motionfx import resolve_preset
+    >>> preset = resolve_preset("zoom-in")
+    >>> frames = preset.schedule()                   # one FrameFlow per output frame
+    >>> len(frames), frames[-1].x
+    (16, Flow1D(u0=-0.5, u1=0.0078125))
+    >>> preset.schedule(size=(256, 256))[-1].x       # the same motion on an image twice as large
+    Flow1D(u0=-1.0, u1=0.0078125)
     """
 
     name: str
@@ -423,6 +440,14 @@ def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
         its range (:data:`METHOD_OPTIONS`, and Martinsen's derived length), a name that is
         not a plain file name (:data:`NAME_RE`), a description with control characters, or
         a missing sample.
+
+    Examples
+    --------
+    >>> from motionfx import load_preset
+    >>> from motionfx.presets import PRESETS_DIR         # the bundled presets' folder
+    >>> preset = load_preset(PRESETS_DIR / "zoom-in.yaml")
+    >>> preset.name, len(preset.schedule())
+    ('zoom-in', 16)
     """
     path = Path(path).absolute()
     doc = _Doc(path)
@@ -943,6 +968,13 @@ def list_presets(directory: str | Path | None = None) -> list[Preset]:
     ------
     PresetError
         If the directory does not exist or a preset in it is invalid.
+
+    Examples
+    --------
+    >>> from motionfx import list_presets
+    >>> names = [preset.name for preset in list_presets()]   # the bundled presets, sorted
+    >>> "zoom-in" in names, names == sorted(names)
+    (True, True)
     """
     folder = Path(directory) if directory is not None else PRESETS_DIR
     if not folder.is_dir():
@@ -1025,6 +1057,17 @@ def resolve_preset(name_or_path: str | Path, *, check_sample: bool = True) -> Pr
     PresetError
         If there is no such file or preset of that name (the message lists the bundled names
         and suggests the closest name found anywhere), or the preset is invalid.
+
+    Examples
+    --------
+    >>> from motionfx import resolve_preset
+    >>> preset = resolve_preset("zoom-in")           # a bundled name, or a path to a .yaml file
+    >>> preset.name, preset.reference_size, preset.fps, preset.sample.name
+    ('zoom-in', (128, 128), 12.0, 'zoom.png')
+    >>> resolve_preset("zom-in")
+    Traceback (most recent call last):
+        ...
+    motionfx.errors.PresetError: zom-in: no such preset file...
     """
     text = str(name_or_path)
     candidate = Path(text)

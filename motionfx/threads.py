@@ -96,6 +96,15 @@ def set_threads(n: int | None = None) -> int:
         If ``n`` is not a whole number >= 0.
     MotionfxError
         If ``n`` is None and ``MOTIONFX_THREADS`` is malformed.
+
+    Examples
+    --------
+    >>> from motionfx import get_threads, set_threads
+    >>> before = get_threads()
+    >>> set_threads(1), get_threads()
+    (1, 1)
+    >>> set_threads(before) == before
+    True
     """
     global _count
     count = threads_from_env() if n is None else _check_count(n, "the thread count")
@@ -109,7 +118,14 @@ def set_threads(n: int | None = None) -> int:
 
 
 def get_threads() -> int:
-    """The current thread count (resolved from ``MOTIONFX_THREADS`` on first use)."""
+    """The current thread count (resolved from ``MOTIONFX_THREADS`` on first use).
+
+    Examples
+    --------
+    >>> from motionfx import get_threads
+    >>> get_threads() >= 1
+    True
+    """
     if _count is None:
         set_threads(None)
     return _count

@@ -27,6 +27,9 @@ FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 WITH_EXAMPLES = {
     "Flow1D", "green_filter_1d", "green_filter", "directional_green_filter", "exact_warp",
     "acha_peleg", "martinsen_zoom", "freeman_motion", "freeman_phases", "apply_method",
+    "MotionfxError", "PresetError", "InputError", "OutputError", "EstimationError",
+    "AffineParams", "estimate_affine", "FrameFlow", "Preset", "load_preset", "list_presets",
+    "resolve_preset", "set_threads", "get_threads",
 }
 
 
