@@ -145,6 +145,15 @@ def compare_grid(tiles: Sequence[Tile], columns: int | None = None) -> np.ndarra
         (k // C, k % C), whose top-left pixel is (row, column) = ((k // C)·(H + s),
         (k % C)·(W + s)); it holds :func:`label_tile` (tile, name). Separators are white,
         unused cells black.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from motionfx import compare_grid
+    >>> tile = np.zeros((4, 6, 3), np.uint8)
+    >>> grid = compare_grid([("input", tile), ("copy", tile)])   # one row, a separator between
+    >>> grid.shape, grid.dtype
+    ((4, 14, 3), dtype('uint8'))
     """
     tiles = _as_bgr_tiles(tiles)
     shape, dtype = tiles[0][1].shape, tiles[0][1].dtype
@@ -184,6 +193,15 @@ def still_figure(tiles: Sequence[Tile], crop_fraction: float = 0.35, zoom: int =
         :func:`separator_width` white pixels; under each, after s more, its crop enlarged to
         (zoom·h) × (zoom·w) and labelled "<name> x<zoom>". Each column is max(W, zoom·w)
         wide, the tile and crop at its left, black elsewhere; the height is H + s + zoom·h.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from motionfx import still_figure
+    >>> tile = np.zeros((16, 16, 3), np.uint8)
+    >>> figure = still_figure([("input", tile), ("a", tile), ("b", tile)])
+    >>> figure.dtype, figure.shape[2]
+    (dtype('uint8'), 3)
     """
     tiles = _as_bgr_tiles(tiles)
     if not isinstance(crop_fraction, (int, float)) or not 0.0 < crop_fraction <= 1.0:

@@ -91,6 +91,13 @@ def warmup(quiet: bool = False) -> dict:
         ``seconds`` taken, ``signatures`` (number of kernel specialisations now loaded),
         ``compiled`` (how many of them had to be compiled rather than loaded), ``cache``
         (the cache folder).
+
+    Examples
+    --------
+    >>> from motionfx import warmup
+    >>> report = warmup(quiet=True)                  # loads (or compiles) every kernel
+    >>> report["signatures"] > 0, sorted(report)
+    (True, ['cache', 'compiled', 'seconds', 'signatures'])
     """
     import numpy as np
 

@@ -195,6 +195,16 @@ def render_frames(
     ------
     ndarray
         Frames of the input's dtype and channel count.
+
+    Examples
+    --------
+    >>> from motionfx import render_frames
+    >>> frames = render_frames("zoom-in")            # a generator: one frame at a time
+    >>> first = next(frames)
+    >>> first.shape, first.dtype
+    ((128, 128, 3), dtype('uint8'))
+    >>> 1 + sum(1 for _ in frames)
+    16
     """
     preset = as_preset(preset)
     source = _open_source(preset.sample if input is None else input, size, max_pixels)
@@ -340,6 +350,16 @@ def render(
     ``encoding``). ``frame``: write only output frame ``frame`` as a still image
     (``output`` a .png, .jpg, .tif, ... file). A progress bar is shown on a terminal unless
     ``quiet``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from motionfx import render
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     summary = render("zoom-in", output=Path(folder) / "zoom-in.gif")
+    >>> summary.frames, summary.size, summary.output.name
+    (16, (128, 128), 'zoom-in.gif')
     """
     preset = as_preset(preset)
     method = method or preset.method

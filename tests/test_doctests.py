@@ -3,8 +3,7 @@ code (as scikit-image runs its own).
 
 Every module of the package is run through :mod:`doctest` (ELLIPSIS and NORMALIZE_WHITESPACE on,
 as numpydoc examples are written), from a temporary working folder so that nothing an example
-does lands in the tree. ``test_public_names_with_examples`` lists the public names that have an
-Examples section; one added to the list must keep it.
+does lands in the tree; and every public name (``motionfx.__all__``) has an Examples section.
 """
 
 from __future__ import annotations
@@ -23,15 +22,6 @@ MODULES = sorted(
 )
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 
-#: The public names (motionfx.__all__) whose docstrings have an Examples section.
-WITH_EXAMPLES = {
-    "Flow1D", "green_filter_1d", "green_filter", "directional_green_filter", "exact_warp",
-    "acha_peleg", "martinsen_zoom", "freeman_motion", "freeman_phases", "apply_method",
-    "MotionfxError", "PresetError", "InputError", "OutputError", "EstimationError",
-    "AffineParams", "estimate_affine", "FrameFlow", "Preset", "load_preset", "list_presets",
-    "resolve_preset", "set_threads", "get_threads",
-}
-
 
 @pytest.mark.parametrize("name", ["motionfx", *MODULES])
 def test_examples_run(name, tmp_path, monkeypatch):
@@ -42,8 +32,7 @@ def test_examples_run(name, tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []  # examples write into temporary folders of their own
 
 
-def test_public_names_with_examples():
-    assert WITH_EXAMPLES <= set(motionfx.__all__)
-    have = {name for name in motionfx.__all__
-            if "\nExamples\n" in (getattr(motionfx, name).__doc__ or "").replace(" ", "")}
-    assert have >= WITH_EXAMPLES, sorted(WITH_EXAMPLES - have)
+def test_every_public_name_has_examples():
+    missing = [name for name in motionfx.__all__
+               if "\nExamples\n" not in (getattr(motionfx, name).__doc__ or "").replace(" ", "")]
+    assert missing == []

@@ -121,6 +121,20 @@ def read_image(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIX
         One line naming ``path``: missing file, a directory, an empty, unreadable, corrupt
         or truncated file, a format OpenCV cannot read, more than ``max_pixels`` pixels, or
         a float image with NaN or infinite values.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from motionfx import read_image, write_image
+    >>> red = np.zeros((4, 6, 3), np.uint8)
+    >>> red[..., 2] = 255                                # BGR
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = write_image(Path(folder) / "red.png", red)
+    ...     back = read_image(path)
+    >>> path.name, back.dtype, bool(np.array_equal(back, red))
+    ('red.png', dtype('uint8'), True)
     """
     path = Path(path)
     st = stat_input(path)
@@ -196,6 +210,19 @@ def check_image_output(path: str | os.PathLike, *, overwrite: bool = True) -> Pa
     ------
     OutputError
         For each of these, naming ``path``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from motionfx import check_image_output, write_image
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     target = write_image(Path(folder) / "a.png", np.zeros((2, 2), np.uint8))
+    ...     check_image_output(target, overwrite=False)
+    Traceback (most recent call last):
+        ...
+    motionfx.errors.OutputError: .../a.png: already exists and overwrite is off (no-clobber)
     """
     path = Path(path)
     _check_image_extension(path)
@@ -226,6 +253,20 @@ def write_image(path: str | os.PathLike, image: np.ndarray, *, overwrite: bool =
     OutputError
         Unsupported extension, existing target with ``overwrite=False``, unwritable
         directory, or an image the format cannot hold.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from motionfx import read_image, write_image
+    >>> red = np.zeros((4, 6, 3), np.uint8)
+    >>> red[..., 2] = 255                                # BGR
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = write_image(Path(folder) / "red.png", red)
+    ...     back = read_image(path)
+    >>> path.name, back.dtype, bool(np.array_equal(back, red))
+    ('red.png', dtype('uint8'), True)
     """
     path = Path(path)
     image = png_frame(image)

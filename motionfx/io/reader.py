@@ -232,6 +232,23 @@ def open_video(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIX
     InputError
         Missing, empty, special or directory path, a file that cannot be opened as a video, a
         video without a decodable frame, or frames over ``max_pixels``.
+
+    Examples
+    --------
+    The format follows the extension; the file appears, complete, when the writer closes:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from motionfx import open_video, open_writer
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     with open_writer(Path(folder) / "clip.mp4", fps=12) as writer:
+    ...         for k in range(6):
+    ...             writer.write(np.full((32, 48, 3), 40 * k, np.uint8))
+    ...     with open_video(Path(folder) / "clip.mp4") as reader:
+    ...         frames = list(reader)
+    >>> len(frames), frames[0].shape
+    (6, (32, 48, 3))
     """
     path = Path(path)
     stat_input(path)
@@ -345,5 +362,20 @@ class ImageSequence:
 def open_sequence(path: str | os.PathLike,
                   max_pixels: int | None = DEFAULT_MAX_PIXELS) -> ImageSequence:
     """Open an image sequence (a folder of frames or a ``%05d`` pattern); see
-    :class:`ImageSequence`."""
+    :class:`ImageSequence`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from motionfx import open_sequence, open_writer
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     with open_writer(Path(folder) / "frames", fps=12) as writer:   # a folder of PNGs
+    ...         for k in range(3):
+    ...             writer.write(np.full((8, 8, 3), k, np.uint8))
+    ...     frames = list(open_sequence(Path(folder) / "frames" / "frame_%05d.png"))
+    >>> [int(f[0, 0, 0]) for f in frames]
+    [0, 1, 2]
+    """
     return ImageSequence(Path(path), max_pixels)

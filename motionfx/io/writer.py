@@ -316,6 +316,23 @@ def open_writer(path: str | os.PathLike, fps: float, *, overwrite: bool = True,
     OutputError
         Unsupported extension or codec, bad fps or quality, an existing target with
         ``overwrite=False``, or a destination where the temporary output cannot be created.
+
+    Examples
+    --------
+    The format follows the extension; the file appears, complete, when the writer closes:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from motionfx import open_video, open_writer
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     with open_writer(Path(folder) / "clip.mp4", fps=12) as writer:
+    ...         for k in range(6):
+    ...             writer.write(np.full((32, 48, 3), 40 * k, np.uint8))
+    ...     with open_video(Path(folder) / "clip.mp4") as reader:
+    ...         frames = list(reader)
+    >>> len(frames), frames[0].shape
+    (6, (32, 48, 3))
     """
     kind = output_kind(path)
     path = Path(path)
