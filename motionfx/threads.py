@@ -28,6 +28,7 @@ import os
 import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
+from typing import Any, cast
 
 from .errors import MotionfxError
 
@@ -107,8 +108,8 @@ def set_threads(n: int | None = None) -> int:
     True
     """
     global _count
-    count = threads_from_env() if n is None else _check_count(n, "the thread count")
-    count = count or default_threads()
+    asked = threads_from_env() if n is None else _check_count(n, "the thread count")
+    count = asked or default_threads()
     import cv2
 
     with _lock:
@@ -128,7 +129,7 @@ def get_threads() -> int:
     """
     if _count is None:
         set_threads(None)
-    return _count
+    return cast(int, _count)  # set_threads has set it
 
 
 def _helpers(n: int) -> ThreadPoolExecutor:
@@ -159,7 +160,7 @@ def parallel_for(fn: Callable[[int, int], object], n_tasks: int, serial: bool = 
     pieces = min(n_tasks, threads * _PIECES_PER_THREAD)
     bounds = [n_tasks * k // pieces for k in range(pieces + 1)]
     claim = itertools.count()  # next() is atomic under the GIL
-    state = {"done": 0, "error": None}
+    state: dict[str, Any] = {"done": 0, "error": None}
     finished = threading.Event()
     lock = threading.Lock()
 

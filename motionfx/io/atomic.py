@@ -74,8 +74,8 @@ def signals_held() -> Iterator[None]:
         for signum, handler in previous.items():
             if handler is not None:  # None: installed outside Python, cannot be restored
                 signal.signal(signum, handler)
-        for signum in pending:
-            signal.raise_signal(signum)
+        for held in pending:
+            signal.raise_signal(held)
 
 
 def umask() -> int:
