@@ -256,17 +256,22 @@ def write_image(path: str | os.PathLike, image: np.ndarray, *, overwrite: bool =
 
     Examples
     --------
+    16-bit gray stays 16-bit gray in a PNG; an existing file is kept with ``overwrite=False``:
+
     >>> import tempfile
     >>> from pathlib import Path
     >>> import numpy as np
-    >>> from motionfx import read_image, write_image
-    >>> red = np.zeros((4, 6, 3), np.uint8)
-    >>> red[..., 2] = 255                                # BGR
+    >>> from motionfx import OutputError, read_image, write_image
+    >>> ramp = np.arange(12, dtype=np.uint16).reshape(3, 4) * 5000
     >>> with tempfile.TemporaryDirectory() as folder:
-    ...     path = write_image(Path(folder) / "red.png", red)
+    ...     path = write_image(Path(folder) / "ramp.png", ramp)
     ...     back = read_image(path)
-    >>> path.name, back.dtype, bool(np.array_equal(back, red))
-    ('red.png', dtype('uint8'), True)
+    ...     try:
+    ...         write_image(path, ramp, overwrite=False)
+    ...     except OutputError as err:
+    ...         refused = "no-clobber" in str(err)
+    >>> back.dtype, back.shape, bool(np.array_equal(back, ramp)), refused
+    (dtype('uint16'), (3, 4), True, True)
     """
     path = Path(path)
     image = png_frame(image)

@@ -319,20 +319,23 @@ def open_writer(path: str | os.PathLike, fps: float, *, overwrite: bool = True,
 
     Examples
     --------
-    The format follows the extension; the file appears, complete, when the writer closes:
+    A path without an extension is a folder of numbered PNG frames, which appears only when
+    the writer closes:
 
+    >>> import os
     >>> import tempfile
     >>> from pathlib import Path
     >>> import numpy as np
-    >>> from motionfx import open_video, open_writer
+    >>> from motionfx import open_writer
     >>> with tempfile.TemporaryDirectory() as folder:
-    ...     with open_writer(Path(folder) / "clip.mp4", fps=12) as writer:
-    ...         for k in range(6):
-    ...             writer.write(np.full((32, 48, 3), 40 * k, np.uint8))
-    ...     with open_video(Path(folder) / "clip.mp4") as reader:
-    ...         frames = list(reader)
-    >>> len(frames), frames[0].shape
-    (6, (32, 48, 3))
+    ...     target = Path(folder) / "frames"
+    ...     with open_writer(target, fps=12) as writer:
+    ...         for k in range(3):
+    ...             writer.write(np.full((8, 8, 3), 40 * k, np.uint8))
+    ...         during = target.exists()
+    ...     names = sorted(os.listdir(target))
+    >>> during, names
+    (False, ['frame_00000.png', 'frame_00001.png', 'frame_00002.png'])
     """
     kind = output_kind(path)
     path = Path(path)
