@@ -24,6 +24,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff --version >/dev/null 2>&1 && $(VENV)/bin/mypy --version >/dev/null 2>&1 \
 		|| $(PY) -m pip install --quiet -e '.[lint]'
 	$(VENV)/bin/ruff check motionfx tests benchmarks docs
+	$(VENV)/bin/ruff format --check motionfx tests benchmarks docs
 	$(VENV)/bin/mypy motionfx
 
 # Plays the rendered .mp4/.webm/.gif (and controls) in headless Chromium: tests/browser/.

@@ -87,8 +87,12 @@ frames:
 def measure(preset: Path, size: str, fmt: str) -> dict:
     result = {}
     for mode in ("render", "stages"):
-        proc = subprocess.run([sys.executable, "-c", CHILD, str(preset), size, fmt, mode],
-                              capture_output=True, text=True, check=True)
+        proc = subprocess.run(
+            [sys.executable, "-c", CHILD, str(preset), size, fmt, mode],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         result.update(json.loads(proc.stdout.strip().splitlines()[-1]))
     return result
 
@@ -107,14 +111,18 @@ def main() -> None:
             preset = Path(tmp) / f"bench-{n}.yaml"
             preset.write_text(preset_text(n))
             results[size, fmt] = measure(preset, size, fmt)
-    print("| size | format | frames | render frames/s | peak RSS | filter ms/frame | "
-          "encoder ms/frame | render ms/frame | render / (filter + encoder) |")
+    print(
+        "| size | format | frames | render frames/s | peak RSS | filter ms/frame | "
+        "encoder ms/frame | render ms/frame | render / (filter + encoder) |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for (size, fmt), r in results.items():
         n = r["frames"]
         f, e, t = (1000 * r[k] / n for k in ("filter", "encoder", "render"))
-        print(f"| {size} | {fmt} | {n} | {n / r['render']:.1f} | {r['rss_mb']:.0f} MB | "
-              f"{f:.1f} | {e:.1f} | {t:.1f} | {t / (f + e):.2f} |")
+        print(
+            f"| {size} | {fmt} | {n} | {n / r['render']:.1f} | {r['rss_mb']:.0f} MB | "
+            f"{f:.1f} | {e:.1f} | {t:.1f} | {t / (f + e):.2f} |"
+        )
     mp4, webm = results["1920x1080", "mp4"], results["1920x1080", "webm"]
     per_frame = (webm["render"] / webm["frames"]) / (mp4["render"] / mp4["frames"])
     print(f"\n.webm / .mp4 render time per frame at 1080p: {per_frame:.2f} (target <= 2)")
@@ -122,10 +130,12 @@ def main() -> None:
     print(f"largest peak RSS: {worst:.0f} MB (target < 600 MB)")
     for size in ("1920x1080", "3840x2160"):
         r = results[size, "mp4"]
-        print(f".mp4 at {size}: render / (filter + encoder) = "
-              f"{r['render'] / (r['filter'] + r['encoder']):.2f} (target <= 1.15); "
-              f"encoder alone {r['frames'] / r['encoder']:.1f} frames/s "
-              "(libx264 CRF 18, preset veryfast, yuv420p)")
+        print(
+            f".mp4 at {size}: render / (filter + encoder) = "
+            f"{r['render'] / (r['filter'] + r['encoder']):.2f} (target <= 1.15); "
+            f"encoder alone {r['frames'] / r['encoder']:.1f} frames/s "
+            "(libx264 CRF 18, preset veryfast, yuv420p)"
+        )
 
 
 if __name__ == "__main__":

@@ -57,8 +57,10 @@ def candidates() -> tuple[dict, dict]:
         f32, u8 = frames(w, h)
         x, y = zoom(w, h)
         both[f"green f32 {label}"] = lambda f=f32, x=x, y=y: green_filter(f, x, y)
-        both[f"green f32 {label}, 1 thread"] = ("serial",
-                                                lambda f=f32, x=x, y=y: green_filter(f, x, y))
+        both[f"green f32 {label}, 1 thread"] = (
+            "serial",
+            lambda f=f32, x=x, y=y: green_filter(f, x, y),
+        )
     # a plain single-threaded NumPy pass that takes about as long as the small-frame filter:
     # what the scheduler alone does to a call of that length under load
     f32, _ = frames(*SIZES["640x360"])
@@ -68,21 +70,29 @@ def candidates() -> tuple[dict, dict]:
     x, y = zoom(w, h)
     matrix = warp_matrix(f32.shape, x, y)
     cx, cy = (w - 1) / 2, (h - 1) / 2
-    idle.update({
-        "green u8 1080p": lambda: green_filter(u8, x, y),
-        "two cv2.add 1080p f32": lambda: (cv2.add(f32, f32), cv2.add(f32, f32)),
-        "warpAffine 1080p f32": lambda: cv2.warpAffine(
-            f32, matrix, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-            borderMode=cv2.BORDER_REPLICATE),
-        "exact_warp 1080p u8": lambda: exact_warp(u8, x, y),
-        "exact_warp 1080p f32": lambda: exact_warp(f32, x, y),
-        "green u0=1, x_U centre": lambda: green_filter(
-            f32, Flow1D.from_fixed_point(1.0, cx), Flow1D.from_fixed_point(1.0, cy)),
-        "green u0=32, x_U centre": lambda: green_filter(
-            f32, Flow1D.from_fixed_point(32.0, cx), Flow1D.from_fixed_point(32.0, cy)),
-        "green uniform u0=1": lambda: green_filter(f32, Flow1D(1.0), Flow1D(1.0)),
-        "green uniform u0=32": lambda: green_filter(f32, Flow1D(32.0), Flow1D(32.0)),
-    })
+    idle.update(
+        {
+            "green u8 1080p": lambda: green_filter(u8, x, y),
+            "two cv2.add 1080p f32": lambda: (cv2.add(f32, f32), cv2.add(f32, f32)),
+            "warpAffine 1080p f32": lambda: cv2.warpAffine(
+                f32,
+                matrix,
+                (w, h),
+                flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                borderMode=cv2.BORDER_REPLICATE,
+            ),
+            "exact_warp 1080p u8": lambda: exact_warp(u8, x, y),
+            "exact_warp 1080p f32": lambda: exact_warp(f32, x, y),
+            "green u0=1, x_U centre": lambda: green_filter(
+                f32, Flow1D.from_fixed_point(1.0, cx), Flow1D.from_fixed_point(1.0, cy)
+            ),
+            "green u0=32, x_U centre": lambda: green_filter(
+                f32, Flow1D.from_fixed_point(32.0, cx), Flow1D.from_fixed_point(32.0, cy)
+            ),
+            "green uniform u0=1": lambda: green_filter(f32, Flow1D(1.0), Flow1D(1.0)),
+            "green uniform u0=32": lambda: green_filter(f32, Flow1D(32.0), Flow1D(32.0)),
+        }
+    )
     return both, idle
 
 
@@ -138,9 +148,11 @@ def main() -> None:
     idle = {n: v for (p, n), v in med.items() if p == "idle"}
     loaded = {n: v for (p, n), v in med.items() if p == "loaded"}
     n_done = len(times[("idle", "green f32 1080p")])
-    print(f"{n_done} repeats per candidate and phase in {ROUNDS} alternating idle/loaded blocks; "
-          f"{os.cpu_count()} CPUs, motionfx threads {motionfx.get_threads()}, "
-          f"OpenCV {cv2.__version__}, load average before {load_before:.2f}")
+    print(
+        f"{n_done} repeats per candidate and phase in {ROUNDS} alternating idle/loaded blocks; "
+        f"{os.cpu_count()} CPUs, motionfx threads {motionfx.get_threads()}, "
+        f"OpenCV {cv2.__version__}, load average before {load_before:.2f}"
+    )
     print(f"  {'candidate':<32} {'idle':>9} {'loaded':>9}")
     for name in idle:
         extra = f"{loaded[name]:7.2f} ms" if name in loaded else ""
@@ -154,32 +166,65 @@ def main() -> None:
     px = {label: w * h for label, (w, h) in SIZES.items()}
     print("issue 11 filter targets:")
     for label in SIZES:
-        row(f"(a) loaded / idle, green f32 {label}",
-            loaded[f"green f32 {label}"] / idle[f"green f32 {label}"], 2.5)
+        row(
+            f"(a) loaded / idle, green f32 {label}",
+            loaded[f"green f32 {label}"] / idle[f"green f32 {label}"],
+            2.5,
+        )
     for label in SIZES:
-        row(f"    the same with 1 thread: loaded / idle (default threads) {label}",
-            loaded[f"green f32 {label}, 1 thread"] / idle[f"green f32 {label}"], None)
-    row("    np.sin of the same duration, loaded / idle (reference)",
-        loaded["np.sin 640x360 (reference)"] / idle["np.sin 640x360 (reference)"], None)
-    row("(b) per pixel, 640x360 / 1080p",
-        (idle["green f32 640x360"] / px["640x360"]) / (idle["green f32 1080p"] / px["1080p"]), 1.5)
+        row(
+            f"    the same with 1 thread: loaded / idle (default threads) {label}",
+            loaded[f"green f32 {label}, 1 thread"] / idle[f"green f32 {label}"],
+            None,
+        )
+    row(
+        "    np.sin of the same duration, loaded / idle (reference)",
+        loaded["np.sin 640x360 (reference)"] / idle["np.sin 640x360 (reference)"],
+        None,
+    )
+    row(
+        "(b) per pixel, 640x360 / 1080p",
+        (idle["green f32 640x360"] / px["640x360"]) / (idle["green f32 1080p"] / px["1080p"]),
+        1.5,
+    )
     row("(c) green u8 / green f32, 1080p", idle["green u8 1080p"] / idle["green f32 1080p"], 1.1)
-    row("(c) green f32 / two cv2.add, 1080p",
-        idle["green f32 1080p"] / idle["two cv2.add 1080p f32"], 2.0)
+    row(
+        "(c) green f32 / two cv2.add, 1080p",
+        idle["green f32 1080p"] / idle["two cv2.add 1080p f32"],
+        2.0,
+    )
     print("earlier targets:")
-    row("green f32 / warpAffine f32, 1080p",
-        idle["green f32 1080p"] / idle["warpAffine 1080p f32"], 4)
-    row("u0 = 32 / u0 = 1, fixed point at the centre",
-        idle["green u0=32, x_U centre"] / idle["green u0=1, x_U centre"], 1.2)
-    row("u0 = 32 / u0 = 1, uniform flow",
-        idle["green uniform u0=32"] / idle["green uniform u0=1"], 1.2)
+    row(
+        "green f32 / warpAffine f32, 1080p",
+        idle["green f32 1080p"] / idle["warpAffine 1080p f32"],
+        4,
+    )
+    row(
+        "u0 = 32 / u0 = 1, fixed point at the centre",
+        idle["green u0=32, x_U centre"] / idle["green u0=1, x_U centre"],
+        1.2,
+    )
+    row(
+        "u0 = 32 / u0 = 1, uniform flow",
+        idle["green uniform u0=32"] / idle["green uniform u0=1"],
+        1.2,
+    )
     print("for reference:")
-    row("exact_warp u8 / exact_warp f32, 1080p",
-        idle["exact_warp 1080p u8"] / idle["exact_warp 1080p f32"], None)
-    row("exact_warp u8 / warpAffine f32, 1080p",
-        idle["exact_warp 1080p u8"] / idle["warpAffine 1080p f32"], None)
-    row("1 thread / default threads, idle, green f32 1080p",
-        idle["green f32 1080p, 1 thread"] / idle["green f32 1080p"], None)
+    row(
+        "exact_warp u8 / exact_warp f32, 1080p",
+        idle["exact_warp 1080p u8"] / idle["exact_warp 1080p f32"],
+        None,
+    )
+    row(
+        "exact_warp u8 / warpAffine f32, 1080p",
+        idle["exact_warp 1080p u8"] / idle["warpAffine 1080p f32"],
+        None,
+    )
+    row(
+        "1 thread / default threads, idle, green f32 1080p",
+        idle["green f32 1080p, 1 thread"] / idle["green f32 1080p"],
+        None,
+    )
 
 
 if __name__ == "__main__":

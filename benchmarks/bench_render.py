@@ -43,13 +43,28 @@ def main() -> None:
         preset.write_text(PRESET)
         out = Path(tmp) / "bench-300.mp4"
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "motionfx", "render", str(preset), "--size",
-                        "1920x1080", "-o", str(out), "--quiet"], check=True)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "motionfx",
+                "render",
+                str(preset),
+                "--size",
+                "1920x1080",
+                "-o",
+                str(out),
+                "--quiet",
+            ],
+            check=True,
+        )
         seconds = time.perf_counter() - t0
         peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
         size_mb = out.stat().st_size / 1e6
-    print(f"render 300 frames 1920x1080 -> mp4: {seconds:.1f} s ({300 / seconds:.1f} frames/s), "
-          f"peak RSS {peak_mb:.0f} MB (target < 600 MB), file {size_mb:.1f} MB")
+    print(
+        f"render 300 frames 1920x1080 -> mp4: {seconds:.1f} s ({300 / seconds:.1f} frames/s), "
+        f"peak RSS {peak_mb:.0f} MB (target < 600 MB), file {size_mb:.1f} MB"
+    )
 
 
 if __name__ == "__main__":

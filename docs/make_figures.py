@@ -32,10 +32,18 @@ DOCS = Path(__file__).resolve().parent
 OUT = DOCS / "paper"
 LOWER = 2 - 2 * math.sqrt(2)
 
-plt.rcParams.update({
-    "figure.dpi": 100, "savefig.dpi": 100, "font.family": "DejaVu Sans", "font.size": 9,
-    "axes.grid": True, "grid.alpha": 0.3, "svg.hashsalt": "motionfx", "path.simplify": False,
-})
+plt.rcParams.update(
+    {
+        "figure.dpi": 100,
+        "savefig.dpi": 100,
+        "font.family": "DejaVu Sans",
+        "font.size": 9,
+        "axes.grid": True,
+        "grid.alpha": 0.3,
+        "svg.hashsalt": "motionfx",
+        "path.simplify": False,
+    }
+)
 
 
 def save_plot(fig, name: str) -> str:
@@ -73,8 +81,12 @@ def kernel(x: np.ndarray, xi: float | np.ndarray, u0: float, u1: float) -> np.nd
     same_side = np.sign(x - x_u) == np.sign(xi - x_u)
     with np.errstate(divide="ignore", invalid="ignore"):
         delta = np.log(np.abs(x - x_u) / np.abs(xi - x_u)) * (1 if u1 > 0 else -1)
-        g = (2.0 / (u1 * u1 * beta * np.abs(xi - x_u)) * np.exp(-abs(alpha) * delta)
-             * np.sin(beta * delta))
+        g = (
+            2.0
+            / (u1 * u1 * beta * np.abs(xi - x_u))
+            * np.exp(-abs(alpha) * delta)
+            * np.sin(beta * delta)
+        )
     return np.where(same_side & (delta > 0), g, 0.0)
 
 
@@ -128,9 +140,11 @@ def fig3() -> tuple[str, str]:
     ax.legend()
     peak = x[np.argmax(closed)]
     first = np.mean(x * closed) / np.mean(closed)
-    note = (f"Largest gap between the closed form and motionfx's impulse response beyond "
-            f"x = 0.02: {err:.1e} of the peak (the hat's own width, 0.001). Peak at "
-            f"x = {peak:.3f}; first moment ∫xG/∫G = {first:.4f} (U(0) = 0.1).")
+    note = (
+        f"Largest gap between the closed form and motionfx's impulse response beyond "
+        f"x = 0.02: {err:.1e} of the peak (the hat's own width, 0.001). Peak at "
+        f"x = {peak:.3f}; first moment ∫xG/∫G = {first:.4f} (U(0) = 0.1)."
+    )
     return save_plot(fig, "fig3.png"), note
 
 
@@ -139,9 +153,12 @@ def fig4() -> tuple[str, str]:
     xi = np.arange(-14.0, 18.0 + h / 2, h)
     fig, axes = plt.subplots(3, 2, figsize=(8.0, 6.0))
     worst = 0.0
-    for col, (title, u0, u1, xs) in enumerate((
+    for col, (title, u0, u1, xs) in enumerate(
+        (
             ("a: expansion, u0 = 1, u1 = 0.25 (x_U = −4)", 1.0, 0.25, (2.0, -10.0)),
-            ("b: contraction, u0 = 1, u1 = −0.25 (x_U = 4)", 1.0, -0.25, (10.0, -2.0)))):
+            ("b: contraction, u0 = 1, u1 = −0.25 (x_U = 4)", 1.0, -0.25, (10.0, -2.0)),
+        )
+    ):
         x_u = -u0 / u1
         rows = operator_rows(u0, u1, xi)
         top = axes[0, col]
@@ -168,9 +185,11 @@ def fig4() -> tuple[str, str]:
             inner[[0, -1]] = False
             worst = max(worst, np.max(np.abs(rows[i] - closed)[inner]) / np.max(np.abs(closed)))
         axes[2, col].set_xlabel("ξ")
-    note = (f"Lines: the closed form; crosses: a row of motionfx's operator (grid step {h}). "
-            f"Largest gap away from ξ = x and the two end samples (which also carry the weight of "
-            f"the replicated border): {worst:.1e} of the peak.")
+    note = (
+        f"Lines: the closed form; crosses: a row of motionfx's operator (grid step {h}). "
+        f"Largest gap away from ξ = x and the two end samples (which also carry the weight of "
+        f"the replicated border): {worst:.1e} of the peak."
+    )
     return save_plot(fig, "fig4.png"), note
 
 
@@ -193,8 +212,10 @@ def fig5() -> tuple[str, str]:
     parts = []
     for half in (0.1, 0.3, 1.0):
         near = np.abs(x - 2.0) < half
-        parts.append(f"|x − 2| < {half:g}: {np.max(np.abs(f2 - matched)[near]):.3f} "
-                     f"(f1 itself: {np.max(np.abs(f1 - matched)[near]):.3f})")
+        parts.append(
+            f"|x − 2| < {half:g}: {np.max(np.abs(f2 - matched)[near]):.3f} "
+            f"(f1 itself: {np.max(np.abs(f1 - matched)[near]):.3f})"
+        )
     note = "Largest |f1 * G − M_U[f1]|: " + "; ".join(parts) + "."
     return save_plot(fig, "fig5.png"), note
 
@@ -235,8 +256,26 @@ def threshold_u1(level: float) -> float:
 def fig_overshoot() -> tuple[str, str, dict]:
     u = np.linspace(LOWER + 1e-3, 2.0 - 1e-3, 800)
     theory = [overshoot_theory(v) for v in u]
-    pts = [-0.8, -0.6, -0.4, -0.2, -0.05, 0.0, 0.05, 0.1, 0.2, 0.286, 0.4, 0.6, 0.8, 1.0,
-           1.25, 1.5, 1.75, 1.9]
+    pts = [
+        -0.8,
+        -0.6,
+        -0.4,
+        -0.2,
+        -0.05,
+        0.0,
+        0.05,
+        0.1,
+        0.2,
+        0.286,
+        0.4,
+        0.6,
+        0.8,
+        1.0,
+        1.25,
+        1.5,
+        1.75,
+        1.9,
+    ]
     measured = [step_overshoot(v) for v in pts]
     worst = max(abs(m - overshoot_theory(v)) for v, m in zip(pts, measured))
     fig, ax = plt.subplots(figsize=(6.4, 3.4))
@@ -244,19 +283,30 @@ def fig_overshoot() -> tuple[str, str, dict]:
     ax.plot(pts, 100 * np.array(measured), "x", label="motionfx: step 200 px from x_U")
     ax.set_yscale("log")
     ax.set_ylim(0.1, 150)
-    for name, v, dy in (("deforming-ball", 0.286, 14), ("zoom-in", 0.0625, -22),
-                        ("zoom-out", -0.046875, 14)):
-        ax.annotate(name, (v, 100 * overshoot_theory(v)), textcoords="offset points",
-                    xytext=(-20, dy), fontsize=7, arrowprops={"arrowstyle": "-", "lw": 0.5})
+    for name, v, dy in (
+        ("deforming-ball", 0.286, 14),
+        ("zoom-in", 0.0625, -22),
+        ("zoom-out", -0.046875, 14),
+    ):
+        ax.annotate(
+            name,
+            (v, 100 * overshoot_theory(v)),
+            textcoords="offset points",
+            xytext=(-20, dy),
+            fontsize=7,
+            arrowprops={"arrowstyle": "-", "lw": 0.5},
+        )
     ax.set_xlabel("u1 (v2)")
     ax.set_ylabel("overshoot of a step, %")
     ax.set_title("Ringing: the step response's overshoot against u1")
     ax.legend(loc="upper left")
     levels = {p: threshold_u1(p / 100) for p in (5, 10, 20, 50)}
-    note = (f"Measured against theory: largest gap {worst:.1e} (absolute). Uniform flow and the "
-            f"limit u1 → 0 give e^(−π) = {100 * math.exp(-math.pi):.1f} %; contractions stay "
-            f"below it (they damp faster); expansions pass 5 % at u1 = {levels[5]:.3f}, 10 % at "
-            f"{levels[10]:.3f}, 20 % at {levels[20]:.3f}, 50 % at {levels[50]:.3f}.")
+    note = (
+        f"Measured against theory: largest gap {worst:.1e} (absolute). Uniform flow and the "
+        f"limit u1 → 0 give e^(−π) = {100 * math.exp(-math.pi):.1f} %; contractions stay "
+        f"below it (they damp faster); expansions pass 5 % at u1 = {levels[5]:.3f}, 10 % at "
+        f"{levels[10]:.3f}, 20 % at {levels[20]:.3f}, 50 % at {levels[50]:.3f}."
+    )
     return save_plot(fig, "overshoot.png"), note, levels
 
 
@@ -293,16 +343,23 @@ def _label(frame) -> str:
 def fig6() -> tuple[str, str]:
     image = motionfx.read_image(resolve_preset("translation-a").sample)
     x = Flow1D(4.0, 0.001)
-    tiles = [("a original", image), ("b exact", exact_warp(image, x=x)),
-             ("c Green", green_filter(image, x=x))]
+    tiles = [
+        ("a original", image),
+        ("b exact", exact_warp(image, x=x)),
+        ("c Green", green_filter(image, x=x)),
+    ]
     return strip(tiles, "fig6.png"), ""
 
 
 def fig7() -> tuple[str, str]:
     image = motionfx.read_image(resolve_preset("zoom-in").sample)
     flow = Flow1D.from_fixed_point(-8.0, 64.0)
-    tiles = [("input", image), ("exact", exact_warp(image, flow, flow)),
-             ("input", image), ("Green", green_filter(image, flow, flow))]
+    tiles = [
+        ("input", image),
+        ("exact", exact_warp(image, flow, flow)),
+        ("input", image),
+        ("Green", green_filter(image, flow, flow)),
+    ]
     return strip(tiles, "fig7.png"), f"u1 = −u0/x_U = {flow.u1:g}."
 
 
@@ -312,9 +369,14 @@ def fig8() -> tuple[str, str]:
     frame = preset.schedule()[index]
     image = motionfx.read_image(preset.sample)
     n = len(preset.schedule())
-    tiles = [(label, apply_method(m, image, frame.x, frame.y, index, n, preset.method_options(m)))
-             for label, m in (("a Acha-Peleg", "acha-peleg"), ("b Martinsen", "martinsen"),
-                              ("c Green", "green"))]
+    tiles = [
+        (label, apply_method(m, image, frame.x, frame.y, index, n, preset.method_options(m)))
+        for label, m in (
+            ("a Acha-Peleg", "acha-peleg"),
+            ("b Martinsen", "martinsen"),
+            ("c Green", "green"),
+        )
+    ]
     return save_image(still_figure(tiles), "fig8.png"), ""
 
 
@@ -325,8 +387,9 @@ def preset_figure(number: int, name: str, wanted: list[int]) -> tuple[str, str]:
 def fig17() -> tuple[str, str]:
     case = next(c for c in CASES if c.key == "extra")
     image = motionfx.read_image(resolve_preset("zoom-in").sample)
-    return strip([("a original", image), ("b Green", green_filter(image, case.x, case.y))],
-                 "fig17.png"), ""
+    return strip(
+        [("a original", image), ("b Green", green_filter(image, case.x, case.y))], "fig17.png"
+    ), ""
 
 
 # --------------------------------------------------------------------------------------------
@@ -334,110 +397,107 @@ def fig17() -> tuple[str, str]:
 
 CAPTIONS = {
     2: "Application of the operator M_U, for (u0, u1) = (2/3, −1/3), to the function "
-       "f1(x) = sin(x²)/x (circles). The resulting signal, f2(x) = M_U[f1](x) = "
-       "sin((x−u0)/(1+u1))/((x−u0)/(1+u1)), …",
-    3: "G+ filter plotted as function of x, for ξ = 0. Parameter values: u0 = 0.1 and "
-       "u1 = 0.002",
+    "f1(x) = sin(x²)/x (circles). The resulting signal, f2(x) = M_U[f1](x) = "
+    "sin((x−u0)/(1+u1))/((x−u0)/(1+u1)), …",
+    3: "G+ filter plotted as function of x, for ξ = 0. Parameter values: u0 = 0.1 and u1 = 0.002",
     4: "Illustrating the roles of the G+ and G− filters in motion simulation. a Expansion, "
-       "with u0 > 0 and u1 > 0: the central plot shows G+(x, ξ), and the lower plot shows "
-       "G−(x, ξ), as functions of ξ, for a fixed x. b Contraction, with u0 > 0 and u1 < 0: "
-       "similarly as in a, but with G− in the central plot and G+ in the lower one",
+    "with u0 > 0 and u1 > 0: the central plot shows G+(x, ξ), and the lower plot shows "
+    "G−(x, ξ), as functions of ξ, for a fixed x. b Contraction, with u0 > 0 and u1 < 0: "
+    "similarly as in a, but with G− in the central plot and G+ in the lower one",
     5: "Plots of f1(x) = sin(x²)/x (circles), f2(x) = M_U[f1](x) (continuous line), and "
-       "f1 * G (crosses), for parameters u0 = 2/3 and u1 = −1/3",
+    "f1 * G (crosses), for parameters u0 = 2/3 and u1 = −1/3",
     6: "Example of motion synthesis through affine matching (2D translation). a Original "
-       "image. b Motion synthesized via exact matching. c Motion synthesized via the G-filter. "
-       "The parameters in both cases were (u0, u1) = (4, 0.001)",
+    "image. b Motion synthesized via exact matching. c Motion synthesized via the G-filter. "
+    "The parameters in both cases were (u0, u1) = (4, 0.001)",
     7: "Example of motion synthesis through affine matching (zoom). The second image of the "
-       "pair on the left has been synthesized via exact matching, while the one on the right "
-       "was generated via Green's functions. The parameters in both cases were "
-       "(u0, u1, x_U) = (−8, 0.125, 64) (horizontal motion) and (v0, v2, y_V) = "
-       "(−8, 0.125, 64) (vertical motion)",
+    "pair on the left has been synthesized via exact matching, while the one on the right "
+    "was generated via Green's functions. The parameters in both cases were "
+    "(u0, u1, x_U) = (−8, 0.125, 64) (horizontal motion) and (v0, v2, y_V) = "
+    "(−8, 0.125, 64) (vertical motion)",
     8: "Zoom motion blur: a Acha–Peleg model, for (u0, u1, x_U) = (v0, v2, y_V) = "
-       "(−4, 0.0625, 64), and gaussian standard deviation of 5 pixels. b Model by Martinsen "
-       "et al., with center (cx, cy) = (64, 64) and blur length γ = 7. c Green's function "
-       "approach with (u0, u1, x_U) = (v0, v2, y_V) = (−4, 0.0625, 64)",
+    "(−4, 0.0625, 64), and gaussian standard deviation of 5 pixels. b Model by Martinsen "
+    "et al., with center (cx, cy) = (64, 64) and blur length γ = 7. c Green's function "
+    "approach with (u0, u1, x_U) = (v0, v2, y_V) = (−4, 0.0625, 64)",
     9: "Motion simulation with u1 = 0 (U(x) = u0). From top to bottom: input image and "
-       "G_u-filtered sequence for parameter values u0 = 3 and u0 = 6, with θ = 0°",
+    "G_u-filtered sequence for parameter values u0 = 3 and u0 = 6, with θ = 0°",
     10: "2D translation A. From top to bottom: input image and G-filtered sequence for "
-        "parameter values (u0, u1) = (4, 0.004), and (7, 0.007). The singular point, "
-        "x_U = −1000, lies outside the image",
+    "parameter values (u0, u1) = (4, 0.004), and (7, 0.007). The singular point, "
+    "x_U = −1000, lies outside the image",
     11: "2D translation B. From top to bottom: input image and G-filtered sequence for "
-        "parameter values (u0, u1) = (−2, 0.008) plus (v0, v2) = (−1, 0.004), for the second "
-        "frame; and (u0, u1) = (−8, 0.031) plus (v0, v2) = (−4, 0.016), for the fourth frame",
+    "parameter values (u0, u1) = (−2, 0.008) plus (v0, v2) = (−1, 0.004), for the second "
+    "frame; and (u0, u1) = (−8, 0.031) plus (v0, v2) = (−4, 0.016), for the fourth frame",
     12: "Pulsating heart. From top to bottom: input image and G-filtered sequence for "
-        "parameter values (u0, u1) = (−2, 0.015) and (2, −0.015). The singular point, "
-        "x_U = 137, lies at the center of the image",
+    "parameter values (u0, u1) = (−2, 0.015) and (2, −0.015). The singular point, "
+    "x_U = 137, lies at the center of the image",
     13: "Zoom-out. From top to bottom: input image and G-filtered sequence for parameter "
-        "values (u0, u1) = (v0, v2) = (2, −0.03) (second frame), and (u0, u1) = (v0, v2) = "
-        "(3, −0.044) (third frame), with x_U = y_V = 64",
+    "values (u0, u1) = (v0, v2) = (2, −0.03) (second frame), and (u0, u1) = (v0, v2) = "
+    "(3, −0.044) (third frame), with x_U = y_V = 64",
     14: "Zoom-in. From top to bottom. input image and G-filtered sequence for parameter "
-        "values (u0, u1) = (v0, v2) = (−2, 0.031) (second frame), and (u0, u1) = (v0, v2) = "
-        "(−4, 0.063) (third frame), with x_U = y_V = 64",
+    "values (u0, u1) = (v0, v2) = (−2, 0.031) (second frame), and (u0, u1) = (v0, v2) = "
+    "(−4, 0.063) (third frame), with x_U = y_V = 64",
     15: "Deforming ball. From top to bottom: input image and G-filtered sequence for "
-        "parameter values (u0, u1) = (−16, 0.286) and (16, −0.286), with x_U = 56",
+    "parameter values (u0, u1) = (−16, 0.286) and (16, −0.286), with x_U = 56",
     16: "Funny eye. From top to bottom: input image and G-filtered sequence for parameter "
-        "values (u0, u1, x_U) = (−2, 0.022, 92) (horizontal) plus (v0, v2, y_V) = "
-        "(2, −0.026, 78) (vertical), for the second frame; and (u0, u1, x_U) = "
-        "(−6, 0.065, 92) (horizontal) plus (v0, v2, y_V) = (6, −0.077, 78) (vertical), for "
-        "the third frame",
+    "values (u0, u1, x_U) = (−2, 0.022, 92) (horizontal) plus (v0, v2, y_V) = "
+    "(2, −0.026, 78) (vertical), for the second frame; and (u0, u1, x_U) = "
+    "(−6, 0.065, 92) (horizontal) plus (v0, v2, y_V) = (6, −0.077, 78) (vertical), for "
+    "the third frame",
     17: "Additional test: a Original image. b G-filtered image, for parameters "
-        "(u0, u1, x_U) = (2, −0.031, 64)",
+    "(u0, u1, x_U) = (2, −0.031, 64)",
 }
 
 SAMPLES = "Different image (see above)."
 
 DIFFERS = {
     2: "Same function, parameters and fixed point. The paper's caption prints "
-       "M_U[f1] = sin(s)/s with s = (x − u0)/(1 + u1), without the square of f1; Fig. 5's "
-       "caption has it, and M_U[f1] = f1(s) needs it: the square is used here. The x range "
-       "is not printed: [0.5, 4] is used.",
+    "M_U[f1] = sin(s)/s with s = (x − u0)/(1 + u1), without the square of f1; Fig. 5's "
+    "caption has it, and M_U[f1] = f1(s) needs it: the square is used here. The x range "
+    "is not printed: [0.5, 4] is used.",
     3: "Same parameters. The paper plots G+ only; here the closed form of eq. (12) and "
-       "motionfx's impulse response lie on top of each other. The x range is chosen to show "
-       "the whole kernel (it is about 4·U(0) long).",
+    "motionfx's impulse response lie on top of each other. The x range is chosen to show "
+    "the whole kernel (it is about 4·U(0) long).",
     4: "The paper's panels are schematic (no parameters printed); here u0 = 1, u1 = ±0.25 "
-       "are chosen and the kernels drawn to scale. The lower panels (x < x_U) use the mirror "
-       "image of eq. (12) (what motionfx computes), not eqs. (14)–(15) as printed, which "
-       "do not solve eq. (11) (see README.md).",
+    "are chosen and the kernels drawn to scale. The lower panels (x < x_U) use the mirror "
+    "image of eq. (12) (what motionfx computes), not eqs. (14)–(15) as printed, which "
+    "do not solve eq. (11) (see README.md).",
     5: "Same function and parameters; the crosses are motionfx's filter on a 0.001 grid. "
-       "The curves meet at x_U = 2 as the paper says; near it f1 * G follows M_U[f1], away "
-       "from it it lags, smooths and damps the fast oscillation (the blur the paper "
-       "describes).",
+    "The curves meet at x_U = 2 as the paper says; near it f1 * G follows M_U[f1], away "
+    "from it it lags, smooths and damps the fast oscillation (the blur the paper "
+    "describes).",
     6: "Same parameters, applied along x only (the caption gives (u0, u1) only). " + SAMPLES,
     7: "Same parameters. " + SAMPLES,
     8: "Same parameters (bundled Fig. 8 comparison preset), with the enlarged upper-right "
-       "corners d–f below. " + SAMPLES,
+    "corners d–f below. " + SAMPLES,
     9: "The uniform-flow preset; frames u0 = 3 and 6 as in the caption. " + SAMPLES,
     10: "The translation-a preset; frames (4, 0.004) and (7, 0.007). The paper does not print "
-        "the image size: the preset uses 192×128. " + SAMPLES,
+    "the image size: the preset uses 192×128. " + SAMPLES,
     11: "The translation-b preset; the second and fourth frames. Image size not printed "
-        "(192×128 here). " + SAMPLES,
+    "(192×128 here). " + SAMPLES,
     12: "The pulsating-heart preset; its two keyframes. The paper prints the size as 254×273 "
-        "but puts x_U = 137 at the centre and (cx, cy) = (137, 127): the image is 273 wide, "
-        "254 high. The preset uses u0 and x_U, so u1 = 0.0146 (printed 0.015). " + SAMPLES,
+    "but puts x_U = 137 at the centre and (cx, cy) = (137, 127): the image is 273 wide, "
+    "254 high. The preset uses u0 and x_U, so u1 = 0.0146 (printed 0.015). " + SAMPLES,
     13: "The zoom-out preset; its two keyframes. The third frame's printed u1 = −0.044 is "
-        "6.5 % from −u0/x_U = −0.0469: the preset keeps u0 and x_U (Table 1's estimate, "
-        "−0.0467, agrees with −3/64). " + SAMPLES,
+    "6.5 % from −u0/x_U = −0.0469: the preset keeps u0 and x_U (Table 1's estimate, "
+    "−0.0467, agrees with −3/64). " + SAMPLES,
     14: "The zoom-in preset; its two keyframes. " + SAMPLES,
     15: "The deforming-ball preset; keyframes (−16, 0.286) and (16, −0.286). At u1 = 0.286 a "
-        "step overshoots by 9 % (see the ringing figure below): the halo at the ball's edge "
-        "is the Green's function's, not a bug. " + SAMPLES,
-    16: "The funny-eye preset; keyframes 1 and 3 (the paper's second and third frames). "
-        + SAMPLES,
+    "step overshoots by 9 % (see the ringing figure below): the halo at the ball's edge "
+    "is the Green's function's, not a bug. " + SAMPLES,
+    16: "The funny-eye preset; keyframes 1 and 3 (the paper's second and third frames). " + SAMPLES,
     17: "The validation case of Table 6 on the zoom sample, horizontal only. " + SAMPLES,
 }
 
 
 TABLE_CAPTIONS = {
     "zoom-out": "Table 1 Zoom-out (Fig. 13). “We see that a very good correspondence is "
-                "obtained in this case, for all the parameters.”",
+    "obtained in this case, for all the parameters.”",
     "zoom-in": "Table 2 Zoom-in (Fig. 14). “Again, the estimated and input parameters are very "
-               "consistent.”",
+    "consistent.”",
     "funny-eye": "Table 3 Funny eye (Fig. 16). “Again, the correspondence is fairly good.”",
     "heart": "Table 4 Pulsating heart (Fig. 12). “The data are inconsistent.”",
     "ball": "Table 5 Deforming ball (Fig. 15). “Again, the data are not consistent, although "
-            "the errors are somewhat smaller than in the pulsating heart experiment.”",
-    "extra": "Table 6 Additional test (Fig. 17). “… which, in this case, prove fairly "
-             "consistent.”",
+    "the errors are somewhat smaller than in the pulsating heart experiment.”",
+    "extra": "Table 6 Additional test (Fig. 17). “… which, in this case, prove fairly consistent.”",
 }
 
 ESTIMATOR_NAMES = ("motionfx", "ECC (frame as template)", "ECC (input as template)")
@@ -453,22 +513,34 @@ def table_section(case, estimates) -> list[str]:
     paper = paper_estimate(case.key)
     info = PAPER_TABLES[case.key]
     green = estimates["green"]
-    lines = [f"### {case.title}", "", f"> **Paper:** {TABLE_CAPTIONS[case.key]}", "",
-             f"The paper's printed input: {info['input']}; its centre (cx, cy) = "
-             f"{info['centre']}. Estimates in eq. (16)'s terms (the paper's converted with "
-             "eq. 24), from the Green's frame.", "",
-             "| parameter | input used | paper (Black) | " + " | ".join(ESTIMATOR_NAMES) + " |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        f"### {case.title}",
+        "",
+        f"> **Paper:** {TABLE_CAPTIONS[case.key]}",
+        "",
+        f"The paper's printed input: {info['input']}; its centre (cx, cy) = "
+        f"{info['centre']}. Estimates in eq. (16)'s terms (the paper's converted with "
+        "eq. 24), from the Green's frame.",
+        "",
+        "| parameter | input used | paper (Black) | " + " | ".join(ESTIMATOR_NAMES) + " |",
+        "|---|---|---|---|---|---|",
+    ]
     for p in ("u0", "u1", "u2", "v0", "v1", "v2"):
-        lines.append(f"| {p} | {given[p]:.6g} | {paper[p]:.6g} | "
-                     + " | ".join(f"{green[n][p]:.6g}" for n in ESTIMATOR_NAMES) + " |")
+        lines.append(
+            f"| {p} | {given[p]:.6g} | {paper[p]:.6g} | "
+            + " | ".join(f"{green[n][p]:.6g}" for n in ESTIMATOR_NAMES)
+            + " |"
+        )
     lines.append("")
     return lines
 
 
 def tables_summary(results) -> list[str]:
-    lines = ["| table | parameter | paper (Black) | motionfx and ECC, Green's frame | "
-             "same three, exact warp |", "|---|---|---|---|---|"]
+    lines = [
+        "| table | parameter | paper (Black) | motionfx and ECC, Green's frame | "
+        "same three, exact warp |",
+        "|---|---|---|---|---|",
+    ]
     for case in CASES:
         estimates = results[case.key]
         given = given_parameters(motionfx.FrameFlow(case.x, case.y, 0))
@@ -478,9 +550,11 @@ def tables_summary(results) -> list[str]:
                 continue
             ours = [_signed(estimates["green"][n][p], given[p]) for n in ESTIMATOR_NAMES]
             exact = [_signed(estimates["exact"][n][p], given[p]) for n in ESTIMATOR_NAMES]
-            lines.append(f"| {PAPER_TABLES[case.key]['table']} ({case.key}) | {p} | "
-                         f"{_signed(paper[p], given[p]):+.1f} % | {min(ours):+.1f} to "
-                         f"{max(ours):+.1f} % | {min(exact):+.1f} to {max(exact):+.1f} % |")
+            lines.append(
+                f"| {PAPER_TABLES[case.key]['table']} ({case.key}) | {p} | "
+                f"{_signed(paper[p], given[p]):+.1f} % | {min(ours):+.1f} to "
+                f"{max(ours):+.1f} % | {min(exact):+.1f} to {max(exact):+.1f} % |"
+            )
     return lines + [""]
 
 
@@ -520,27 +594,47 @@ def main() -> int:
         "does (direction, fixed point, where the blur grows), not pixel by pixel.",
         "",
     ]
-    figures = [(2, fig2), (3, fig3), (4, fig4), (5, fig5), (6, fig6), (7, fig7), (8, fig8),
-               (9, lambda: preset_figure(9, "uniform-flow", [3, 6])),
-               (10, lambda: preset_figure(10, "translation-a", [4, 7])),
-               (11, lambda: preset_figure(11, "translation-b", [1, 3])),
-               (12, lambda: preset_figure(12, "pulsating-heart", [1, 2])),
-               (13, lambda: preset_figure(13, "zoom-out", [1, 2])),
-               (14, lambda: preset_figure(14, "zoom-in", [1, 2])),
-               (15, lambda: preset_figure(15, "deforming-ball", [1, 8])),
-               (16, lambda: preset_figure(16, "funny-eye", [1, 3])),
-               (17, fig17)]
+    figures = [
+        (2, fig2),
+        (3, fig3),
+        (4, fig4),
+        (5, fig5),
+        (6, fig6),
+        (7, fig7),
+        (8, fig8),
+        (9, lambda: preset_figure(9, "uniform-flow", [3, 6])),
+        (10, lambda: preset_figure(10, "translation-a", [4, 7])),
+        (11, lambda: preset_figure(11, "translation-b", [1, 3])),
+        (12, lambda: preset_figure(12, "pulsating-heart", [1, 2])),
+        (13, lambda: preset_figure(13, "zoom-out", [1, 2])),
+        (14, lambda: preset_figure(14, "zoom-in", [1, 2])),
+        (15, lambda: preset_figure(15, "deforming-ball", [1, 8])),
+        (16, lambda: preset_figure(16, "funny-eye", [1, 3])),
+        (17, fig17),
+    ]
     for number, make in figures:
         path, note = make()
-        doc += [f"## Fig. {number}", "", f"![Fig. {number}]({path})", "",
-                f"> **Paper:** {CAPTIONS[number]}", "", f"**Here:** {DIFFERS[number]}"
-                + (f" {note}" if note else ""), ""]
+        doc += [
+            f"## Fig. {number}",
+            "",
+            f"![Fig. {number}]({path})",
+            "",
+            f"> **Paper:** {CAPTIONS[number]}",
+            "",
+            f"**Here:** {DIFFERS[number]}" + (f" {note}" if note else ""),
+            "",
+        ]
     path, note, levels = fig_overshoot()
-    doc += ["## Ringing: the step response's overshoot (not in the paper)", "",
-            f"![overshoot]({path})", "",
-            "The Green's function is a damped sinusoid in the log-distance, so a step "
-            "overshoots by e^(−|α|π/β), α = 1/2 − 1/u1, β = √(1 + u1 − u1²/4)/|u1|. "
-            f"{note}", ""]
+    doc += [
+        "## Ringing: the step response's overshoot (not in the paper)",
+        "",
+        f"![overshoot]({path})",
+        "",
+        "The Green's function is a damped sinusoid in the log-distance, so a step "
+        "overshoots by e^(−|α|π/β), α = 1/2 − 1/u1, β = √(1 + u1 − u1²/4)/|u1|. "
+        f"{note}",
+        "",
+    ]
     results = {case.key: case_estimates(case) for case in CASES}
     doc += ["## Tables 1–6", "", TABLE_NOTES, ""] + tables_summary(results)
     for case in CASES:

@@ -457,9 +457,11 @@ def apply_method(
         step = options.get("step", 0.02)
         center, length, inward = martinsen_parameters(image.shape, x, y, step)
         if "length" not in options and length > MARTINSEN_MAX_LENGTH:
-            raise ValueError(f"martinsen: step {step:g} makes the default length {length} "
-                             f"samples for this frame, more than {MARTINSEN_MAX_LENGTH}; give "
-                             "a larger step or a length")
+            raise ValueError(
+                f"martinsen: step {step:g} makes the default length {length} "
+                f"samples for this frame, more than {MARTINSEN_MAX_LENGTH}; give "
+                "a larger step or a length"
+            )
         return martinsen_zoom(
             image,
             options.get("center", center),

@@ -61,8 +61,9 @@ def _configure_output(args) -> None:
         _log.addHandler(handler)
     # the threshold is the handler's, so that nothing outlives this call on the logger itself
     _log.setLevel(logging.DEBUG)
-    handler.setLevel(logging.ERROR if args.quiet else logging.DEBUG if args.verbose
-                     else logging.INFO)
+    handler.setLevel(
+        logging.ERROR if args.quiet else logging.DEBUG if args.verbose else logging.INFO
+    )
 
 
 def _version() -> str:
@@ -192,14 +193,19 @@ def _deferring(frame):
     ``except:`` in a library's import does the same silently) or leaves LLVM in a state that
     crashed at exit (SIGSEGV after SIGTERM).
     """
-    roots = tuple(os.path.dirname(module.__file__) + os.sep
-                  for module in map(sys.modules.get, ("numba", "llvmlite"))
-                  if module is not None and getattr(module, "__file__", None))
+    roots = tuple(
+        os.path.dirname(module.__file__) + os.sep
+        for module in map(sys.modules.get, ("numba", "llvmlite"))
+        if module is not None and getattr(module, "__file__", None)
+    )
     outermost = None
     while frame is not None:
         code = frame.f_code
-        if (code.co_name == "__del__" or code.co_filename.startswith("<frozen importlib")
-                or (roots and code.co_filename.startswith(roots))):
+        if (
+            code.co_name == "__del__"
+            or code.co_filename.startswith("<frozen importlib")
+            or (roots and code.co_filename.startswith(roots))
+        ):
             outermost = frame
         frame = frame.f_back
     return outermost
@@ -251,8 +257,12 @@ class _Signals:
     @staticmethod
     def _audit(event: str, args) -> None:
         self = _Signals._active
-        if (event == "os.rename" and self is not None and self.pending is not None
-                and threading.current_thread() is threading.main_thread()):
+        if (
+            event == "os.rename"
+            and self is not None
+            and self.pending is not None
+            and threading.current_thread() is threading.main_thread()
+        ):
             self._deliver(sys._getframe(1))
 
     def _handle(self, signum, frame):
@@ -313,83 +323,155 @@ def _methods(text: str) -> list[str]:
     bad = [name for name in names if name not in METHOD_NAMES]
     if bad or not names:
         raise argparse.ArgumentTypeError(
-            f"unknown method {bad[0]!r}; allowed: {', '.join(METHOD_NAMES)}" if bad
-            else f"give at least one of {', '.join(METHOD_NAMES)}")
+            f"unknown method {bad[0]!r}; allowed: {', '.join(METHOD_NAMES)}"
+            if bad
+            else f"give at least one of {', '.join(METHOD_NAMES)}"
+        )
     return names
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="motionfx", description="Motion from a single still image through "
-                     "the 1D affine Green's filter.")
+    parser = _Parser(
+        prog="motionfx",
+        description="Motion from a single still image through the 1D affine Green's filter.",
+    )
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     _output_options(parser, top=True)
-    parser.add_argument("--threads", type=_non_negative_int, metavar="N",
-                        help="threads to compute with (default: $MOTIONFX_THREADS, else one per "
-                             "CPU; 0: one per CPU)")
+    parser.add_argument(
+        "--threads",
+        type=_non_negative_int,
+        metavar="N",
+        help="threads to compute with (default: $MOTIONFX_THREADS, else one per "
+        "CPU; 0: one per CPU)",
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def io_options(p, output_help):
         p.add_argument("preset", help="a preset name (see 'motionfx presets') or a YAML file")
         p.add_argument("-i", "--input", help="image or video (default: the preset's sample)")
         p.add_argument("-o", "--output", help=output_help)
-        p.add_argument("--fps", type=_positive_float, help="frame rate (default: the video's, else the preset's)")
+        p.add_argument(
+            "--fps",
+            type=_positive_float,
+            help="frame rate (default: the video's, else the preset's)",
+        )
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
-        p.add_argument("--no-clobber", action="store_true", help="refuse to replace an existing output")
-        p.add_argument("--max-pixels", type=_positive_int, default=None,
-                       help="largest input frame accepted (default 50000000)")
-        p.add_argument("-c", "--codec", help="video codec, FFmpeg's names: h264 (.mp4 default), "
-                       "hevc, vp9 (.webm default), av1, mp4v (OpenCV's MPEG-4 Part 2)")
-        p.add_argument("-q:v", "--quality", type=float, dest="quality", metavar="Q",
-                       help="the codec's CRF, lower is better (h264 18, hevc 20, vp9 32, av1 "
-                            "30 by default); .webp: 0-100, higher is better (90)")
+        p.add_argument(
+            "--no-clobber", action="store_true", help="refuse to replace an existing output"
+        )
+        p.add_argument(
+            "--max-pixels",
+            type=_positive_int,
+            default=None,
+            help="largest input frame accepted (default 50000000)",
+        )
+        p.add_argument(
+            "-c",
+            "--codec",
+            help="video codec, FFmpeg's names: h264 (.mp4 default), "
+            "hevc, vp9 (.webm default), av1, mp4v (OpenCV's MPEG-4 Part 2)",
+        )
+        p.add_argument(
+            "-q:v",
+            "--quality",
+            type=float,
+            dest="quality",
+            metavar="Q",
+            help="the codec's CRF, lower is better (h264 18, hevc 20, vp9 32, av1 "
+            "30 by default); .webp: 0-100, higher is better (90)",
+        )
         p.add_argument("--no-audio", action="store_true", help="drop a video input's audio (-an)")
-        p.add_argument("--compression-level", type=_whole_number(0), metavar="0-9",
-                       help="zlib level of PNG frames (default 1, fast; 9 smallest)")
+        p.add_argument(
+            "--compression-level",
+            type=_whole_number(0),
+            metavar="0-9",
+            help="zlib level of PNG frames (default 1, fast; 9 smallest)",
+        )
 
-    p = sub.add_parser("render", help="render a preset to .mp4, .webm, .gif, .webp, .apng or PNG frames")
-    io_options(p, "output: .mp4, .webm, .gif, .webp, .apng, or a directory for PNG frames "
-                  "(default out/<preset>.mp4); with --frame, an image file")
+    p = sub.add_parser(
+        "render", help="render a preset to .mp4, .webm, .gif, .webp, .apng or PNG frames"
+    )
+    io_options(
+        p,
+        "output: .mp4, .webm, .gif, .webp, .apng, or a directory for PNG frames "
+        "(default out/<preset>.mp4); with --frame, an image file",
+    )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
-    p.add_argument("--frame", type=_non_negative_int, metavar="N",
-                   help="write only output frame N, as a still image (-o still.png)")
-    p.add_argument("--json", action="store_true",
-                   help="print the summary (frames, size, seconds, output) as JSON on stdout")
+    p.add_argument(
+        "--frame",
+        type=_non_negative_int,
+        metavar="N",
+        help="write only output frame N, as a still image (-o still.png)",
+    )
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print the summary (frames, size, seconds, output) as JSON on stdout",
+    )
 
-    p = sub.add_parser("presets", help="list the presets found (MOTIONFX_PRESET_PATH, then bundled)")
+    p = sub.add_parser(
+        "presets", help="list the presets found (MOTIONFX_PRESET_PATH, then bundled)"
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
     p = sub.add_parser("show", help="print a preset's resolved per-frame table")
     p.add_argument("preset")
     p.add_argument("--size", type=_size, metavar="WxH", help="scale the schedule to this size")
 
-    p = sub.add_parser("compare", help="a side-by-side comparison video (or --still figure) of the methods")
-    io_options(p, "output video (default out/compare/<preset>.mp4), or the PNG with --still "
-                  "(default out/compare/<preset>-frame<N>.png)")
-    p.add_argument("--methods", type=_methods, default=list(METHOD_NAMES),
-                   help=f"comma-separated, in tile order after the input (default {','.join(METHOD_NAMES)})")
-    p.add_argument("--still", type=_non_negative_int, metavar="N",
-                   help="write a PNG figure of schedule frame N (the paper's Fig. 8 layout)")
+    p = sub.add_parser(
+        "compare", help="a side-by-side comparison video (or --still figure) of the methods"
+    )
+    io_options(
+        p,
+        "output video (default out/compare/<preset>.mp4), or the PNG with --still "
+        "(default out/compare/<preset>-frame<N>.png)",
+    )
+    p.add_argument(
+        "--methods",
+        type=_methods,
+        default=list(METHOD_NAMES),
+        help=f"comma-separated, in tile order after the input (default {','.join(METHOD_NAMES)})",
+    )
+    p.add_argument(
+        "--still",
+        type=_non_negative_int,
+        metavar="N",
+        help="write a PNG figure of schedule frame N (the paper's Fig. 8 layout)",
+    )
 
-    p = sub.add_parser("compare-all", help="the Fig. 8 still and video, and a comparison video per preset")
+    p = sub.add_parser(
+        "compare-all", help="the Fig. 8 still and video, and a comparison video per preset"
+    )
     p.add_argument("--out", default="out/compare", help="output directory (default out/compare)")
 
-    p = sub.add_parser("validate", help="estimate the affine motion of a rendered frame and compare")
+    p = sub.add_parser(
+        "validate", help="estimate the affine motion of a rendered frame and compare"
+    )
     p.add_argument("preset", help="a preset name or a YAML file")
     p.add_argument("-i", "--input", help="image (default: the preset's sample)")
-    p.add_argument("--frame", type=_non_negative_int, default=None,
-                   help="schedule frame to check (see 'motionfx show'; default: the keyframe with the largest motion)")
+    p.add_argument(
+        "--frame",
+        type=_non_negative_int,
+        default=None,
+        help="schedule frame to check (see 'motionfx show'; "
+        "default: the keyframe with the largest motion)",
+    )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--max-pixels", type=_positive_int, default=None)
 
-    p = sub.add_parser("validate-all", help="write the paper's six validation cases to a Markdown file")
+    p = sub.add_parser(
+        "validate-all", help="write the paper's six validation cases to a Markdown file"
+    )
     p.add_argument("--output", default="docs/validation.md")
 
     sub.add_parser("warmup", help="compile the filter kernels now (once per machine; cached)")
 
     p = sub.add_parser("render-all", help="render every bundled preset as .mp4 and .gif")
     p.add_argument("--out", default="out", help="output directory (default out)")
-    p.add_argument("--formats", default="mp4,gif", help="comma-separated extensions (default mp4,gif)")
+    p.add_argument(
+        "--formats", default="mp4,gif", help="comma-separated extensions (default mp4,gif)"
+    )
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
     return parser
@@ -398,11 +480,20 @@ def build_parser() -> argparse.ArgumentParser:
 def _output_options(p: argparse.ArgumentParser, top: bool) -> None:
     """-q and -v, accepted before and after the command's name; a command's own defaults are
     SUPPRESS so that they do not undo 'motionfx -q CMD'."""
-    p.add_argument("-q", "--quiet", action="store_true",
-                   default=False if top else argparse.SUPPRESS,
-                   help="errors only: no progress bar, no messages")
-    p.add_argument("-v", "--verbose", action="count", default=0 if top else argparse.SUPPRESS,
-                   help="more detail: which files were used")
+    p.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        default=False if top else argparse.SUPPRESS,
+        help="errors only: no progress bar, no messages",
+    )
+    p.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0 if top else argparse.SUPPRESS,
+        help="more detail: which files were used",
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -415,8 +506,11 @@ def main(argv: list[str] | None = None) -> int:
             if signals.pending is not None or (status == 0 and signals.raised):
                 # a signal held to the very end, or one whose exception a library swallowed
                 interrupted = signals.pending or signal.SIGINT
-                _report("motionfx: interrupted" if interrupted == signal.SIGINT
-                        else "motionfx: terminated")
+                _report(
+                    "motionfx: interrupted"
+                    if interrupted == signal.SIGINT
+                    else "motionfx: terminated"
+                )
                 status = 130 if interrupted == signal.SIGINT else 143
             return status
     finally:
@@ -452,8 +546,10 @@ def _run(argv, out: _Stdout) -> int:
     except _StreamError as exc:
         if exc.errno == errno.EPIPE:  # the reader left ('motionfx show ... | head'): quietly
             return EXIT_PIPE  # 128 + SIGPIPE, as a shell reports a pipeline writer stopped by it
-        _report(f"motionfx: error: standard output: cannot write "
-                f"({(exc.strerror or 'I/O error').lower()})")
+        _report(
+            f"motionfx: error: standard output: cannot write "
+            f"({(exc.strerror or 'I/O error').lower()})"
+        )
         return EXIT_IOERR
     except MotionfxError as exc:
         _report(f"motionfx: error: {exc}")
@@ -479,18 +575,30 @@ def cmd_warmup(args) -> int:
     from .jit import warmup
 
     info = warmup()
-    _log.info(f"{info['signatures']} kernel specialisations ready ({info['compiled']} "
-              f"compiled, the rest loaded) in {info['seconds']:.1f} s; cache {info['cache']}")
+    _log.info(
+        f"{info['signatures']} kernel specialisations ready ({info['compiled']} "
+        f"compiled, the rest loaded) in {info['seconds']:.1f} s; cache {info['cache']}"
+    )
     return 0
 
 
 def _render_kwargs(args) -> dict:
     from .rendering import DEFAULT_MAX_PIXELS, Encoding
 
-    encoding = Encoding(codec=args.codec, quality=args.quality,
-                        compression_level=args.compression_level, audio=not args.no_audio)
-    return dict(fps=args.fps, size=args.size, quiet=args.quiet, overwrite=not args.no_clobber,
-                max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS, encoding=encoding)
+    encoding = Encoding(
+        codec=args.codec,
+        quality=args.quality,
+        compression_level=args.compression_level,
+        audio=not args.no_audio,
+    )
+    return dict(
+        fps=args.fps,
+        size=args.size,
+        quiet=args.quiet,
+        overwrite=not args.no_clobber,
+        max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS,
+        encoding=encoding,
+    )
 
 
 def _notes(summary) -> None:
@@ -499,8 +607,10 @@ def _notes(summary) -> None:
 
 
 def _detail_preset(preset, args) -> None:
-    _log.debug(f"{preset.name}: preset {preset.path}; input {args.input or preset.sample}; "
-               f"method {getattr(args, 'method', None) or preset.method}")
+    _log.debug(
+        f"{preset.name}: preset {preset.path}; input {args.input or preset.sample}; "
+        f"method {getattr(args, 'method', None) or preset.method}"
+    )
 
 
 def cmd_render(args) -> int:
@@ -508,14 +618,28 @@ def cmd_render(args) -> int:
 
     preset = as_preset(args.preset)
     _detail_preset(preset, args)
-    summary = render(preset, args.input, args.output, method=args.method, frame=args.frame,
-                     **_render_kwargs(args))
+    summary = render(
+        preset,
+        args.input,
+        args.output,
+        method=args.method,
+        frame=args.frame,
+        **_render_kwargs(args),
+    )
     _notes(summary)
     if args.json:  # the result asked for: stdout, even with -q
         w, h = summary.size
-        print(json.dumps({"preset": preset.name, "frames": summary.frames, "size": [w, h],
-                          "seconds": summary.seconds,
-                          "output": os.path.abspath(summary.output)}))
+        print(
+            json.dumps(
+                {
+                    "preset": preset.name,
+                    "frames": summary.frames,
+                    "size": [w, h],
+                    "seconds": summary.seconds,
+                    "output": os.path.abspath(summary.output),
+                }
+            )
+        )
     else:
         _log.info(f"{preset.name}: {summary}")
     return 0
@@ -524,18 +648,35 @@ def cmd_render(args) -> int:
 # A sentence ends at . ! or ? before a capital (or the end), unless the word is one of these
 # abbreviations: "Fig. 14" and "e.g. Fig. 8" do not end one.
 _SENTENCE_END = re.compile(r"[.!?](?=\s+[\"'(\u201c]?[A-Z]|\s*$)")
-_ABBREVIATIONS = {"fig", "figs", "eq", "eqs", "sec", "sect", "tab", "no", "cf", "e.g", "i.e",
-                  "al", "vs", "approx", "ref", "refs", "resp"}
+_ABBREVIATIONS = {
+    "fig",
+    "figs",
+    "eq",
+    "eqs",
+    "sec",
+    "sect",
+    "tab",
+    "no",
+    "cf",
+    "e.g",
+    "i.e",
+    "al",
+    "vs",
+    "approx",
+    "ref",
+    "refs",
+    "resp",
+}
 
 
 def first_sentence(text: str) -> str:
     """The first whole sentence of ``text``, white space collapsed, with its full stop."""
     text = " ".join(text.split())
     for end in _SENTENCE_END.finditer(text):
-        word = re.search(r"[\w.]*$", text[:end.start()]).group().lower()
+        word = re.search(r"[\w.]*$", text[: end.start()]).group().lower()
         if end.group() == "." and word in _ABBREVIATIONS:
             continue
-        return text[:end.end()]
+        return text[: end.end()]
     return text
 
 
@@ -547,24 +688,40 @@ def cmd_presets(args) -> int:
         _log.debug(f"search path: {folder}{state}" + (" (bundled)" if origin == BUNDLED else ""))
     rows = []
     for entry in find_presets():
-        row = {"name": entry.name, "origin": entry.origin, "path": str(entry.path),
-               "shadowed_by": None if entry.shadowed_by is None else str(entry.shadowed_by)}
+        row = {
+            "name": entry.name,
+            "origin": entry.origin,
+            "path": str(entry.path),
+            "shadowed_by": None if entry.shadowed_by is None else str(entry.shadowed_by),
+        }
         try:
             preset = load_preset(entry.path)
         except MotionfxError as exc:  # one broken file does not hide the others
             _log.warning(f"{exc} (not listed)")
             row["error"] = str(exc)
         else:
-            row.update(description=preset.description, summary=first_sentence(preset.description),
-                       sample=str(preset.sample), frames=len(preset.schedule()))
+            row.update(
+                description=preset.description,
+                summary=first_sentence(preset.description),
+                sample=str(preset.sample),
+                frames=len(preset.schedule()),
+            )
         rows.append(row)
     if args.json:
         print(json.dumps({"bundled": str(PRESETS_DIR), "presets": rows}, indent=2))
         return 0
     # name, where it came from, its first sentence; a name found twice: the later one is
     # marked, 'motionfx render NAME' takes the first
-    rows = [(row["name"], row["origin"] + (" (shadowed)" if row["shadowed_by"] else ""),
-             row["summary"], row["path"]) for row in rows if "error" not in row]
+    rows = [
+        (
+            row["name"],
+            row["origin"] + (" (shadowed)" if row["shadowed_by"] else ""),
+            row["summary"],
+            row["path"],
+        )
+        for row in rows
+        if "error" not in row
+    ]
     name_width = max((len(row[0]) for row in rows), default=0)
     origin_width = max((len(row[1]) for row in rows), default=0)
     for name, origin, summary, path in rows:
@@ -580,8 +737,10 @@ def cmd_show(args) -> int:
     preset = as_preset(args.preset)
     w, h = args.size or preset.reference_size
     print(f"{preset.name}: {preset.description}")
-    print(f"size {w}x{h} (reference {preset.reference_size[0]}x{preset.reference_size[1]}), "
-          f"fps {preset.fps:g}, loop {preset.loop}, method {preset.method}")
+    print(
+        f"size {w}x{h} (reference {preset.reference_size[0]}x{preset.reference_size[1]}), "
+        f"fps {preset.fps:g}, loop {preset.loop}, method {preset.method}"
+    )
     header = ("frame", "key", "u0", "u1", "x_U", "v0", "v2", "y_V")
     print("".join(f"{c:>10}" for c in header))
 
@@ -621,13 +780,23 @@ def cmd_compare(args) -> int:
     preset = as_preset(args.preset)
     kwargs = _render_kwargs(args)
     if args.still is not None:
-        output = Path(args.output or Path("out") / "compare" / f"{preset.name}-frame{args.still}.png")
+        output = Path(
+            args.output or Path("out") / "compare" / f"{preset.name}-frame{args.still}.png"
+        )
         del kwargs["encoding"]
         media.check_image_output(output, overwrite=kwargs["overwrite"])  # before computing
-        figure = comparison_still(preset, args.still, args.input, methods=args.methods,
-                                  size=kwargs["size"], max_pixels=kwargs["max_pixels"])
+        figure = comparison_still(
+            preset,
+            args.still,
+            args.input,
+            methods=args.methods,
+            size=kwargs["size"],
+            max_pixels=kwargs["max_pixels"],
+        )
         media.write_image(output, figure, overwrite=kwargs["overwrite"])
-        _log.info(f"{preset.name}: frame {args.still}, {figure.shape[1]}x{figure.shape[0]} -> {output}")
+        _log.info(
+            f"{preset.name}: frame {args.still}, {figure.shape[1]}x{figure.shape[0]} -> {output}"
+        )
         return 0
     summary = render_comparison(preset, args.input, args.output, methods=args.methods, **kwargs)
     _notes(summary)
@@ -673,28 +842,39 @@ def cmd_validate(args) -> int:
         # the keyframe that moves most: largest |u1| (|v2|), then largest |u0| (|v0|)
         def motion(f):
             flows = [fl for fl in (f.x, f.y) if fl is not None]
-            return (not f.is_identity, max((abs(fl.u1) for fl in flows), default=0.0),
-                    max((abs(fl.u0) for fl in flows), default=0.0))
+            return (
+                not f.is_identity,
+                max((abs(fl.u1) for fl in flows), default=0.0),
+                max((abs(fl.u0) for fl in flows), default=0.0),
+            )
+
         keys = [f for f in schedule if f.keyframe is not None] or schedule
         frame = max(keys, key=motion)
     elif args.frame < len(schedule):
         frame = schedule[args.frame]
     else:
-        raise MotionfxError(f"--frame {args.frame} is outside the schedule of {preset.name!r}: "
-                            f"0 to {len(schedule) - 1}")
+        raise MotionfxError(
+            f"--frame {args.frame} is outside the schedule of {preset.name!r}: "
+            f"0 to {len(schedule) - 1}"
+        )
     if frame.is_identity:
-        raise MotionfxError(f"frame {frame.index} of {preset.name!r} is the input itself: nothing to validate")
+        raise MotionfxError(
+            f"frame {frame.index} of {preset.name!r} is the input itself: nothing to validate"
+        )
     method = args.method or preset.method
     try:
-        estimate, rows = validate_frame(image, frame, method, preset.method_options(method),
-                                    n_frames=len(schedule))
+        estimate, rows = validate_frame(
+            image, frame, method, preset.method_options(method), n_frames=len(schedule)
+        )
     except EstimationError as exc:  # say which input and frame could not be estimated
         raise EstimationError(f"{source}: frame {frame.index}: {exc}") from None
     if args.json:
         print(to_json(rows, preset=preset.name, frame=frame.index, method=method))
     else:
-        print(f"{preset.name}: frame {frame.index}, method {method}, estimated from "
-              f"{estimate.pixels} textured pixels")
+        print(
+            f"{preset.name}: frame {frame.index}, method {method}, estimated from "
+            f"{estimate.pixels} textured pixels"
+        )
         print(format_table(rows))
     return 0
 

@@ -107,8 +107,12 @@ class AffineParams:
     def tilde(self) -> dict[str, float]:
         """The centre-based parameters of eq. (23) (Black's), inverting eq. (24)."""
         return {
-            "u0": self.u0_tilde, "u1": self.u1, "u2": self.u2,
-            "v0": self.v0_tilde, "v1": -self.v1, "v2": self.v2,
+            "u0": self.u0_tilde,
+            "u1": self.u1,
+            "u2": self.u2,
+            "v0": self.v0_tilde,
+            "v1": -self.v1,
+            "v2": self.v2,
         }
 
 
@@ -205,8 +209,9 @@ def estimate_affine(
             raise ValueError(f"mask must be {g1.shape} like f1, got shape {user.shape}")
         user = user.astype(bool)
         if not user.any():
-            raise EstimationError("the mask is empty: there are no pixels to estimate the motion "
-                                  "from")
+            raise EstimationError(
+                "the mask is empty: there are no pixels to estimate the motion from"
+            )
     for name, image in (("f1", g1), ("f2", g2)):
         inner = _gradient_magnitude(image)[2:-2, 2:-2]
         if inner.size == 0 or float(inner.max(initial=0.0)) <= _FLAT_GRADIENT:
@@ -244,11 +249,18 @@ def estimate_affine(
         scale = 2.0**level
         params[[0, 3]] /= scale
         params, pixels, residual = _fit_level(
-            pyr2[level], pyr1[level], pyrm[level], params,
+            pyr2[level],
+            pyr1[level],
+            pyrm[level],
+            params,
             centre=((width - 1) / 2 / scale, (height - 1) / 2 / scale),
             border=max(2, math.ceil(border / scale)),
-            grad_threshold=grad_threshold, robust=robust, max_iter=max_iter, tol=tol,
-            finest=level == 0, sigma_floor=sigma_floor,
+            grad_threshold=grad_threshold,
+            robust=robust,
+            max_iter=max_iter,
+            tol=tol,
+            finest=level == 0,
+            sigma_floor=sigma_floor,
         )
         params[[0, 3]] *= scale
 
@@ -278,10 +290,12 @@ def _map_matrix(params: np.ndarray, centre: tuple[float, float]) -> np.ndarray:
     """The 2×3 matrix of Y -> Y + w(Y) in (c, r) pixels (warpAffine's WARP_INVERSE_MAP)."""
     a0, a1, a2, b0, b1, b2 = params
     cbar, rbar = centre
-    return np.array([
-        [1 + a1, a2, a0 - a1 * cbar - a2 * rbar],
-        [b1, 1 + b2, b0 - b1 * cbar - b2 * rbar],
-    ])
+    return np.array(
+        [
+            [1 + a1, a2, a0 - a1 * cbar - a2 * rbar],
+            [b1, 1 + b2, b0 - b1 * cbar - b2 * rbar],
+        ]
+    )
 
 
 def _gray(image: np.ndarray, name: str) -> np.ndarray:
@@ -324,8 +338,21 @@ def _textured(magnitude: np.ndarray, threshold: float) -> np.ndarray:
     return cv2.dilate(mask, np.ones((3, 3), np.uint8)).astype(bool)
 
 
-def _fit_level(ref, moving, mask, params, *, centre, border, grad_threshold, robust, max_iter,
-               tol, finest, sigma_floor):
+def _fit_level(
+    ref,
+    moving,
+    mask,
+    params,
+    *,
+    centre,
+    border,
+    grad_threshold,
+    robust,
+    max_iter,
+    tol,
+    finest,
+    sigma_floor,
+):
     """Robust Gauss–Newton at one pyramid level for moving(Y + w(Y)) = ref(Y).
 
     ``mask`` (float, optional) is on ``moving``'s grid. Returns (params, pixels used, robust
@@ -336,7 +363,7 @@ def _fit_level(ref, moving, mask, params, *, centre, border, grad_threshold, rob
     rows, cols = np.mgrid[0:height, 0:width].astype(np.float64)
 
     inside = np.zeros((height, width), bool)
-    inside[border:height - border, border:width - border] = True
+    inside[border : height - border, border : width - border] = True
     if not inside.any():
         if finest:
             raise EstimationError(
@@ -423,7 +450,7 @@ def _fit_level(ref, moving, mask, params, *, centre, border, grad_threshold, rob
         # Back to the parametrisation about (c̄, r̄): k0 + k1·(c − c_m)/s + k2·(r − r_m)/s.
         step = np.empty(6)
         for i in (0, 3):
-            k0, k1, k2 = step_k[i:i + 3]
+            k0, k1, k2 = step_k[i : i + 3]
             step[i + 1], step[i + 2] = k1 / spread, k2 / spread
             step[i] = k0 - step[i + 1] * (mean_c - cbar) - step[i + 2] * (mean_r - rbar)
         params = params + step
@@ -437,9 +464,13 @@ def _fit_level(ref, moving, mask, params, *, centre, border, grad_threshold, rob
 def _resample(image: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """image(Y + w(Y)) on the same grid (bilinear, replicated border)."""
     height, width = image.shape
-    return cv2.warpAffine(image, matrix, (width, height),
-                          flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                          borderMode=cv2.BORDER_REPLICATE)
+    return cv2.warpAffine(
+        image,
+        matrix,
+        (width, height),
+        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+        borderMode=cv2.BORDER_REPLICATE,
+    )
 
 
 # --- validation tables ----------------------------------------------------------------------
@@ -449,32 +480,50 @@ def _resample(image: np.ndarray, matrix: np.ndarray) -> np.ndarray:
 #: for the estimates in eq. (16)'s convention (v1 = −ṽ1, eq. 24).
 PAPER_TABLES = {
     "zoom-out": {
-        "table": 1, "figure": 13, "frame": 3, "centre": (64, 64),
+        "table": 1,
+        "figure": 13,
+        "frame": 3,
+        "centre": (64, 64),
         "printed": (3.291884, -0.046732, -0.000591, 3.178174, -0.004338, -0.047586),
         "input": {"u0": 3, "u1": -0.044, "v0": 3, "v2": -0.044},
     },
     "zoom-in": {
-        "table": 2, "figure": 14, "frame": 2, "centre": (64, 64),
+        "table": 2,
+        "figure": 14,
+        "frame": 2,
+        "centre": (64, 64),
         "printed": (-2.264054, 0.032386, -0.000073, -2.110715, -0.000666, 0.032579),
         "input": {"u0": -2, "u1": 0.031, "v0": -2, "v2": 0.031},
     },
     "funny-eye": {
-        "table": 3, "figure": 16, "frame": 2, "centre": (92, 78),
+        "table": 3,
+        "figure": 16,
+        "frame": 2,
+        "centre": (92, 78),
         "printed": (-1.628218, 0.016469, -0.000277, 1.63986, 0.000104, -0.020761),
         "input": {"u0": -2, "u1": 0.022, "v0": 2, "v2": -0.026},
     },
     "heart": {
-        "table": 4, "figure": 12, "frame": 3, "centre": (137, 127),
+        "table": 4,
+        "figure": 12,
+        "frame": 3,
+        "centre": (137, 127),
         "printed": (16.971032, -0.005220, 0.019643, 14.340458, 0.009142, 0.001964),
         "input": {"u0": 2, "u1": -0.015},
     },
     "ball": {
-        "table": 5, "figure": 15, "frame": 2, "centre": (56, 51),
+        "table": 5,
+        "figure": 15,
+        "frame": 2,
+        "centre": (56, 51),
         "printed": (-12.857846, 0.230788, 0.039386, 0.372565, 0.004486, -0.002986),
         "input": {"u0": -16, "u1": 0.286},
     },
     "extra": {
-        "table": 6, "figure": 17, "frame": 2, "centre": (64, 64),
+        "table": 6,
+        "figure": 17,
+        "frame": 2,
+        "centre": (64, 64),
         "printed": (2.248355, -0.032228, -0.000398, 0.019306, 0.001106, 0.000575),
         "input": {"u0": 2, "u1": -0.031},
     },
@@ -516,15 +565,23 @@ def validation_table(estimated: AffineParams, given: dict, paper: dict | None = 
     """
     unknown = set(given) - set(PARAMETERS) | set(paper or {}) - set(PARAMETERS)
     if unknown:
-        raise ValueError(f"unknown parameter(s) {sorted(unknown)}; "
-                         f"allowed: {', '.join(PARAMETERS)}")
+        raise ValueError(
+            f"unknown parameter(s) {sorted(unknown)}; allowed: {', '.join(PARAMETERS)}"
+        )
     rows = []
     for name in PARAMETERS:
         value = float(getattr(estimated, name))
         reference = float(given.get(name, 0.0))
         error, kind = _error(value, reference)
-        row = {"parameter": name, "estimated": value, "input": reference,
-               "error": error, "error_kind": kind, "paper": None, "paper_error": None}
+        row = {
+            "parameter": name,
+            "estimated": value,
+            "input": reference,
+            "error": error,
+            "error_kind": kind,
+            "paper": None,
+            "paper_error": None,
+        }
         if paper is not None and name in paper:
             row["paper"] = float(paper[name])
             row["paper_error"] = _error(row["paper"], reference)[0]
@@ -544,11 +601,16 @@ def format_table(rows: list[dict]) -> str:
     lines = [header]
     for row in rows:
         paper = "-" if row["paper"] is None else f"{row['paper']:.6f}"
-        lines.append((
-            row["parameter"], f"{row['estimated']:.6f}", f"{row['input']:g}",
-            _format_error(row["error"], row["error_kind"]), paper,
-            _format_error(row["paper_error"], row["error_kind"]),
-        ))
+        lines.append(
+            (
+                row["parameter"],
+                f"{row['estimated']:.6f}",
+                f"{row['input']:g}",
+                _format_error(row["error"], row["error_kind"]),
+                paper,
+                _format_error(row["paper_error"], row["error_kind"]),
+            )
+        )
     widths = [max(len(line[k]) for line in lines) for k in range(len(header))]
     text = ["  ".join(cell.rjust(w) for cell, w in zip(line, widths)) for line in lines]
     text.insert(1, "  ".join("-" * w for w in widths))

@@ -143,8 +143,19 @@ def _plan(n: int, flow: Flow1D) -> _Plan:
         phi1, phi2 = _phi12(m)
         order = positions if flow.u0 > 0 else positions[::-1].copy()
         ones = np.ones(n)
-        sweeps.append((order, np.exp(m) * ones, 2.0 * (phi1 - phi2) / u * ones,
-                       2.0 * phi2 / u * ones, order[0], order[0], 0.0, -2.0 / mu, 0.0))
+        sweeps.append(
+            (
+                order,
+                np.exp(m) * ones,
+                2.0 * (phi1 - phi2) / u * ones,
+                2.0 * phi2 / u * ones,
+                order[0],
+                order[0],
+                0.0,
+                -2.0 / mu,
+                0.0,
+            )
+        )
     else:
         m, gain = _roots(flow.u1)
         expansion = flow.u1 > 0
@@ -179,6 +190,7 @@ def _plan(n: int, flow: Flow1D) -> _Plan:
                 sweeps.append((sel, p, c0, c1, sel[0], sel[0], 0.0, -gain / m, 0.0))
 
     lengths = [len(s[0]) for s in sweeps]
+
     def cat(i, dt):
         return np.concatenate([s[i] for s in sweeps]).astype(dt) if sweeps else np.zeros(0, dt)
 
@@ -248,10 +260,12 @@ def _round_for_overload(values, lanes, ref):
     :func:`_cast` would for the array ``ref``; nothing for a float ``ref``. Done on the
     contiguous block it vectorises, where a strided scatter would not."""
     if isinstance(ref.dtype, numba.types.Integer):
+
         def impl(values, lanes, ref):
             for k in range(values.shape[0]):
                 for q in range(lanes):
                     values[k, q] = _cast(values[k, q], ref)
+
         return impl
     return lambda values, lanes, ref: None
 
@@ -321,8 +335,7 @@ def _sweep_inner(f, out, t0, t1, chunk, order, coef, start, ends, sweep, copy): 
     for task in range(t0, t1):
         o = task // n_chunks
         lo = (task % n_chunks) * chunk
-        _sweep_lanes(f, out, o, lo, min(lo + chunk, n_inner), order, coef, start, ends,
-                     sweep, copy)
+        _sweep_lanes(f, out, o, lo, min(lo + chunk, n_inner), order, coef, start, ends, sweep, copy)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -387,12 +400,18 @@ jit.announce(_sweep_inner, _sweep_outer)
 #: A first pass reads the image into the working float type, a last pass writes the image's
 #: own type; a single pass does both.
 KERNEL_DTYPES = tuple(
-    (np.dtype(a), np.dtype(b), np.dtype(w)) for a, b, w in (
-        ("float32", "float32", "float32"), ("float64", "float64", "float64"),
-        ("uint8", "float32", "float32"), ("uint16", "float32", "float32"),
-        ("float32", "uint8", "float32"), ("float32", "uint16", "float32"),
-        ("uint8", "uint8", "float32"), ("uint16", "uint16", "float32"),
-    ))
+    (np.dtype(a), np.dtype(b), np.dtype(w))
+    for a, b, w in (
+        ("float32", "float32", "float32"),
+        ("float64", "float64", "float64"),
+        ("uint8", "float32", "float32"),
+        ("uint16", "float32", "float32"),
+        ("float32", "uint8", "float32"),
+        ("float32", "uint16", "float32"),
+        ("uint8", "uint8", "float32"),
+        ("uint16", "uint16", "float32"),
+    )
+)
 
 
 @functools.lru_cache(maxsize=_PLAN_CACHE)
@@ -400,16 +419,26 @@ def _tables(n: int, flow: Flow1D, dtype: np.dtype) -> tuple[np.ndarray, ...]:
     """The kernels' arguments for a pass of ``n`` positions: ``_plan`` packed in ``dtype``,
     read-only (they are shared by every call with the same flow)."""
     plan = _plan(n, flow)
-    coef = np.stack([plan.p.real, plan.p.imag, plan.c0.real, plan.c0.imag,
-                     plan.c1.real, plan.c1.imag]).astype(dtype)
-    sweep = np.stack([plan.w, plan.q0.real, plan.q0.imag, plan.q1.real, plan.q1.imag]
-                     ).astype(dtype).reshape(5, -1)
+    coef = np.stack(
+        [plan.p.real, plan.p.imag, plan.c0.real, plan.c0.imag, plan.c1.real, plan.c1.imag]
+    ).astype(dtype)
+    sweep = (
+        np.stack([plan.w, plan.q0.real, plan.q0.imag, plan.q1.real, plan.q1.imag])
+        .astype(dtype)
+        .reshape(5, -1)
+    )
     if not (np.isfinite(coef).all() and np.isfinite(sweep).all()):
         # finite coefficients and finite input give finite output: the fused integer store
         # relies on it (it has no NaN to report)
         raise ArithmeticError(f"non-finite Green coefficients for {flow} over {n} samples")
-    tables: tuple[np.ndarray, ...] = (plan.order, coef, plan.start,
-                                      np.stack([plan.ia, plan.ib]).reshape(2, -1), sweep, plan.copy)
+    tables: tuple[np.ndarray, ...] = (
+        plan.order,
+        coef,
+        plan.start,
+        np.stack([plan.ia, plan.ib]).reshape(2, -1),
+        sweep,
+        plan.copy,
+    )
     tables = tuple(np.ascontiguousarray(t) for t in tables)
     for t in tables:
         t.setflags(write=False)
@@ -426,8 +455,9 @@ def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
         kernel, n_tasks = _sweep_inner, n_outer * -(-n_inner // chunk)
     else:
         kernel, n_tasks = _sweep_outer, -(-n_outer // _BLOCK)
-    threads.parallel_for(lambda t0, t1: kernel(f3, out, t0, t1, chunk, *tables), n_tasks,
-                         serial=serial)
+    threads.parallel_for(
+        lambda t0, t1: kernel(f3, out, t0, t1, chunk, *tables), n_tasks, serial=serial
+    )
     return out
 
 
@@ -497,7 +527,7 @@ def _filter_axis(a: np.ndarray, flow: Flow1D, axis: int, out: np.ndarray) -> np.
             out[...] = a  # only float outputs reach here with a different dtype
         return out
     outer = int(np.prod(a.shape[:axis], dtype=np.int64))
-    inner = int(np.prod(a.shape[axis + 1:], dtype=np.int64))
+    inner = int(np.prod(a.shape[axis + 1 :], dtype=np.int64))
     f3 = _kernel_input(a).reshape(outer, n, inner)
     work = np.float64 if np.float64 in (a.dtype, out.dtype) else np.float32
     _run(f3, _tables(n, flow, np.dtype(work)), out.reshape(f3.shape))
@@ -540,8 +570,9 @@ def green_filter(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = 
     array([100, 100, 111, 149, 172, 150, 122, 104,  98,  97], dtype=uint8)
     """
     image = check_image(image)
-    moves = [(flow, axis) for flow, axis in ((x, 1), (y, 0))
-             if flow is not None and not flow.is_identity]
+    moves = [
+        (flow, axis) for flow, axis in ((x, 1), (y, 0)) if flow is not None and not flow.is_identity
+    ]
     if not moves:
         return image.copy()
     moves = [(row_flow(flow, image.shape[0]) if axis == 0 else flow, axis) for flow, axis in moves]
@@ -653,7 +684,8 @@ def _warp_channels(src: np.ndarray, matrix: np.ndarray, size: tuple[int, int], f
 
     src = np.ascontiguousarray(src)
     if src.ndim == 3 and src.shape[2] > 4:
-        return np.stack([_warp_channels(src[..., k], matrix, size, flags)
-                         for k in range(src.shape[2])], axis=-1)
+        return np.stack(
+            [_warp_channels(src[..., k], matrix, size, flags) for k in range(src.shape[2])], axis=-1
+        )
     out = cv2.warpAffine(src, matrix, size, flags=flags, borderMode=cv2.BORDER_REPLICATE)
     return out.reshape(out.shape[:2] + src.shape[2:])

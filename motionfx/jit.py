@@ -52,6 +52,7 @@ def release_cache_dir() -> None:
     """Give ``numba.config.CACHE_DIR`` back its value before :func:`claim_cache_dir`."""
     numba.config.CACHE_DIR = _previous_cache_dir
 
+
 _notice_shown = False
 _ours: set = set()  # the dispatchers whose compiling is announced
 
@@ -65,8 +66,8 @@ class _CompileNotice(event.Listener):
         # Through the package's logger: the CLI shows it on stderr (not with -q), as
         # "motionfx: compiling ...".
         logging.getLogger("motionfx").info(
-            "compiling the filter kernels for this machine (once; 'motionfx warmup' does it "
-            "ahead)")
+            "compiling the filter kernels for this machine (once; 'motionfx warmup' does it ahead)"
+        )
 
     def on_end(self, ev):
         pass
@@ -114,5 +115,9 @@ def warmup(quiet: bool = False) -> dict:
             green._run(np.zeros(shape, src), tables, np.zeros(shape, dst))
     seconds = time.perf_counter() - t0
     misses = sum(sum(k._cache_misses.values()) for k in kernels) - misses_before
-    return dict(seconds=seconds, signatures=sum(len(k.signatures) for k in kernels),
-                compiled=misses, cache=str(cache_dir()))
+    return dict(
+        seconds=seconds,
+        signatures=sum(len(k.signatures) for k in kernels),
+        compiled=misses,
+        cache=str(cache_dir()),
+    )

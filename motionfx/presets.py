@@ -88,29 +88,57 @@ MARTINSEN_MAX_LENGTH = 256
 #: Martinsen's default step (the GIMP plug-in's 2 % per sample).
 MARTINSEN_STEP = 0.02
 #: Options each method accepts under ``options: {method: {...}}``, with their ranges.
-METHOD_OPTIONS: Mapping[str, Mapping[str, OptionRange]] = MappingProxyType({
-    "green": MappingProxyType({}),
-    "exact": MappingProxyType({}),
-    "acha-peleg": MappingProxyType({  # Gaussian std, px (Fig. 8a: 5)
-        "sigma": OptionRange(False, 0.0, 100.0, True,
-                             "the Gaussian's std in pixels; its kernel has 2*ceil(4*sigma)+1 "
-                             "taps, at most 801"),
-    }),
-    "martinsen": MappingProxyType({  # Fig. 8b: 7
-        "length": OptionRange(True, 1, MARTINSEN_MAX_LENGTH, False,
-                              "a positive integer: samples averaged per pixel, one image remap "
-                              "each"),
-        "step": OptionRange(False, 0.001, 1.0, False,
-                            "relative distance between successive samples; default 0.02"),
-    }),
-    "freeman": MappingProxyType({
-        "sigma": OptionRange(False, 0.5, 64.0, False,
-                             "the filters' scale in pixels: below 0.5 they alias, and their "
-                             "2D kernels have (2*ceil(6*sigma)+1)^2 taps, at most 769x769"),
-        "amplitude": OptionRange(False, 0.0, 10.0, True,
-                                 "the gain of the added band; 1 doubles its contrast"),
-    }),
-})
+METHOD_OPTIONS: Mapping[str, Mapping[str, OptionRange]] = MappingProxyType(
+    {
+        "green": MappingProxyType({}),
+        "exact": MappingProxyType({}),
+        "acha-peleg": MappingProxyType(
+            {  # Gaussian std, px (Fig. 8a: 5)
+                "sigma": OptionRange(
+                    False,
+                    0.0,
+                    100.0,
+                    True,
+                    "the Gaussian's std in pixels; its kernel has 2*ceil(4*sigma)+1 "
+                    "taps, at most 801",
+                ),
+            }
+        ),
+        "martinsen": MappingProxyType(
+            {  # Fig. 8b: 7
+                "length": OptionRange(
+                    True,
+                    1,
+                    MARTINSEN_MAX_LENGTH,
+                    False,
+                    "a positive integer: samples averaged per pixel, one image remap each",
+                ),
+                "step": OptionRange(
+                    False,
+                    0.001,
+                    1.0,
+                    False,
+                    "relative distance between successive samples; default 0.02",
+                ),
+            }
+        ),
+        "freeman": MappingProxyType(
+            {
+                "sigma": OptionRange(
+                    False,
+                    0.5,
+                    64.0,
+                    False,
+                    "the filters' scale in pixels: below 0.5 they alias, and their "
+                    "2D kernels have (2*ceil(6*sigma)+1)^2 taps, at most 769x769",
+                ),
+                "amplitude": OptionRange(
+                    False, 0.0, 10.0, True, "the gain of the added band; 1 doubles its contrast"
+                ),
+            }
+        ),
+    }
+)
 
 
 def check_option(method: str, key: str, value) -> str | None:
@@ -151,8 +179,9 @@ MAX_FRAMES = 100_000
 MAX_REFERENCE_SIDE = 65535
 #: A preset's name becomes a file name (``out/NAME.mp4``): plain characters only, no folder.
 NAME_RE = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")
-NAME_RULE = ("a plain file name: 1 to 64 letters A-Z a-z, digits, '-', '_' or '.', "
-             "not starting with '.'")
+NAME_RULE = (
+    "a plain file name: 1 to 64 letters A-Z a-z, digits, '-', '_' or '.', not starting with '.'"
+)
 #: A preset read from a pipe (``<(curl ...)``, a FIFO) must reach its end within this time.
 PIPE_SECONDS = 5.0
 #: Bounds on the document, checked before any value is built (alias bombs, deep nesting).
@@ -163,16 +192,24 @@ MAX_DEPTH = 12
 #: image, and small enough that scaling to any size and tweening stay finite.
 MAX_OFFSET = 1e9
 
-_TOP_KEYS = ("name", "description", "sample", "reference_size", "fps", "loop", "method",
-             "options", "frames")
+_TOP_KEYS = (
+    "name",
+    "description",
+    "sample",
+    "reference_size",
+    "fps",
+    "loop",
+    "method",
+    "options",
+    "frames",
+)
 _REQUIRED = ("name", "sample", "reference_size", "fps", "frames")
 _FRAME_KEYS = ("x", "y", "tween")
 #: Per axis: (offset, slope, fixed point) key names, as the paper writes them.
 _AXIS_KEYS = {"x": ("u0", "u1", "x_U"), "y": ("v0", "v2", "y_V")}
 
 _TAG = "tag:yaml.org,2002:"
-_SAFE_TAGS = {_TAG + t for t in ("null", "bool", "int", "float", "str", "seq", "map",
-                                 "timestamp")}
+_SAFE_TAGS = {_TAG + t for t in ("null", "bool", "int", "float", "str", "seq", "map", "timestamp")}
 # PyYAML (YAML 1.1) reads ``1e-3`` (no dot) as a string; accept it as the number it looks like.
 _NUMBER_RE = re.compile(r"[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?$")
 # Scalar conversion of the core tags only; never given a non-core tag (checked before).
@@ -323,12 +360,15 @@ class Preset:
                 nxt = self.keyframes[(k + 1) % count]
                 for j in range(1, key.tween + 1):
                     t = j / (key.tween + 1)
-                    frames.append((_tween_flow(key.x, nxt.x, t), _tween_flow(key.y, nxt.y, t),
-                                   None))
+                    frames.append(
+                        (_tween_flow(key.x, nxt.x, t), _tween_flow(key.y, nxt.y, t), None)
+                    )
         if self.loop == "pingpong":
             frames = frames + frames[-2:0:-1]
-        return [FrameFlow(_scaled(x, scale_x), _scaled(y, scale_y), i, k)
-                for i, (x, y, k) in enumerate(frames)]
+        return [
+            FrameFlow(_scaled(x, scale_x), _scaled(y, scale_y), i, k)
+            for i, (x, y, k) in enumerate(frames)
+        ]
 
     def _scales(self, size) -> tuple[float, float]:
         if size is None:
@@ -405,8 +445,10 @@ def _has_images(folder: Path) -> bool:
     from .io.formats import IMAGE_EXTENSIONS
 
     try:
-        return any(e.is_file() and Path(e.name).suffix.lower() in IMAGE_EXTENSIONS
-                   for e in os.scandir(folder))
+        return any(
+            e.is_file() and Path(e.name).suffix.lower() in IMAGE_EXTENSIONS
+            for e in os.scandir(folder)
+        )
     except OSError:
         return False
 
@@ -460,8 +502,11 @@ def _compose(doc: _Doc, path: Path) -> Node:
     try:
         data = _read_bounded(path)
         if len(data) > MAX_FILE_BYTES:
-            raise doc.error(None, None, f"the file is larger than {MAX_FILE_BYTES} bytes; "
-                                        "a preset is a small text file")
+            raise doc.error(
+                None,
+                None,
+                f"the file is larger than {MAX_FILE_BYTES} bytes; a preset is a small text file",
+            )
         text = data.decode("utf-8")
     except PresetError:
         raise
@@ -470,8 +515,9 @@ def _compose(doc: _Doc, path: Path) -> Node:
     except IsADirectoryError:
         raise PresetError(f"{path}: is a directory, not a preset file") from None
     except UnicodeDecodeError as exc:
-        raise PresetError(f"{path}: not a UTF-8 text file ({exc.reason} at byte "
-                          f"{exc.start})") from None
+        raise PresetError(
+            f"{path}: not a UTF-8 text file ({exc.reason} at byte {exc.start})"
+        ) from None
     except OSError as exc:
         raise PresetError(f"{path}: cannot read the preset ({exc.strerror})") from None
     except ValueError as exc:  # a NUL byte in the path (from the API; argv cannot hold one)
@@ -485,14 +531,16 @@ def _compose(doc: _Doc, path: Path) -> Node:
         line = mark.line + 1 if mark is not None else 1
         column = f" (column {mark.column + 1})" if mark is not None else ""
         problem = " ".join(part for part in (exc.context, exc.problem) if part)
-        raise PresetError(" ".join(f"{path}:{line}: malformed YAML: {problem}{column}"
-                                   .split())) from None
+        raise PresetError(
+            " ".join(f"{path}:{line}: malformed YAML: {problem}{column}".split())
+        ) from None
     except yaml.YAMLError as exc:  # ReaderError: a non-printable character
         line = text.count("\n", 0, getattr(exc, "position", 0)) + 1
         raise PresetError(" ".join(f"{path}:{line}: malformed YAML: {exc}".split())) from None
     if root is None:
-        raise PresetError(f"{path}:1: the file is empty; a preset is a mapping with keys "
-                          f"{', '.join(_TOP_KEYS)}")
+        raise PresetError(
+            f"{path}:1: the file is empty; a preset is a mapping with keys {', '.join(_TOP_KEYS)}"
+        )
     return root
 
 
@@ -513,19 +561,29 @@ def _read_bounded(path: Path) -> bytes:
             os.set_blocking(fd, True)
             return _read_upto(fd, MAX_FILE_BYTES + 1)
         if not stat.S_ISFIFO(mode):
-            kind = ("a character device" if stat.S_ISCHR(mode) else
-                    "a block device" if stat.S_ISBLK(mode) else
-                    "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
-            raise PresetError(f"{path}: is {kind}, not a preset file (a preset is a regular "
-                              "file, or a pipe that ends)")
+            kind = (
+                "a character device"
+                if stat.S_ISCHR(mode)
+                else "a block device"
+                if stat.S_ISBLK(mode)
+                else "a socket"
+                if stat.S_ISSOCK(mode)
+                else "not a regular file"
+            )
+            raise PresetError(
+                f"{path}: is {kind}, not a preset file (a preset is a regular "
+                "file, or a pipe that ends)"
+            )
         chunks, size = [], 0
         deadline = time.monotonic() + PIPE_SECONDS
         while size <= MAX_FILE_BYTES:
             left = deadline - time.monotonic()
             if left <= 0 or not select.select([fd], [], [], left)[0]:
-                raise PresetError(f"{path}: the pipe did not end within {PIPE_SECONDS:g} s "
-                                  "(a FIFO with no writer?); a preset is a regular file, or "
-                                  "a pipe that ends")
+                raise PresetError(
+                    f"{path}: the pipe did not end within {PIPE_SECONDS:g} s "
+                    "(a FIFO with no writer?); a preset is a regular file, or "
+                    "a pipe that ends"
+                )
             try:
                 chunk = os.read(fd, MAX_FILE_BYTES + 1 - size)
             except BlockingIOError:  # woken without data: poll again
@@ -594,19 +652,30 @@ def _check_tree(doc: _Doc, root: Node) -> None:
                 raise doc.error(node, None, "recursive alias: a node contains itself")
             if node.tag not in _SAFE_TAGS:
                 tag = node.tag.removeprefix(_TAG)
-                hint = ("merge keys '<<' are not supported" if tag == "merge" else
-                        "only plain YAML is allowed: mappings, lists, strings, numbers, "
-                        "booleans and null; tags are never executed")
-                raise doc.error(node, None, f"tag '!!{tag}' refused ({hint})"
-                                if node.tag.startswith(_TAG) else
-                                f"tag '{node.tag}' refused ({hint})")
+                hint = (
+                    "merge keys '<<' are not supported"
+                    if tag == "merge"
+                    else "only plain YAML is allowed: mappings, lists, strings, numbers, "
+                    "booleans and null; tags are never executed"
+                )
+                raise doc.error(
+                    node,
+                    None,
+                    f"tag '!!{tag}' refused ({hint})"
+                    if node.tag.startswith(_TAG)
+                    else f"tag '{node.tag}' refused ({hint})",
+                )
             if depth > MAX_DEPTH:
                 raise doc.error(node, None, f"nested deeper than {MAX_DEPTH} levels")
             active.add(key)
             size, height = 1, 1
-            children = ([n for pair in node.value for n in pair]
-                        if isinstance(node, MappingNode) else
-                        node.value if isinstance(node, SequenceNode) else ())
+            children = (
+                [n for pair in node.value for n in pair]
+                if isinstance(node, MappingNode)
+                else node.value
+                if isinstance(node, SequenceNode)
+                else ()
+            )
             for child in children:
                 child_size, child_height = visit(child, depth + 1)
                 size += child_size
@@ -616,9 +685,13 @@ def _check_tree(doc: _Doc, root: Node) -> None:
             active.discard(key)
             done[key] = (size, height)
         if size > MAX_NODES:
-            raise doc.error(node, None, f"the document expands to more than {MAX_NODES} "
-                                        "values (aliases expanding: an alias bomb?); a preset is "
-                                        "small")
+            raise doc.error(
+                node,
+                None,
+                f"the document expands to more than {MAX_NODES} "
+                "values (aliases expanding: an alias bomb?); a preset is "
+                "small",
+            )
         if depth + height - 1 > MAX_DEPTH:
             raise doc.error(node, None, f"nested deeper than {MAX_DEPTH} levels")
         return size, height
@@ -646,13 +719,20 @@ def _shown(text: str, limit: int = 40) -> str:
     return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
-def _keys(doc: _Doc, node: Node, field: str | None, allowed: tuple[str, ...],
-          required: tuple[str, ...] = (), what: str = "a mapping",
-          elsewhere: Mapping[str, str] = MappingProxyType({})) -> dict[str, tuple[Node, Node]]:
+def _keys(
+    doc: _Doc,
+    node: Node,
+    field: str | None,
+    allowed: tuple[str, ...],
+    required: tuple[str, ...] = (),
+    what: str = "a mapping",
+    elsewhere: Mapping[str, str] = MappingProxyType({}),
+) -> dict[str, tuple[Node, Node]]:
     """The (key node, value node) pairs of a mapping, checked against ``allowed``."""
     if not isinstance(node, MappingNode):
-        raise doc.error(node, field, f"must be {what} with keys {', '.join(allowed)}, "
-                                     f"got {_describe(node)}")
+        raise doc.error(
+            node, field, f"must be {what} with keys {', '.join(allowed)}, got {_describe(node)}"
+        )
     found: dict[str, tuple[Node, Node]] = {}
     for key_node, value_node in node.value:
         if not (isinstance(key_node, ScalarNode) and key_node.tag == _TAG + "str"):
@@ -663,10 +743,16 @@ def _keys(doc: _Doc, node: Node, field: str | None, allowed: tuple[str, ...],
             raise doc.error(key_node, name, "duplicate key (given twice in the same mapping)")
         if key not in allowed:
             allowed_text = ", ".join(allowed) if allowed else "none"
-            close = (difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
-                     or [a for a in allowed if a.lower() == key.lower()])
-            hint = (f"; {elsewhere[key]}" if key in elsewhere else
-                    f"; did you mean '{close[0]}'?" if close else "")
+            close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6) or [
+                a for a in allowed if a.lower() == key.lower()
+            ]
+            hint = (
+                f"; {elsewhere[key]}"
+                if key in elsewhere
+                else f"; did you mean '{close[0]}'?"
+                if close
+                else ""
+            )
             raise doc.error(key_node, name, f"unknown key (allowed: {allowed_text}){hint}")
         found[key] = (key_node, value_node)
     for key in required:
@@ -691,8 +777,9 @@ def _string(doc: _Doc, node: Node, field: str, *, empty: bool = False) -> str:
 def _choice(doc: _Doc, node: Node, field: str, allowed: tuple[str, ...]) -> str:
     if not (isinstance(node, ScalarNode) and node.tag == _TAG + "str"):
         hint = " (YAML reads no/off/yes/on as booleans)" if node.tag == _TAG + "bool" else ""
-        raise doc.error(node, field, f"must be one of {', '.join(allowed)}, "
-                                     f"got {_describe(node)}{hint}")
+        raise doc.error(
+            node, field, f"must be one of {', '.join(allowed)}, got {_describe(node)}{hint}"
+        )
     if node.value not in allowed:
         close = difflib.get_close_matches(node.value.lower().replace("_", "-"), allowed, n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
@@ -709,8 +796,12 @@ def _number(doc: _Doc, node: Node, field: str) -> float:
             value = math.inf
     elif isinstance(node, ScalarNode) and node.tag == _TAG + "float":
         value = float(_core_value(doc, node, field))
-    elif (isinstance(node, ScalarNode) and node.tag == _TAG + "str" and node.style is None
-          and _NUMBER_RE.match(node.value)):
+    elif (
+        isinstance(node, ScalarNode)
+        and node.tag == _TAG + "str"
+        and node.style is None
+        and _NUMBER_RE.match(node.value)
+    ):
         value = float(node.value)
     else:
         raise doc.error(node, field, f"must be a number, got {_describe(node)}")
@@ -734,14 +825,19 @@ def _core_value(doc: _Doc, node: ScalarNode, field: str) -> int | float:
     The resolver's patterns accept literals that Python cannot convert: no digits after a
     prefix ('0b_', '0x_') or more digits than ``sys.get_int_max_str_digits()``.
     """
-    construct = (_SCALARS.construct_yaml_int if node.tag == _TAG + "int"
-                 else _SCALARS.construct_yaml_float)
+    construct = (
+        _SCALARS.construct_yaml_int if node.tag == _TAG + "int" else _SCALARS.construct_yaml_float
+    )
     try:
         return construct(node)
     except ValueError:
-        raise doc.error(node, field, f"{_shown(node.value)} is not a number Python can read "
-                                     "(a digit-less 0b/0x prefix, or more than "
-                                     f"{sys.get_int_max_str_digits()} digits)") from None
+        raise doc.error(
+            node,
+            field,
+            f"{_shown(node.value)} is not a number Python can read "
+            "(a digit-less 0b/0x prefix, or more than "
+            f"{sys.get_int_max_str_digits()} digits)",
+        ) from None
 
 
 def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
@@ -749,10 +845,17 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
     name_node = top["name"][1]
     name = _string(doc, name_node, "name")
     if not NAME_RE.fullmatch(name):
-        raise doc.error(name_node, "name", f"{_shown(ascii(name))} is not {NAME_RULE} (the "
-                                           "name picks the default output, out/NAME.mp4)")
-    description = (_string(doc, top["description"][1], "description", empty=True)
-                   if "description" in top else "")
+        raise doc.error(
+            name_node,
+            "name",
+            f"{_shown(ascii(name))} is not {NAME_RULE} (the "
+            "name picks the default output, out/NAME.mp4)",
+        )
+    description = (
+        _string(doc, top["description"][1], "description", empty=True)
+        if "description" in top
+        else ""
+    )
     if "description" in top:
         _printable(doc, top["description"][1], "description", description)
 
@@ -764,23 +867,31 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
         raise doc.error(sample_node, "sample", f"not a usable path ({reason})") from None
     if problem is not None:
-        where = f"{problem}: {sample}" if problem == "no such image file" else \
-            f"{sample}: {problem}"
-        raise doc.error(sample_node, "sample", f"{where} (the path is relative to the preset's "
-                                               "folder)")
+        where = (
+            f"{problem}: {sample}" if problem == "no such image file" else f"{sample}: {problem}"
+        )
+        raise doc.error(
+            sample_node, "sample", f"{where} (the path is relative to the preset's folder)"
+        )
 
     size_node = top["reference_size"][1]
     if not (isinstance(size_node, SequenceNode) and len(size_node.value) == 2):
-        raise doc.error(size_node, "reference_size", "must be [W, H], two positive integers, "
-                                                     f"got {_describe(size_node)}")
-    width, height = (_integer(doc, n, f"reference_size[{i}]", minimum=1,
-                              what="a positive integer (pixels)")
-                     for i, n in enumerate(size_node.value))
+        raise doc.error(
+            size_node,
+            "reference_size",
+            f"must be [W, H], two positive integers, got {_describe(size_node)}",
+        )
+    width, height = (
+        _integer(doc, n, f"reference_size[{i}]", minimum=1, what="a positive integer (pixels)")
+        for i, n in enumerate(size_node.value)
+    )
     for i, (node, side) in enumerate(zip(size_node.value, (width, height))):
         if side > MAX_REFERENCE_SIDE:
-            raise doc.error(node, f"reference_size[{i}]", f"{side} pixels is larger than any "
-                                                          f"image (allowed: 1 to "
-                                                          f"{MAX_REFERENCE_SIDE})")
+            raise doc.error(
+                node,
+                f"reference_size[{i}]",
+                f"{side} pixels is larger than any image (allowed: 1 to {MAX_REFERENCE_SIDE})",
+            )
 
     fps_node = top["fps"][1]
     fps = _number(doc, fps_node, "fps")
@@ -792,9 +903,18 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
     options = _options(doc, top["options"][1]) if "options" in top else MappingProxyType({})
     keyframes = _frames(doc, top["frames"][1], loop)
     _check_martinsen_length(doc, top, options, keyframes)
-    return Preset(name=name, description=description, path=path, sample=sample,
-                  reference_size=(width, height), fps=fps, loop=loop, method=method,
-                  options=options, keyframes=keyframes)
+    return Preset(
+        name=name,
+        description=description,
+        path=path,
+        sample=sample,
+        reference_size=(width, height),
+        fps=fps,
+        loop=loop,
+        method=method,
+        options=options,
+        keyframes=keyframes,
+    )
 
 
 def _options(doc: _Doc, node: Node) -> Mapping[str, Mapping[str, float | int]]:
@@ -805,13 +925,19 @@ def _options(doc: _Doc, node: Node) -> Mapping[str, Mapping[str, float | int]]:
         allowed = METHOD_OPTIONS[method]
         values: dict[str, float | int] = {}
         if not _is_null(value_node):
-            for key, (_, option_node) in _keys(doc, value_node, f"options.{method}",
-                                               tuple(allowed)).items():
+            for key, (_, option_node) in _keys(
+                doc, value_node, f"options.{method}", tuple(allowed)
+            ).items():
                 field = f"options.{method}.{key}"
                 bound = allowed[key]
                 if bound.integer:
-                    value = _integer(doc, option_node, field, minimum=-sys.maxsize,
-                                     what=f"an integer in {bound.text} ({bound.why})")
+                    value = _integer(
+                        doc,
+                        option_node,
+                        field,
+                        minimum=-sys.maxsize,
+                        what=f"an integer in {bound.text} ({bound.why})",
+                    )
                 else:
                     value = _number(doc, option_node, field)
                 problem = check_option(method, key, value)
@@ -826,8 +952,11 @@ def _frames(doc: _Doc, node: Node, loop: str) -> tuple[Keyframe, ...]:
     if not isinstance(node, SequenceNode):
         raise doc.error(node, "frames", f"must be a list of frames, got {_describe(node)}")
     if not node.value:
-        raise doc.error(node, "frames", "the schedule is empty: give at least one frame "
-                                        "(an empty frame {} is the input image)")
+        raise doc.error(
+            node,
+            "frames",
+            "the schedule is empty: give at least one frame (an empty frame {} is the input image)",
+        )
     keyframes = []
     for i, frame_node in enumerate(node.value):
         field = f"frames[{i}]"
@@ -836,29 +965,45 @@ def _frames(doc: _Doc, node: Node, loop: str) -> tuple[Keyframe, ...]:
             keyframes.append(Keyframe(None, None, 0, line))
             continue
         keys = _keys(doc, frame_node, field, _FRAME_KEYS, what="a frame: a mapping")
-        flows = {axis: _axis(doc, keys[axis][1], f"{field}.{axis}", axis)
-                 if axis in keys else None for axis in _AXIS_KEYS}
+        flows = {
+            axis: _axis(doc, keys[axis][1], f"{field}.{axis}", axis) if axis in keys else None
+            for axis in _AXIS_KEYS
+        }
         tween = 0
         if "tween" in keys:
             tween_node = keys["tween"][1]
-            tween = _integer(doc, tween_node, f"{field}.tween", minimum=0,
-                             what=f"a non-negative integer (in-between frames, at most "
-                                  f"{MAX_TWEEN})")
+            tween = _integer(
+                doc,
+                tween_node,
+                f"{field}.tween",
+                minimum=0,
+                what=f"a non-negative integer (in-between frames, at most {MAX_TWEEN})",
+            )
             if tween > MAX_TWEEN:
-                raise doc.error(tween_node, f"{field}.tween", f"{tween} in-between frames is "
-                                                              f"more than {MAX_TWEEN}")
+                raise doc.error(
+                    tween_node,
+                    f"{field}.tween",
+                    f"{tween} in-between frames is more than {MAX_TWEEN}",
+                )
             if i == len(node.value) - 1 and tween and loop != "loop":
-                raise doc.error(tween_node, f"{field}.tween",
-                                "the last frame has no next keyframe to tween to (allowed "
-                                "only with loop: loop, where it tweens back to frames[0])")
+                raise doc.error(
+                    tween_node,
+                    f"{field}.tween",
+                    "the last frame has no next keyframe to tween to (allowed "
+                    "only with loop: loop, where it tweens back to frames[0])",
+                )
         keyframes.append(Keyframe(flows["x"], flows["y"], tween, line))
     total = sum(1 + k.tween for k in keyframes)
     if loop == "pingpong":
         total += max(0, total - 2)  # the way back, without the two end frames
     if total > MAX_FRAMES:
         how = " with tweens" + (" and pingpong" if loop == "pingpong" else "")
-        raise doc.error(node, "frames", f"the schedule has {total} frames{how}, more than "
-                                        f"{MAX_FRAMES} (allowed: at most {MAX_FRAMES} frames)")
+        raise doc.error(
+            node,
+            "frames",
+            f"the schedule has {total} frames{how}, more than "
+            f"{MAX_FRAMES} (allowed: at most {MAX_FRAMES} frames)",
+        )
     return tuple(keyframes)
 
 
@@ -869,20 +1014,23 @@ def _check_martinsen_length(doc: _Doc, top, options, keyframes) -> None:
     if "length" in given or "step" not in given:  # the default step gives at most 201
         return
     step = given["step"]
-    slopes = [(abs(f.u1), i) for i, k in enumerate(keyframes) for f in (k.x, k.y)
-              if f is not None]
+    slopes = [(abs(f.u1), i) for i, k in enumerate(keyframes) for f in (k.x, k.y) if f is not None]
     slope, index = max(slopes, default=(0.0, 0))
     length = martinsen_length(slope, step)
     if length > MARTINSEN_MAX_LENGTH:
         step_node = _keys(doc, top["options"][1], "options", METHODS)["martinsen"][1]
-        step_node = _keys(doc, step_node, "options.martinsen",
-                          tuple(METHOD_OPTIONS["martinsen"]))["step"][1]
+        step_node = _keys(doc, step_node, "options.martinsen", tuple(METHOD_OPTIONS["martinsen"]))[
+            "step"
+        ][1]
         least = 2.0 * slope / (MARTINSEN_MAX_LENGTH - 0.5)
-        raise doc.error(step_node, "options.martinsen.step",
-                        f"{step:g} makes Martinsen's default length round(1 + 2*k/step) = "
-                        f"{length} samples for frames[{index}] (k = {slope:.4g}), more than "
-                        f"{MARTINSEN_MAX_LENGTH} (allowed: step >= {least:.3g} for this "
-                        f"schedule, or give length)")
+        raise doc.error(
+            step_node,
+            "options.martinsen.step",
+            f"{step:g} makes Martinsen's default length round(1 + 2*k/step) = "
+            f"{length} samples for frames[{index}] (k = {slope:.4g}), more than "
+            f"{MARTINSEN_MAX_LENGTH} (allowed: step >= {least:.3g} for this "
+            f"schedule, or give length)",
+        )
 
 
 _BIDI = {chr(c) for c in (*range(0x202A, 0x202F), *range(0x2066, 0x206A))}
@@ -894,8 +1042,12 @@ def _printable(doc: _Doc, node: Node, field: str, text: str) -> None:
     surrogates (from "\\ud800", which cannot even be encoded)."""
     for ch in text:
         if (ch not in "\t\n" and unicodedata.category(ch) in ("Cc", "Cs")) or ch in _BIDI:
-            raise doc.error(node, field, f"holds the control character {ascii(ch)}; allowed: "
-                                         "printable text, tabs and newlines")
+            raise doc.error(
+                node,
+                field,
+                f"holds the control character {ascii(ch)}; allowed: "
+                "printable text, tabs and newlines",
+            )
 
 
 def _axis(doc: _Doc, node: Node, field: str, axis: str) -> Flow1D | None:
@@ -905,31 +1057,48 @@ def _axis(doc: _Doc, node: Node, field: str, axis: str) -> Flow1D | None:
         return None
     o, s, f = _AXIS_KEYS[axis]
     other = "y" if axis == "x" else "x"
-    keys = _keys(doc, node, field, (o, s, f), what="a flow: a mapping",
-                 elsewhere={k: f"{k} belongs under {other}:" for k in _AXIS_KEYS[other]})
-    values = {key: _number(doc, value_node, f"{field}.{key}")
-              for key, (_, value_node) in keys.items()}
+    keys = _keys(
+        doc,
+        node,
+        field,
+        (o, s, f),
+        what="a flow: a mapping",
+        elsewhere={k: f"{k} belongs under {other}:" for k in _AXIS_KEYS[other]},
+    )
+    values = {
+        key: _number(doc, value_node, f"{field}.{key}") for key, (_, value_node) in keys.items()
+    }
     given = set(values)
     usage = f"give {o} alone (uniform flow) or any two of {o}, {s}, {f}"
     if o not in given and given != {s, f}:
         raise doc.error(node, field, f"{usage}; got {', '.join(sorted(given)) or 'nothing'}")
     if f in given:
         if given != {s, f} and values[o] == 0.0:
-            raise doc.error(keys[o][1], f"{field}.{o}", f"{o} = 0 with a fixed point {f} is no "
-                                                        f"motion; a fixed point needs {o} != 0")
+            raise doc.error(
+                keys[o][1],
+                f"{field}.{o}",
+                f"{o} = 0 with a fixed point {f} is no motion; a fixed point needs {o} != 0",
+            )
         if values[f] == 0.0 and given != {s, f}:
-            raise doc.error(keys[f][1], f"{field}.{f}", f"{f} = 0 with {o} != 0 makes "
-                                                        f"{s} = -{o}/{f} infinite")
+            raise doc.error(
+                keys[f][1], f"{field}.{f}", f"{f} = 0 with {o} != 0 makes {s} = -{o}/{f} infinite"
+            )
         if given == {s, f} and values[s] == 0.0:
-            raise doc.error(keys[s][1], f"{field}.{s}", f"uniform flow ({s} = 0) has no fixed "
-                                                        f"point; give {o} instead of {f}")
+            raise doc.error(
+                keys[s][1],
+                f"{field}.{s}",
+                f"uniform flow ({s} = 0) has no fixed point; give {o} instead of {f}",
+            )
     if given == {o, s, f} and not triple_agrees(values[o], values[s], values[f]):
         implied = -values[o] / values[f]
         off = abs(values[s] - implied) / abs(values[s]) * 100 if values[s] else math.inf
-        raise doc.error(keys[s][1], f"{field}.{s}",
-                        f"{values[s]:g} disagrees with -{o}/{f} = {implied:.5g} by {off:.1f} % "
-                        f"(allowed: {CONSISTENCY_TOLERANCE:.0%} of {s}); give only two of "
-                        f"{o}, {s}, {f}")
+        raise doc.error(
+            keys[s][1],
+            f"{field}.{s}",
+            f"{values[s]:g} disagrees with -{o}/{f} = {implied:.5g} by {off:.1f} % "
+            f"(allowed: {CONSISTENCY_TOLERANCE:.0%} of {s}); give only two of "
+            f"{o}, {s}, {f}",
+        )
     # Section 3: u0 and x_U are the independent parameters; a printed u1 is rounded.
     if f in given and o in given:
         offset, slope, slope_node = values[o], -values[o] / values[f], None
@@ -940,16 +1109,19 @@ def _axis(doc: _Doc, node: Node, field: str, axis: str) -> Flow1D | None:
         slope_node = keys[s][1] if s in given else None
     if not U1_MIN < slope < U1_MAX:
         where = f"{slope:g}" if slope_node is not None else f"{s} = -{o}/{f} = {slope:g}"
-        raise doc.error(node if slope_node is None else slope_node,
-                        field if slope_node is None else f"{field}.{s}",
-                        f"{where} is outside {U1_RANGE_TEXT}, the range of {s} where the "
-                        f"Green's filter of eq. (9) is bounded")
+        raise doc.error(
+            node if slope_node is None else slope_node,
+            field if slope_node is None else f"{field}.{s}",
+            f"{where} is outside {U1_RANGE_TEXT}, the range of {s} where the "
+            f"Green's filter of eq. (9) is bounded",
+        )
     if not abs(offset) <= MAX_OFFSET:
         where = f"{values[o]:g}" if o in given else f"{o} = -{s}*{f} = {offset:g}"
-        raise doc.error(keys[o][1] if o in given else node,
-                        f"{field}.{o}" if o in given else field,
-                        f"{where} pixels per frame is beyond any image (allowed: |{o}| <= "
-                        f"{MAX_OFFSET:g})")
+        raise doc.error(
+            keys[o][1] if o in given else node,
+            f"{field}.{o}" if o in given else field,
+            f"{where} pixels per frame is beyond any image (allowed: |{o}| <= {MAX_OFFSET:g})",
+        )
     try:
         return Flow1D(offset + 0.0, slope + 0.0)
     except ValueError as exc:  # cannot happen after the checks above; keep the location
@@ -979,8 +1151,9 @@ def list_presets(directory: str | Path | None = None) -> list[Preset]:
     folder = Path(directory) if directory is not None else PRESETS_DIR
     if not folder.is_dir():
         raise PresetError(f"{folder}: no such preset folder")
-    return sorted((load_preset(p) for p in sorted(folder.glob("*.yaml"))),
-                  key=lambda preset: preset.name)
+    return sorted(
+        (load_preset(p) for p in sorted(folder.glob("*.yaml"))), key=lambda preset: preset.name
+    )
 
 
 def preset_search_path() -> list[tuple[Path, str]]:
@@ -1075,8 +1248,13 @@ def resolve_preset(name_or_path: str | Path, *, check_sample: bool = True) -> Pr
         is_file = candidate.is_file()
     except (OSError, ValueError):  # a name the file system refuses: load_preset says why
         is_file = True
-    if (isinstance(name_or_path, Path) or is_file or "/" in text or "\\" in text
-            or candidate.suffix in (".yaml", ".yml")):
+    if (
+        isinstance(name_or_path, Path)
+        or is_file
+        or "/" in text
+        or "\\" in text
+        or candidate.suffix in (".yaml", ".yml")
+    ):
         return load_preset(candidate, check_sample=check_sample)
     for folder, _ in preset_search_path():
         path = folder / f"{text}.yaml"
@@ -1092,7 +1270,11 @@ def resolve_preset(name_or_path: str | Path, *, check_sample: bool = True) -> Pr
     close = difflib.get_close_matches(text, names, n=1)
     hint = f"; did you mean '{close[0]}'?" if close else ""
     user = [origin for _, origin in preset_search_path() if origin != BUNDLED]
-    where = (f"no preset of that name in {PRESET_PATH_VAR} ({os.pathsep.join(user)}) and no "
-             "bundled one" if user else "no bundled preset of that name")
-    raise PresetError(f"{text}: no such preset file, and {where} "
-                      f"(bundled: {', '.join(bundled) or 'none'}){hint}")
+    where = (
+        f"no preset of that name in {PRESET_PATH_VAR} ({os.pathsep.join(user)}) and no bundled one"
+        if user
+        else "no bundled preset of that name"
+    )
+    raise PresetError(
+        f"{text}: no such preset file, and {where} (bundled: {', '.join(bundled) or 'none'}){hint}"
+    )

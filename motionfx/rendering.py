@@ -56,8 +56,9 @@ def parse_size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(part) for part in str(text).lower().split("x"))
     except ValueError:
-        raise InputError(f"size {text!r} must be WxH with two positive integers, "
-                         "e.g. 640x480") from None
+        raise InputError(
+            f"size {text!r} must be WxH with two positive integers, e.g. 640x480"
+        ) from None
     if w <= 0 or h <= 0:
         raise InputError(f"size {text!r} must be WxH with two positive integers, e.g. 640x480")
     return w, h
@@ -84,8 +85,9 @@ def _premultiplied(op, image: np.ndarray) -> np.ndarray:
     return restore_dtype(np.concatenate([colour, a * scale], axis=-1), image.dtype)
 
 
-def render_frame(image: np.ndarray, frame: FrameFlow, method: str, n_frames: int,
-                 options: dict | None = None) -> np.ndarray:
+def render_frame(
+    image: np.ndarray, frame: FrameFlow, method: str, n_frames: int, options: dict | None = None
+) -> np.ndarray:
     """One output frame: ``method`` applied to ``image`` with the flows of ``frame``.
 
     A 4-channel image is filtered with premultiplied alpha (:func:`_premultiplied`).
@@ -105,8 +107,9 @@ def _resize(image: np.ndarray, size: tuple[int, int] | None) -> np.ndarray:
     if size is None or (image.shape[1], image.shape[0]) == tuple(size):
         return image
     shrink = size[0] * size[1] < image.shape[0] * image.shape[1]
-    return cv2.resize(image, tuple(size),
-                      interpolation=cv2.INTER_AREA if shrink else cv2.INTER_CUBIC)
+    return cv2.resize(
+        image, tuple(size), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_CUBIC
+    )
 
 
 @dataclass
@@ -132,20 +135,22 @@ def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
     duration (FFmpeg's ``-r``); for stills and sequences it is only the output's rate."""
     # The pixel limit bounds the frames filtered, so it holds for a requested size too.
     if size is not None and max_pixels is not None and size[0] * size[1] > max_pixels:
-        raise InputError(f"size {size[0]}x{size[1]} = {size[0] * size[1]} pixels is over the "
-                         f"limit of {max_pixels} pixels (max_pixels)")
+        raise InputError(
+            f"size {size[0]}x{size[1]} = {size[0] * size[1]} pixels is over the "
+            f"limit of {max_pixels} pixels (max_pixels)"
+        )
     if isinstance(input, np.ndarray):
         image = _resize(check_image(input, "input"), size)
-        return _Source(itertools.repeat((image, None)), (image.shape[1], image.shape[0]), True,
-                       None, None)
+        return _Source(
+            itertools.repeat((image, None)), (image.shape[1], image.shape[0]), True, None, None
+        )
     path = Path(input)
     if media.is_sequence(path):
         seq = media.open_sequence(path, max_pixels=max_pixels)
         w, h = size or seq.size
         frames = ((_resize(f, size), t) for f, t in seq.timed())
         files = tuple(seq.files)
-        return _Source(frames, (w, h), False, seq.frame_count, None, frames.close,
-                       (path, *files))
+        return _Source(frames, (w, h), False, seq.frame_count, None, frames.close, (path, *files))
     if media.is_video(path):
         video = media.open_video(path, max_pixels=max_pixels)
         w, h = size or video.size
@@ -161,11 +166,27 @@ def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
             frames.close()
             video.close()
 
-        return _Source(frames, (w, h), False, count, video.fps, close, (path,), video.audio,
-                       None if fps is not None else video.time_base, video.duration)
+        return _Source(
+            frames,
+            (w, h),
+            False,
+            count,
+            video.fps,
+            close,
+            (path,),
+            video.audio,
+            None if fps is not None else video.time_base,
+            video.duration,
+        )
     image = _resize(media.read_image(path, max_pixels=max_pixels), size)
-    return _Source(itertools.repeat((image, None)), (image.shape[1], image.shape[0]), True,
-                   None, None, paths=(path,))
+    return _Source(
+        itertools.repeat((image, None)),
+        (image.shape[1], image.shape[0]),
+        True,
+        None,
+        None,
+        paths=(path,),
+    )
 
 
 def render_frames(
@@ -216,7 +237,9 @@ def render_frames(
 
 
 def _scheduled(
-    preset: Preset, source: _Source, only: int | None = None,
+    preset: Preset,
+    source: _Source,
+    only: int | None = None,
 ) -> Iterator[tuple[np.ndarray, FrameFlow, int, Fraction | None]]:
     """(input frame, its schedule frame, schedule length, time): once through the schedule
     for a still image, the schedule repeating over a video's frames. With ``only``, just
@@ -232,8 +255,9 @@ def _scheduled(
             return
 
 
-def _frames(preset: Preset, source: _Source, method: str,
-            only: int | None = None) -> Iterator[tuple[np.ndarray, Fraction | None]]:
+def _frames(
+    preset: Preset, source: _Source, method: str, only: int | None = None
+) -> Iterator[tuple[np.ndarray, Fraction | None]]:
     options = preset.method_options(method)
     for image, frame, n, t in _scheduled(preset, source, only):
         yield render_frame(image, frame, method, n, options), t
@@ -297,13 +321,21 @@ def write_frames(
             for path in outputs:
                 kind = media.output_kind(path)
                 video = kind in media.VIDEO_KINDS
-                writers.append(stack.enter_context(media.open_writer(
-                    path, fps, overwrite=overwrite, loop=loop,
-                    codec=encoding.codec if video else None,
-                    quality=encoding.quality if video or kind == "webp" else None,
-                    compression_level=encoding.compression_level if kind == "png" else None,
-                    audio=audio if video and encoding.audio else None,
-                    time_base=time_base if video else None)))
+                writers.append(
+                    stack.enter_context(
+                        media.open_writer(
+                            path,
+                            fps,
+                            overwrite=overwrite,
+                            loop=loop,
+                            codec=encoding.codec if video else None,
+                            quality=encoding.quality if video or kind == "webp" else None,
+                            compression_level=encoding.compression_level if kind == "png" else None,
+                            audio=audio if video and encoding.audio else None,
+                            time_base=time_base if video else None,
+                        )
+                    )
+                )
             for item in frames:
                 frame, t = item if isinstance(item, tuple) else (item, None)
                 for writer in writers:
@@ -365,8 +397,18 @@ def render(
     method = method or preset.method
     if frame is not None:
         return _render_still(preset, input, output, frame, method, size, overwrite, max_pixels)
-    return _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixels,
-                          lambda source: _frames(preset, source, method), encoding)
+    return _render_stream(
+        preset,
+        input,
+        output,
+        fps,
+        size,
+        quiet,
+        overwrite,
+        max_pixels,
+        lambda source: _frames(preset, source, method),
+        encoding,
+    )
 
 
 def _render_still(preset, input, output, frame, method, size, overwrite, max_pixels):
@@ -380,17 +422,21 @@ def _render_still(preset, input, output, frame, method, size, overwrite, max_pix
     try:
         media.check_not_input(output, list(source.paths))
         if source.still and not 0 <= frame < len(preset.schedule(source.size)):
-            raise MotionfxError(f"frame {frame} is outside the schedule of {preset.name!r}: "
-                                f"0 to {len(preset.schedule(source.size)) - 1}")
+            raise MotionfxError(
+                f"frame {frame} is outside the schedule of {preset.name!r}: "
+                f"0 to {len(preset.schedule(source.size)) - 1}"
+            )
         image = next((img for img, _ in _frames(preset, source, method, only=frame)), None)
     finally:
         source.close()
     if image is None:
-        raise MotionfxError(f"frame {frame} is past the end of the input ({source.count or 0} "
-                            "frames)")
+        raise MotionfxError(
+            f"frame {frame} is past the end of the input ({source.count or 0} frames)"
+        )
     media.write_image(output, image, overwrite=overwrite)
-    return RenderSummary(1, (image.shape[1], image.shape[0]), time.perf_counter() - t0,
-                         Path(output))
+    return RenderSummary(
+        1, (image.shape[1], image.shape[0]), time.perf_counter() - t0, Path(output)
+    )
 
 
 def render_comparison(
@@ -412,16 +458,30 @@ def render_comparison(
     preset = as_preset(preset)
     if output is None:
         output = Path("out") / "compare" / f"{preset.name}.mp4"
-    return _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixels,
-                          lambda source: comparison_frames(preset, source, methods), encoding)
+    return _render_stream(
+        preset,
+        input,
+        output,
+        fps,
+        size,
+        quiet,
+        overwrite,
+        max_pixels,
+        lambda source: comparison_frames(preset, source, methods),
+        encoding,
+    )
 
 
-def _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixels, make_frames,
-                   encoding=Encoding()):
+def _render_stream(
+    preset, input, output, fps, size, quiet, overwrite, max_pixels, make_frames, encoding=Encoding()
+):
     if fps is not None and not (fps > 0 and np.isfinite(fps)):
         raise MotionfxError(f"fps must be a positive number, got {fps}")
-    outputs = [default_output(preset)] if output is None else (
-        [output] if isinstance(output, (str, Path)) else list(output))
+    outputs = (
+        [default_output(preset)]
+        if output is None
+        else ([output] if isinstance(output, (str, Path)) else list(output))
+    )
     if not outputs:
         raise OutputError("no output given: name at least one file or folder")
     for path in outputs:
@@ -435,35 +495,51 @@ def _render_stream(preset, input, output, fps, size, quiet, overwrite, max_pixel
         if source.audio is not None and encoding.audio:
             dropped = [str(p) for p in outputs if media.output_kind(p) not in media.VIDEO_KINDS]
             if dropped:
-                notes.append(f"the input's audio was not kept in {', '.join(dropped)} (no audio "
-                             "in that format; use .mp4 or .webm)")
+                notes.append(
+                    f"the input's audio was not kept in {', '.join(dropped)} (no audio "
+                    "in that format; use .mp4 or .webm)"
+                )
             if encoding.codec in ("mp4v", "mpeg4"):
                 notes.append("the input's audio was not kept: OpenCV's mp4v writer has no audio")
         total = len(preset.schedule(source.size)) if source.still else source.count
         rate = fps or source.fps or preset.fps
         keep_times = source.time_base is not None
         written, frame_size = write_frames(
-            make_frames(source), outputs, rate, total=total, desc=preset.name, quiet=quiet,
-            overwrite=overwrite, loop=preset.loop != "none", encoding=encoding,
+            make_frames(source),
+            outputs,
+            rate,
+            total=total,
+            desc=preset.name,
+            quiet=quiet,
+            overwrite=overwrite,
+            loop=preset.loop != "none",
+            encoding=encoding,
             audio=source.audio if encoding.codec not in ("mp4v", "mpeg4") else None,
             time_base=source.time_base if keep_times else None,
-            duration=source.duration)
+            duration=source.duration,
+        )
     finally:
         source.close()
-    return RenderSummary(written, frame_size, time.perf_counter() - t0, Path(outputs[0]),
-                         tuple(notes))
+    return RenderSummary(
+        written, frame_size, time.perf_counter() - t0, Path(outputs[0]), tuple(notes)
+    )
 
 
-def comparison_frames(preset: Preset, source: _Source,
-                      methods: Sequence[str]) -> Iterator[tuple[np.ndarray, Fraction | None]]:
+def comparison_frames(
+    preset: Preset, source: _Source, methods: Sequence[str]
+) -> Iterator[tuple[np.ndarray, Fraction | None]]:
     """The grids of a comparison, input first, then each method, per schedule frame, each with
     its time or None."""
     from .compare import compare_grid, method_tiles
 
     options = {m: preset.method_options(m) for m in methods}
     for image, frame, n, t in _scheduled(preset, source):
-        yield compare_grid(method_tiles(_opaque(image), methods, frame.x, frame.y, frame.index,
-                                        n, options)), t
+        yield (
+            compare_grid(
+                method_tiles(_opaque(image), methods, frame.x, frame.y, frame.index, n, options)
+            ),
+            t,
+        )
 
 
 def comparison_still(
@@ -485,8 +561,10 @@ def comparison_still(
     try:
         schedule = preset.schedule(source.size)
         if not 0 <= frame < len(schedule):
-            raise MotionfxError(f"frame {frame} is outside the schedule of {preset.name!r}: "
-                                f"0 to {len(schedule) - 1}")
+            raise MotionfxError(
+                f"frame {frame} is outside the schedule of {preset.name!r}: "
+                f"0 to {len(schedule) - 1}"
+            )
         image = next(iter(source.frames))[0]
     finally:
         source.close()

@@ -78,8 +78,9 @@ def threads_from_env() -> int | None:
     try:
         return _check_count(int(text), ENV_VAR)
     except ValueError:
-        raise MotionfxError(f"environment variable {ENV_VAR}={text!r}: must be a whole number "
-                            ">= 0 (0: one per CPU)") from None
+        raise MotionfxError(
+            f"environment variable {ENV_VAR}={text!r}: must be a whole number >= 0 (0: one per CPU)"
+        ) from None
 
 
 def set_threads(n: int | None = None) -> int:

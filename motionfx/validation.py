@@ -26,13 +26,26 @@ from .presets import DATA_DIR, FrameFlow
 def given_parameters(frame: FrameFlow) -> dict[str, float]:
     """The six parameters of eq. (16) of a separable frame: u2 = v1 = 0 (eq. 22)."""
     x, y = frame.x, frame.y
-    return {"u0": x.u0 if x else 0.0, "u1": x.u1 if x else 0.0, "u2": 0.0,
-            "v0": y.u0 if y else 0.0, "v1": 0.0, "v2": y.u1 if y else 0.0}
+    return {
+        "u0": x.u0 if x else 0.0,
+        "u1": x.u1 if x else 0.0,
+        "u2": 0.0,
+        "v0": y.u0 if y else 0.0,
+        "v1": 0.0,
+        "v2": y.u1 if y else 0.0,
+    }
 
 
-def validate_frame(image: np.ndarray, frame: FrameFlow, method: str = "green",
-                   options: dict | None = None, centre=None, *, n_frames: int = 1,
-                   paper: dict | None = None) -> tuple[AffineParams, list[dict]]:
+def validate_frame(
+    image: np.ndarray,
+    frame: FrameFlow,
+    method: str = "green",
+    options: dict | None = None,
+    centre=None,
+    *,
+    n_frames: int = 1,
+    paper: dict | None = None,
+) -> tuple[AffineParams, list[dict]]:
     """Render ``frame`` (of a schedule of ``n_frames``) of ``image`` with ``method``, estimate
     its flow, compare with the frame's flows (and ``paper``'s estimate, if given).
 
@@ -60,18 +73,48 @@ class Case:
 #: Where the paper's printed u1 disagrees with u0 and x_U by more than 5 % (zoom-out's
 #: frame 3), u0 and x_U, its independent parameters, are used, as in the presets.
 CASES = (
-    Case("zoom-out", "Zoom-out, Fig. 13 frame 3 (Table 1)", "samples/zoom.png",
-         Flow1D.from_fixed_point(3, 64), Flow1D.from_fixed_point(3, 64)),
-    Case("zoom-in", "Zoom-in, Fig. 14 frame 2 (Table 2)", "samples/zoom.png",
-         Flow1D.from_fixed_point(-2, 64), Flow1D.from_fixed_point(-2, 64)),
-    Case("funny-eye", "Funny eye, Fig. 16 frame 2 (Table 3)", "samples/eye.png",
-         Flow1D.from_fixed_point(-2, 92), Flow1D.from_fixed_point(2, 78)),
-    Case("heart", "Pulsating heart, Fig. 12 frame 3 (Table 4)", "samples/heart.png",
-         Flow1D.from_fixed_point(2, 137), None),
-    Case("ball", "Deforming ball, Fig. 15 frame 2 (Table 5)", "samples/ball.png",
-         Flow1D.from_fixed_point(-16, 56), None),
-    Case("extra", "Additional test, Fig. 17 (Table 6)", "samples/zoom.png",
-         Flow1D.from_fixed_point(2, 64), None),
+    Case(
+        "zoom-out",
+        "Zoom-out, Fig. 13 frame 3 (Table 1)",
+        "samples/zoom.png",
+        Flow1D.from_fixed_point(3, 64),
+        Flow1D.from_fixed_point(3, 64),
+    ),
+    Case(
+        "zoom-in",
+        "Zoom-in, Fig. 14 frame 2 (Table 2)",
+        "samples/zoom.png",
+        Flow1D.from_fixed_point(-2, 64),
+        Flow1D.from_fixed_point(-2, 64),
+    ),
+    Case(
+        "funny-eye",
+        "Funny eye, Fig. 16 frame 2 (Table 3)",
+        "samples/eye.png",
+        Flow1D.from_fixed_point(-2, 92),
+        Flow1D.from_fixed_point(2, 78),
+    ),
+    Case(
+        "heart",
+        "Pulsating heart, Fig. 12 frame 3 (Table 4)",
+        "samples/heart.png",
+        Flow1D.from_fixed_point(2, 137),
+        None,
+    ),
+    Case(
+        "ball",
+        "Deforming ball, Fig. 15 frame 2 (Table 5)",
+        "samples/ball.png",
+        Flow1D.from_fixed_point(-16, 56),
+        None,
+    ),
+    Case(
+        "extra",
+        "Additional test, Fig. 17 (Table 6)",
+        "samples/zoom.png",
+        Flow1D.from_fixed_point(2, 64),
+        None,
+    ),
 )
 
 
@@ -98,12 +141,25 @@ def _paper_parameters(forward: np.ndarray, height: int) -> dict[str, float]:
     """
     p = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, height - 1.0], [0.0, 0.0, 1.0]])
     m = p @ forward @ p
-    return {"u0": m[0, 2], "u1": m[0, 0] - 1.0, "u2": m[0, 1],
-            "v0": m[1, 2], "v1": m[1, 0], "v2": m[1, 1] - 1.0}
+    return {
+        "u0": m[0, 2],
+        "u1": m[0, 0] - 1.0,
+        "u2": m[0, 1],
+        "v0": m[1, 2],
+        "v1": m[1, 0],
+        "v2": m[1, 1] - 1.0,
+    }
 
 
-def ecc_affine(f1: np.ndarray, f2: np.ndarray, *, template: str = "frame", levels: int = 3,
-               iterations: int = 200, eps: float = 1e-8) -> dict[str, float]:
+def ecc_affine(
+    f1: np.ndarray,
+    f2: np.ndarray,
+    *,
+    template: str = "frame",
+    levels: int = 3,
+    iterations: int = 200,
+    eps: float = 1e-8,
+) -> dict[str, float]:
     """The affine flow taking ``f1`` to ``f2`` by OpenCV's ECC (``cv2.findTransformECC``).
 
     ECC finds the warp W maximising the correlation of template(X) with input(W·X). With
@@ -132,8 +188,9 @@ def ecc_affine(f1: np.ndarray, f2: np.ndarray, *, template: str = "frame", level
     for level in range(levels - 1, -1, -1):
         if level < levels - 1:
             warp[:, 2] *= 2.0
-        _, warp = cv2.findTransformECC(refs[level], movings[level], warp, cv2.MOTION_AFFINE,
-                                       criteria, None, 1)
+        _, warp = cv2.findTransformECC(
+            refs[level], movings[level], warp, cv2.MOTION_AFFINE, criteria, None, 1
+        )
     w = np.vstack([warp.astype(np.float64), [0.0, 0.0, 1.0]])
     return _paper_parameters(np.linalg.inv(w) if template == "frame" else w, a.shape[0])
 
@@ -142,12 +199,15 @@ def _crossings(row: np.ndarray, level: float) -> tuple[float, float]:
     """Outermost positions where ``row`` crosses ``level``, linearly interpolated."""
     above = np.flatnonzero(row >= level)
     i, j = above[0], above[-1]
-    return (i - 1 + (level - row[i - 1]) / (row[i] - row[i - 1]),
-            j + (row[j] - level) / (row[j] - row[j + 1]))
+    return (
+        i - 1 + (level - row[i - 1]) / (row[i] - row[i - 1]),
+        j + (row[j] - level) / (row[j] - row[j + 1]),
+    )
 
 
-def edge_shifts(f1: np.ndarray, f2: np.ndarray, *, level: float = 0.1,
-                half_rows: int = 8) -> dict[str, float]:
+def edge_shifts(
+    f1: np.ndarray, f2: np.ndarray, *, level: float = 0.1, half_rows: int = 8
+) -> dict[str, float]:
     """How far the left and right edges of a figure on a black background move, f1 -> f2.
 
     On the 2·``half_rows`` + 1 rows around the figure's widest row in f1, the outermost
@@ -162,9 +222,14 @@ def edge_shifts(f1: np.ndarray, f2: np.ndarray, *, level: float = 0.1,
     rows = range(max(widest - half_rows, 0), min(widest + half_rows + 1, a.shape[0]))
     e = np.array([_crossings(a[r], threshold) + _crossings(b[r], threshold) for r in rows])
     left, right = e[:, 2] - e[:, 0], e[:, 3] - e[:, 1]
-    return {"x_left": float(e[:, 0].mean()), "x_right": float(e[:, 1].mean()),
-            "left_min": float(left.min()), "left_max": float(left.max()),
-            "right_min": float(right.min()), "right_max": float(right.max())}
+    return {
+        "x_left": float(e[:, 0].mean()),
+        "x_right": float(e[:, 1].mean()),
+        "left_min": float(left.min()),
+        "left_max": float(left.max()),
+        "right_min": float(right.min()),
+        "right_max": float(right.max()),
+    }
 
 
 # --------------------------------------------------------------------------------------
@@ -208,17 +273,25 @@ def case_frames(case: Case) -> tuple[np.ndarray, dict[str, np.ndarray]]:
 def case_estimates(case: Case) -> dict[str, dict[str, dict[str, float]]]:
     """``{method: {estimator: parameters}}`` for ``case`` (methods green and exact)."""
     image, frames = case_frames(case)
-    return {method: {name: {k: float(v) for k, v in fn(image, frame).items()}
-                     for name, fn in ESTIMATORS.items()}
-            for method, frame in frames.items()}
+    return {
+        method: {
+            name: {k: float(v) for k, v in fn(image, frame).items()}
+            for name, fn in ESTIMATORS.items()
+        }
+        for method, frame in frames.items()
+    }
 
 
 def case_rows(case: Case) -> dict[str, list[dict]]:
     """Estimates for ``case`` from the Green's filter's frame and the exact warp's frame."""
     image, frames = case_frames(case)
     paper = paper_estimate(case.key)
-    return {method: validation_table(estimate_affine(image, frame), given_parameters(
-        FrameFlow(case.x, case.y, 0)), paper) for method, frame in frames.items()}
+    return {
+        method: validation_table(
+            estimate_affine(image, frame), given_parameters(FrameFlow(case.x, case.y, 0)), paper
+        )
+        for method, frame in frames.items()
+    }
 
 
 def validation_report() -> str:
@@ -230,14 +303,29 @@ def validation_report() -> str:
         results[case.key] = (case_estimates(case), given_parameters(FrameFlow(case.x, case.y, 0)))
 
     # What the numbers say, computed rather than asserted.
-    moving = [(c, p) for c in CASES for p in ("u1", "v2")
-              if results[c.key][1][p] != 0.0]
-    over = {name: [100 * (abs(results[c.key][0]["green"][name][p]) - abs(results[c.key][1][p]))
-                   / abs(results[c.key][1][p]) for c, p in moving] for name in names}
-    exact_worst = max(abs(results[c.key][0]["exact"][name][p] - results[c.key][1][p])
-                      / abs(results[c.key][1][p]) for c, p in moving for name in names)
-    spread = {c.key: max(max(over[n][i] for n in names) - min(over[n][i] for n in names)
-                         for i, (cc, p) in enumerate(moving) if cc is c) for c in CASES}
+    moving = [(c, p) for c in CASES for p in ("u1", "v2") if results[c.key][1][p] != 0.0]
+    over = {
+        name: [
+            100
+            * (abs(results[c.key][0]["green"][name][p]) - abs(results[c.key][1][p]))
+            / abs(results[c.key][1][p])
+            for c, p in moving
+        ]
+        for name in names
+    }
+    exact_worst = max(
+        abs(results[c.key][0]["exact"][name][p] - results[c.key][1][p]) / abs(results[c.key][1][p])
+        for c, p in moving
+        for name in names
+    )
+    spread = {
+        c.key: max(
+            max(over[n][i] for n in names) - min(over[n][i] for n in names)
+            for i, (cc, p) in enumerate(moving)
+            if cc is c
+        )
+        for c in CASES
+    }
     all_above = all(v > 0 for n in names for v in over[n])
     worst_case = max(spread, key=spread.get)
 
@@ -272,16 +360,20 @@ def validation_report() -> str:
     ]
     rng = "; ".join(f"{n} {min(over[n]):+.1f} to {max(over[n]):+.1f} %" for n in names)
     if all_above:
-        lines += ["- On the Green's frames every estimate of |u1| and |v2| exceeds the input, in "
-                  f"this run, for all three estimators ({rng}). A plausible cause, not proven "
-                  "here: the filter's phase lag exceeds the exact shift by about (ωU)²/6 on "
-                  "fine texture (on a smooth texture, σ = 10 px, ECC finds the Green's frames' "
-                  "u1 and v2 within 0.7 % of the input: tests/test_fidelity.py); the size of "
-                  "the excess depends on the estimator, and the paper's estimator put Table "
-                  "1's u1 below the input."]
+        lines += [
+            "- On the Green's frames every estimate of |u1| and |v2| exceeds the input, in "
+            f"this run, for all three estimators ({rng}). A plausible cause, not proven "
+            "here: the filter's phase lag exceeds the exact shift by about (ωU)²/6 on "
+            "fine texture (on a smooth texture, σ = 10 px, ECC finds the Green's frames' "
+            "u1 and v2 within 0.7 % of the input: tests/test_fidelity.py); the size of "
+            "the excess depends on the estimator, and the paper's estimator put Table "
+            "1's u1 below the input."
+        ]
     else:
-        lines += ["- On the Green's frames the estimates of |u1| and |v2| fall on both sides of "
-                  f"the input ({rng}): which side depends on the case and the estimator."]
+        lines += [
+            "- On the Green's frames the estimates of |u1| and |v2| fall on both sides of "
+            f"the input ({rng}): which side depends on the case and the estimator."
+        ]
     lines += [
         "- The estimators agree with each other within (spread of the u1/v2 errors, in "
         "points) " + ", ".join(f"{c.key} {spread[c.key]:.1f}" for c in CASES) + ". "
@@ -291,9 +383,14 @@ def validation_report() -> str:
         "it resamples; for an affine warp both ECC directions coincide (exact columns).",
         "",
     ]
-    summary = ["| case | param | input | " + " | ".join(f"{n}, green" for n in names)
-               + " | " + " | ".join(f"{n}, exact" for n in names) + " | paper |",
-               "|---" * (3 + 2 * len(names) + 1) + "|"]
+    summary = [
+        "| case | param | input | "
+        + " | ".join(f"{n}, green" for n in names)
+        + " | "
+        + " | ".join(f"{n}, exact" for n in names)
+        + " | paper |",
+        "|---" * (3 + 2 * len(names) + 1) + "|",
+    ]
     body: list[str] = []
     for case in CASES:
         estimates, given = results[case.key]
@@ -302,50 +399,81 @@ def validation_report() -> str:
         for p in ("u1", "v2"):
             if given[p] == 0.0 and p == "v2":
                 continue
-            summary.append(f"| {case.title} | `{p}` | {_fmt(given[p], 4)} | "
-                           + " | ".join(_signed(estimates["green"][n][p], given[p]) for n in names)
-                           + " | " + " | ".join(_signed(estimates["exact"][n][p], given[p])
-                                                for n in names)
-                           + f" | {_signed(paper[p], given[p])} |")
-        body += [f"## {case.title}", "",
-                 f"Sample `motionfx/data/{case.sample}`; "
-                 f"the paper's centre (cx, cy) = {table['centre']}; the "
-                 f"paper's printed input {table['input']}.", "",
-                 "| parameter | input | " + " | ".join(f"{n}, green" for n in names)
-                 + " | " + " | ".join(f"{n}, exact" for n in names) + " | paper |",
-                 "|---" * (2 + 2 * len(names) + 1) + "|"]
+            summary.append(
+                f"| {case.title} | `{p}` | {_fmt(given[p], 4)} | "
+                + " | ".join(_signed(estimates["green"][n][p], given[p]) for n in names)
+                + " | "
+                + " | ".join(_signed(estimates["exact"][n][p], given[p]) for n in names)
+                + f" | {_signed(paper[p], given[p])} |"
+            )
+        body += [
+            f"## {case.title}",
+            "",
+            f"Sample `motionfx/data/{case.sample}`; "
+            f"the paper's centre (cx, cy) = {table['centre']}; the "
+            f"paper's printed input {table['input']}.",
+            "",
+            "| parameter | input | "
+            + " | ".join(f"{n}, green" for n in names)
+            + " | "
+            + " | ".join(f"{n}, exact" for n in names)
+            + " | paper |",
+            "|---" * (2 + 2 * len(names) + 1) + "|",
+        ]
         for p in ("u0", "u1", "u2", "v0", "v1", "v2"):
-            body.append(f"| {p} | {_fmt(given[p])} | "
-                        + " | ".join(_fmt(estimates["green"][n][p]) for n in names) + " | "
-                        + " | ".join(_fmt(estimates["exact"][n][p]) for n in names)
-                        + f" | {_fmt(paper[p])} |")
+            body.append(
+                f"| {p} | {_fmt(given[p])} | "
+                + " | ".join(_fmt(estimates["green"][n][p]) for n in names)
+                + " | "
+                + " | ".join(_fmt(estimates["exact"][n][p]) for n in names)
+                + f" | {_fmt(paper[p])} |"
+            )
         body.append("")
         if case.y is None and case.key in ("ball", "heart"):
             image, frames = case_frames(case)
-            body += ["Silhouette edges (10 % of the maximum, 17 rows about the widest row), "
-                     "shift in pixels, + = rightwards:", "",
-                     "| frame | left edge | right edge |", "|---|---|---|"]
+            body += [
+                "Silhouette edges (10 % of the maximum, 17 rows about the widest row), "
+                "shift in pixels, + = rightwards:",
+                "",
+                "| frame | left edge | right edge |",
+                "|---|---|---|",
+            ]
             shifts = {m: edge_shifts(image, f) for m, f in frames.items()}
             s = shifts["green"]
-            body.append(f"| U at the edge (input flow) | {case.x(s['x_left']):.2f} at x = "
-                        f"{s['x_left']:.1f} | {case.x(s['x_right']):.2f} "
-                        f"at x = {s['x_right']:.1f} |")
+            body.append(
+                f"| U at the edge (input flow) | {case.x(s['x_left']):.2f} at x = "
+                f"{s['x_left']:.1f} | {case.x(s['x_right']):.2f} "
+                f"at x = {s['x_right']:.1f} |"
+            )
             for m in ("green", "exact"):
                 s = shifts[m]
-                body.append(f"| {m} | {s['left_min']:.2f} to {s['left_max']:.2f} | "
-                            f"{s['right_min']:.2f} to {s['right_max']:.2f} |")
+                body.append(
+                    f"| {m} | {s['left_min']:.2f} to {s['left_max']:.2f} | "
+                    f"{s['right_min']:.2f} to {s['right_max']:.2f} |"
+                )
             s = shifts["exact"]
-            off = max(abs(s["left_min"] - case.x(s["x_left"])),
-                      abs(s["left_max"] - case.x(s["x_left"])),
-                      abs(s["right_min"] - case.x(s["x_right"])),
-                      abs(s["right_max"] - case.x(s["x_right"])))
-            body += ["", f"The exact warp's edges move by U at the edge to within {off:.2f} px "
-                     "(the edges are not vertical on every row). The Green's frame's edges do "
-                     "not measure a displacement cleanly: the filter spreads the edge (and rings "
-                     "below black, clipped in uint8), so a fixed level's crossing follows the "
-                     "blur's tail rather than the bulk of the edge.", ""]
-    return "\n".join(lines + ["## Summary: error of |u1|, |v2| (+ = larger than the input)", ""]
-                     + summary + [""] + body)
+            off = max(
+                abs(s["left_min"] - case.x(s["x_left"])),
+                abs(s["left_max"] - case.x(s["x_left"])),
+                abs(s["right_min"] - case.x(s["x_right"])),
+                abs(s["right_max"] - case.x(s["x_right"])),
+            )
+            body += [
+                "",
+                f"The exact warp's edges move by U at the edge to within {off:.2f} px "
+                "(the edges are not vertical on every row). The Green's frame's edges do "
+                "not measure a displacement cleanly: the filter spreads the edge (and rings "
+                "below black, clipped in uint8), so a fixed level's crossing follows the "
+                "blur's tail rather than the bulk of the edge.",
+                "",
+            ]
+    return "\n".join(
+        lines
+        + ["## Summary: error of |u1|, |v2| (+ = larger than the input)", ""]
+        + summary
+        + [""]
+        + body
+    )
 
 
 def write_report(path: Path) -> Path:

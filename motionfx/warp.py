@@ -92,8 +92,9 @@ def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = No
     if channels <= 4:
         out = _warp(src, matrix, width, height)
     else:
-        out = np.stack([_warp(src[..., k], matrix, width, height) for k in range(channels)],
-                       axis=-1)
+        out = np.stack(
+            [_warp(src[..., k], matrix, width, height) for k in range(channels)], axis=-1
+        )
     return out.reshape(image.shape)
 
 

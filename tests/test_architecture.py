@@ -68,8 +68,11 @@ def test_every_named_path_exists():
 def test_every_module_and_folder_has_a_row():
     rows = _table()
     files = [p.relative_to(ROOT).as_posix() for p in _module_files()]
-    folders = [p.relative_to(ROOT).as_posix() + "/" for p in PACKAGE.rglob("*")
-               if p.is_dir() and p.name != "__pycache__"]
+    folders = [
+        p.relative_to(ROOT).as_posix() + "/"
+        for p in PACKAGE.rglob("*")
+        if p.is_dir() and p.name != "__pycache__"
+    ]
     assert len(files) > 20 and "motionfx/io/" in folders
     assert [path for path in files + folders if path not in rows] == []
     assert [path for path in rows if not (ROOT / path).exists()] == []

@@ -39,8 +39,13 @@ W, H = 24, 16  # the tiny preset's reference size and test image
 
 
 def run(*args, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "motionfx", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "motionfx", *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def user_error(proc: subprocess.CompletedProcess, *needles: str) -> str:
@@ -67,10 +72,13 @@ def assert_untouched(folder: Path, before: dict[str, bytes]) -> None:
     assert now == before
 
 
-def preset_text(sample: Path, frames: str, *, size=(W, H), fps="10", loop="none",
-                extra: str = "") -> str:
-    return (f"name: case\nsample: {sample}\nreference_size: [{size[0]}, {size[1]}]\n"
-            f"fps: {fps}\nloop: {loop}\n{extra}frames:\n{textwrap.indent(frames, '  ')}\n")
+def preset_text(
+    sample: Path, frames: str, *, size=(W, H), fps="10", loop="none", extra: str = ""
+) -> str:
+    return (
+        f"name: case\nsample: {sample}\nreference_size: [{size[0]}, {size[1]}]\n"
+        f"fps: {fps}\nloop: {loop}\n{extra}frames:\n{textwrap.indent(frames, '  ')}\n"
+    )
 
 
 @pytest.fixture(scope="module")
@@ -125,11 +133,14 @@ def files(tmp_path_factory) -> SimpleNamespace:
         (d / name).write_text(preset_text(kw.pop("sample", f.tiny), frames, **kw))
         return d / name
 
-    f.preset = preset("tiny.yaml", "- {}\n- x: {u0: -1, x_U: 12}\n  y: {v0: 1, y_V: 8}\n"
-                                   "- x: {u0: 1.5}\n")
+    f.preset = preset(
+        "tiny.yaml", "- {}\n- x: {u0: -1, x_U: 12}\n  y: {v0: 1, y_V: 8}\n- x: {u0: 1.5}\n"
+    )
     # Issue 6, numbers: u1 just inside both bounds, the fixed point on a pixel, half a pixel
     # outside the image on each side, 10^6 pixels away.
-    f.numbers = preset("numbers.yaml", textwrap.dedent("""\
+    f.numbers = preset(
+        "numbers.yaml",
+        textwrap.dedent("""\
         - x: {u1: -0.82842712474619, x_U: 12}
         - x: {u1: 1.9999999999, x_U: 12}
           y: {v2: 1.9999999999, y_V: 7}
@@ -138,11 +149,16 @@ def files(tmp_path_factory) -> SimpleNamespace:
         - x: {u1: -0.5, x_U: 23.5}
         - x: {u1: 0.5, x_U: 1000000}
           y: {v2: -0.8, y_V: -1000000}
-        """))
+        """),
+    )
     # Long renders to interrupt: 1002 frames of zoom at 1080p (numba sweeps most of the
     # time), and 62 identity frames of noise whose GIF encoding at close takes a second.
-    f.long = preset("long.yaml", "- x: {u0: -2, x_U: 64}\n  y: {v0: -2, y_V: 64}\n  tween: 1000\n"
-                                 "- x: {u0: 2, x_U: 64}\n", sample=SAMPLE, size=(128, 128))
+    f.long = preset(
+        "long.yaml",
+        "- x: {u0: -2, x_U: 64}\n  y: {v0: -2, y_V: 64}\n  tween: 1000\n- x: {u0: 2, x_U: 64}\n",
+        sample=SAMPLE,
+        size=(128, 128),
+    )
     noise = np.random.default_rng(1).integers(0, 256, (240, 320, 3), dtype=np.uint8)
     f.noise = image("noise.png", noise)
     f.identity = preset("identity.yaml", "- tween: 60\n- {}\n", sample=f.noise, size=(320, 240))
@@ -160,52 +176,97 @@ MARKER = "pwned-by-yaml"  # created in the working folder if a tag were ever exe
 BAD_PRESETS = {
     # id: (command, preset text with {s} for the sample, needles)
     "malformed": ("render", "name: x\n  bad: [\n", [":2:", "malformed YAML"]),
-    "unknown-key": ("show", "name: x\nsample: {s}\nreference_size: [24, 16]\nfsp: 3\n"
-                            "frames: [{{}}]\n", [":4:", "field 'fsp': unknown key",
-                                                "did you mean 'fps'"]),
-    "missing-field": ("validate", "name: x\nsample: {s}\nfps: 10\nframes: [{{}}]\n",
-                      ["field 'reference_size': missing"]),
-    "wrong-type": ("compare", "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: ten\n"
-                              "frames: [{{}}]\n", ["field 'fps': must be a number",
-                                                   "string 'ten'"]),
-    "nan": ("render", "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\n"
-                      "frames:\n  - x: {{u0: .nan}}\n", [":6:", "field 'frames[0].x.u0'",
-                                                         "finite"]),
-    "inf": ("show", "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\n"
-                    "frames:\n  - {{}}\n  - y: {{v0: -.inf}}\n", ["field 'frames[1].y.v0'",
-                                                                "finite"]),
-    "out-of-range": ("render", "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\n"
-                               "frames:\n  - x: {{u0: 1, u1: 2.5}}\n",
-                     ["field 'frames[0].x.u1'", "2.5 is outside", "-0.8284, 2"]),
-    "inconsistent": ("validate", "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\n"
-                                 "frames:\n  - x: {{u0: -2, u1: 0.5, x_U: 64}}\n",
-                     ["field 'frames[0].x.u1'", "disagrees", "5%"]),
-    "fps-zero": ("render", "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 0\n"
-                           "frames: [{{}}]\n", ["field 'fps': must be > 0"]),
-    "fps-negative": ("compare", "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: -3\n"
-                                "frames: [{{}}]\n", ["field 'fps': must be > 0", "-3"]),
-    "empty-schedule": ("show", "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\n"
-                               "frames: []\n", ["field 'frames'", "schedule is empty"]),
-    "python-tag": ("render", f"!!python/object/apply:os.system ['touch {MARKER}']\n",
-                   [":1:", "tag '!!python/object/apply:os.system' refused"]),
-    "python-tag-in-field": ("show", "name: x\nsample: {s}\nreference_size: [24, 16]\n"
-                                    f"fps: !!python/object/new:builtins.open ['{MARKER}', 'w']\n"
-                                    "frames: [{{}}]\n",
-                            [":4:", "refused", "never executed"]),
-    "alias-bomb": ("render", 'a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]\n'
-                   + "".join(f"{n}: &{n} [{', '.join([f'*{p}'] * 9)}]\n"
-                             for p, n in zip("abcdefgh", "bcdefghi")),
-                   ["expands to more than 20000 values", "alias bomb"]),
+    "unknown-key": (
+        "show",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfsp: 3\nframes: [{{}}]\n",
+        [":4:", "field 'fsp': unknown key", "did you mean 'fps'"],
+    ),
+    "missing-field": (
+        "validate",
+        "name: x\nsample: {s}\nfps: 10\nframes: [{{}}]\n",
+        ["field 'reference_size': missing"],
+    ),
+    "wrong-type": (
+        "compare",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: ten\nframes: [{{}}]\n",
+        ["field 'fps': must be a number", "string 'ten'"],
+    ),
+    "nan": (
+        "render",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\nframes:\n  - x: {{u0: .nan}}\n",
+        [":6:", "field 'frames[0].x.u0'", "finite"],
+    ),
+    "inf": (
+        "show",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\n"
+        "frames:\n  - {{}}\n  - y: {{v0: -.inf}}\n",
+        ["field 'frames[1].y.v0'", "finite"],
+    ),
+    "out-of-range": (
+        "render",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\n"
+        "frames:\n  - x: {{u0: 1, u1: 2.5}}\n",
+        ["field 'frames[0].x.u1'", "2.5 is outside", "-0.8284, 2"],
+    ),
+    "inconsistent": (
+        "validate",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\n"
+        "frames:\n  - x: {{u0: -2, u1: 0.5, x_U: 64}}\n",
+        ["field 'frames[0].x.u1'", "disagrees", "5%"],
+    ),
+    "fps-zero": (
+        "render",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 0\nframes: [{{}}]\n",
+        ["field 'fps': must be > 0"],
+    ),
+    "fps-negative": (
+        "compare",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: -3\nframes: [{{}}]\n",
+        ["field 'fps': must be > 0", "-3"],
+    ),
+    "empty-schedule": (
+        "show",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\nframes: []\n",
+        ["field 'frames'", "schedule is empty"],
+    ),
+    "python-tag": (
+        "render",
+        f"!!python/object/apply:os.system ['touch {MARKER}']\n",
+        [":1:", "tag '!!python/object/apply:os.system' refused"],
+    ),
+    "python-tag-in-field": (
+        "show",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\n"
+        f"fps: !!python/object/new:builtins.open ['{MARKER}', 'w']\n"
+        "frames: [{{}}]\n",
+        [":4:", "refused", "never executed"],
+    ),
+    "alias-bomb": (
+        "render",
+        'a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]\n'
+        + "".join(
+            f"{n}: &{n} [{', '.join([f'*{p}'] * 9)}]\n" for p, n in zip("abcdefgh", "bcdefghi")
+        ),
+        ["expands to more than 20000 values", "alias bomb"],
+    ),
     "deep-nesting": ("show", "frames: " + "[" * 3000 + "\n", ["nested deeper than 12 levels"]),
-    "huge-integer": ("render", "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 1"
-                               + "0" * 5000 + "\nframes: [{{}}]\n",
-                     ["field 'fps'", "is not a number Python can read"]),
-    "flow-beyond-any-image": ("render", "name: x\nsample: {s}\nreference_size: [24, 16]\n"
-                                        "fps: 10\nframes:\n  - x: {{u0: 1e308}}\n",
-                              ["field 'frames[0].x.u0'", "beyond any image"]),
-    "missing-sample": ("render", "name: x\nsample: nowhere.png\nreference_size: [24, 16]\n"
-                                 "fps: 10\nframes: [{{}}]\n",
-                       ["field 'sample': no such image file", "nowhere.png"]),
+    "huge-integer": (
+        "render",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 1"
+        + "0" * 5000
+        + "\nframes: [{{}}]\n",
+        ["field 'fps'", "is not a number Python can read"],
+    ),
+    "flow-beyond-any-image": (
+        "render",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\nframes:\n  - x: {{u0: 1e308}}\n",
+        ["field 'frames[0].x.u0'", "beyond any image"],
+    ),
+    "missing-sample": (
+        "render",
+        "name: x\nsample: nowhere.png\nreference_size: [24, 16]\nfps: 10\nframes: [{{}}]\n",
+        ["field 'sample': no such image file", "nowhere.png"],
+    ),
     "empty-file": ("show", "", ["the file is empty"]),
 }
 
@@ -238,10 +299,16 @@ REFUSED_INPUTS = {
     "unsupported-format": ("unsupported", [], ["scan.xyz", "not an image format"]),
     "directory": ("folder", [], ["folder.png", "is a directory"]),
     "huge-header": ("huge_header", [], ["huge.png", "100000×100000", "max_pixels"]),
-    "over-max-pixels": ("tiny", ["--max-pixels", "300"], ["tiny.png", "24×16 = 384 pixels",
-                                                           "limit of 300"]),
-    "size-over-max-pixels": ("tiny", ["--size", "300x300", "--max-pixels", "20000"],
-                             ["size 300x300 = 90000 pixels", "limit of 20000"]),
+    "over-max-pixels": (
+        "tiny",
+        ["--max-pixels", "300"],
+        ["tiny.png", "24×16 = 384 pixels", "limit of 300"],
+    ),
+    "size-over-max-pixels": (
+        "tiny",
+        ["--size", "300x300", "--max-pixels", "20000"],
+        ["size 300x300 = 90000 pixels", "limit of 20000"],
+    ),
     "nan-pixels": ("nan_tif", [], ["nan.tif", "NaN or infinite"]),
     "corrupt-video": ("corrupt_video", [], ["broken.mp4", "cannot be opened as a video"]),
     "video-over-max-pixels": ("video", ["--max-pixels", "100"], ["clip.mp4", "a frame of 24×16"]),
@@ -253,21 +320,32 @@ def test_refused_input(files, tmp_path, case):
     attr, options, needles = REFUSED_INPUTS[case]
     source = files.dir / "absent.png" if attr is None else getattr(files, attr)
     command = "compare" if case in ("corrupt", "huge-header", "directory") else "render"
-    user_error(run(command, files.preset, "-i", source, "-o", "out.mp4", *options,
-                   cwd=tmp_path), *needles)
+    user_error(
+        run(command, files.preset, "-i", source, "-o", "out.mp4", *options, cwd=tmp_path), *needles
+    )
     assert_untouched(tmp_path, {})
 
 
 def test_refused_input_for_validate_and_still(files, tmp_path):
-    user_error(run("validate", files.preset, "-i", files.truncated, cwd=tmp_path),
-               "truncated.png", "corrupt or truncated")
-    user_error(run("compare", files.preset, "-i", files.empty, "--still", "1", "-o", "f.png",
-                   cwd=tmp_path), "empty.png")
+    user_error(
+        run("validate", files.preset, "-i", files.truncated, cwd=tmp_path),
+        "truncated.png",
+        "corrupt or truncated",
+    )
+    user_error(
+        run(
+            "compare", files.preset, "-i", files.empty, "--still", "1", "-o", "f.png", cwd=tmp_path
+        ),
+        "empty.png",
+    )
     # A flat image: nothing to estimate; the message names the input and the frame.
     flat = tmp_path / "flat.png"
     cv2.imwrite(str(flat), np.full((H, W, 3), 90, np.uint8))
-    user_error(run("validate", files.preset, "-i", flat, "--frame", "1", cwd=tmp_path),
-               "flat.png: frame 1:", "no texture")
+    user_error(
+        run("validate", files.preset, "-i", flat, "--frame", "1", cwd=tmp_path),
+        "flat.png: frame 1:",
+        "no texture",
+    )
 
 
 def frames_of(folder: Path) -> list[np.ndarray]:
@@ -291,8 +369,7 @@ HANDLED_INPUTS = {
 @pytest.mark.parametrize("case", sorted(HANDLED_INPUTS))
 def test_handled_input(files, tmp_path, case):
     attr, shape, dtype = HANDLED_INPUTS[case]
-    proc = run("render", files.preset, "-i", getattr(files, attr), "-o", "frames",
-               cwd=tmp_path)
+    proc = run("render", files.preset, "-i", getattr(files, attr), "-o", "frames", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     frames = frames_of(tmp_path / "frames")
     assert len(frames) == 3
@@ -334,7 +411,8 @@ _IMG = np.random.default_rng(0).random((H, 32, 3)).astype(np.float32) * 255
 _EDGE = {
     "u1 just above its lower bound": Flow1D.from_fixed_point((U1_MIN + 1e-9) * -12.0, 12.0),
     "u1 two ulps above its lower bound": Flow1D(
-        1.0, math.nextafter(math.nextafter(U1_MIN, 1.0), 1.0)),
+        1.0, math.nextafter(math.nextafter(U1_MIN, 1.0), 1.0)
+    ),
     "u1 just below its upper bound": Flow1D(1.0, math.nextafter(U1_MAX, 0.0)),
     "fixed point on a pixel": Flow1D.from_fixed_point(-3.0, 10.0),
     "fixed point on the first pixel": Flow1D(0.0, 0.5),
@@ -411,8 +489,9 @@ def test_a_nan_from_an_operator_is_a_bug_not_black_pixels(files, tmp_path):
         from motionfx.cli import main
         sys.exit(main(["render", {str(files.preset)!r}, "-o", "out.mp4"]))
         """)
-    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
-                          text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60
+    )
     assert proc.returncode == 1, proc.stderr
     assert "Traceback" in proc.stderr and "NaN values" in proc.stderr
     assert_untouched(tmp_path, {})
@@ -427,8 +506,9 @@ def test_an_internal_bug_keeps_its_traceback(files, tmp_path):
         from motionfx.cli import main
         sys.exit(main(["render", {str(files.preset)!r}, "-o", "out.mp4"]))
         """)
-    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
-                          text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60
+    )
     assert proc.returncode == 1
     assert "Traceback" in proc.stderr and "RuntimeError: deliberate internal bug" in proc.stderr
     assert_untouched(tmp_path, {})
@@ -446,24 +526,37 @@ def test_missing_output_folders_are_created(files, tmp_path):
 
 BAD_OUTPUTS = {
     # id: (command options, needles); "file" is a regular file in the working folder
-    "under-a-file": (["render", "-o", "file/out.mp4"],
-                     ["file/out.mp4", "is a file, not a directory"]),
-    "deep-under-a-file": (["render", "-o", "file/a/b"],
-                          ["file/a/b", "is a file, not a directory"]),
-    "proc": (["render", "-o", "/proc/self/out.gif"],
-             ["/proc/self/out.gif", "cannot write in /proc/self"]),
+    "under-a-file": (
+        ["render", "-o", "file/out.mp4"],
+        ["file/out.mp4", "is a file, not a directory"],
+    ),
+    "deep-under-a-file": (["render", "-o", "file/a/b"], ["file/a/b", "is a file, not a directory"]),
+    "proc": (
+        ["render", "-o", "/proc/self/out.gif"],
+        ["/proc/self/out.gif", "cannot write in /proc/self"],
+    ),
     "proc-file": (["compare", "-o", "/proc/version/cmp.mp4"], ["/proc/version is a file"]),
-    "unsupported-extension": (["render", "-o", "out.avi"],
-                              ["out.avi", "unsupported output extension"]),
+    "unsupported-extension": (
+        ["render", "-o", "out.avi"],
+        ["out.avi", "unsupported output extension"],
+    ),
     "png-frames-into-a-file": (["render", "-o", "file"], ["file: exists and is not a directory"]),
-    "name-too-long": (["render", "-o", "n" * 300 + ".mp4"],
-                      ["unusable output path", "file name too long"]),
-    "still-under-a-file": (["compare", "--still", "1", "-o", "file/fig.png"],
-                           ["file/fig.png", "is a file"]),
-    "still-bad-extension": (["compare", "--still", "1", "-o", "fig.xyz"],
-                            ["fig.xyz", "cannot write '.xyz'"]),
-    "gif-too-slow": (["render", "--fps", "0.001", "-o", "slow.gif"],
-                     ["slow.gif", "at least 0.001526"]),
+    "name-too-long": (
+        ["render", "-o", "n" * 300 + ".mp4"],
+        ["unusable output path", "file name too long"],
+    ),
+    "still-under-a-file": (
+        ["compare", "--still", "1", "-o", "file/fig.png"],
+        ["file/fig.png", "is a file"],
+    ),
+    "still-bad-extension": (
+        ["compare", "--still", "1", "-o", "fig.xyz"],
+        ["fig.xyz", "cannot write '.xyz'"],
+    ),
+    "gif-too-slow": (
+        ["render", "--fps", "0.001", "-o", "slow.gif"],
+        ["slow.gif", "at least 0.001526"],
+    ),
     "gif-too-fast": (["render", "--fps", "60", "-o", "fast.gif"], ["fast.gif", "at most 50 fps"]),
 }
 
@@ -483,8 +576,7 @@ def test_validate_all_into_a_directory_or_under_a_file(tmp_path):
     assert_untouched(tmp_path, {"file": b"x"})
 
 
-def test_unwritable_output_fails_before_any_frame_is_computed(files, tmp_path, monkeypatch,
-                                                               capsys):
+def test_unwritable_output_fails_before_any_frame_is_computed(files, tmp_path, monkeypatch, capsys):
     import motionfx.compare
     import motionfx.rendering
     from motionfx.cli import main
@@ -495,10 +587,11 @@ def test_unwritable_output_fails_before_any_frame_is_computed(files, tmp_path, m
     monkeypatch.setattr(motionfx.rendering, "render_frame", computed)
     monkeypatch.setattr(motionfx.compare, "method_tiles", computed)
     (tmp_path / "file").write_bytes(b"")
-    for argv in (["render", str(files.preset), "-o", str(tmp_path / "file/out.mp4")],
-                 ["compare", str(files.preset), "-o", str(tmp_path / "file/c.mp4")],
-                 ["compare", str(files.preset), "--still", "1", "-o",
-                  str(tmp_path / "file/s.png")]):
+    for argv in (
+        ["render", str(files.preset), "-o", str(tmp_path / "file/out.mp4")],
+        ["compare", str(files.preset), "-o", str(tmp_path / "file/c.mp4")],
+        ["compare", str(files.preset), "--still", "1", "-o", str(tmp_path / "file/s.png")],
+    ):
         assert main(argv) == 2
         assert "is a file, not a directory" in capsys.readouterr().err
 
@@ -510,8 +603,11 @@ def test_existing_output_replaced_only_by_a_complete_one(files, tmp_path):
     user_error(run("render", files.preset, "-i", files.corrupt, "-o", "out.mp4", cwd=tmp_path))
     assert_untouched(tmp_path, {"out.mp4": b"previous complete file"})
     # ... --no-clobber refuses and keeps it ...
-    user_error(run("render", files.preset, "-o", "out.mp4", "--no-clobber", cwd=tmp_path),
-               "out.mp4", "no-clobber")
+    user_error(
+        run("render", files.preset, "-o", "out.mp4", "--no-clobber", cwd=tmp_path),
+        "out.mp4",
+        "no-clobber",
+    )
     assert_untouched(tmp_path, {"out.mp4": b"previous complete file"})
     # ... and a complete render replaces it.
     proc = run("render", files.preset, "-o", "out.mp4", cwd=tmp_path)
@@ -526,18 +622,21 @@ def test_no_clobber_and_foreign_files_protect_a_frame_directory(files, tmp_path)
     frames = tmp_path / "frames"
     frames.mkdir()
     (frames / "frame_00000.png").write_bytes(b"old frame")
-    user_error(run("render", files.preset, "-o", "frames", "--no-clobber", cwd=tmp_path),
-               "frames", "no-clobber")
+    user_error(
+        run("render", files.preset, "-o", "frames", "--no-clobber", cwd=tmp_path),
+        "frames",
+        "no-clobber",
+    )
     (frames / "notes.txt").write_text("mine")
-    user_error(run("render", files.preset, "-o", "frames", cwd=tmp_path),
-               "not PNG frames", "notes.txt")
+    user_error(
+        run("render", files.preset, "-o", "frames", cwd=tmp_path), "not PNG frames", "notes.txt"
+    )
     assert sorted(os.listdir(frames)) == ["frame_00000.png", "notes.txt"]
     assert (frames / "frame_00000.png").read_bytes() == b"old frame"
     assert temporaries(tmp_path) == []
 
 
-def test_a_signal_between_the_two_renames_of_a_frame_directory_swap(files, tmp_path,
-                                                                    monkeypatch):
+def test_a_signal_between_the_two_renames_of_a_frame_directory_swap(files, tmp_path, monkeypatch):
     """Replacing a frame directory takes two renames; a SIGTERM right after the first must
     not leave the target missing (it is held until the swap is complete)."""
     from motionfx import io as video_io
@@ -581,8 +680,13 @@ def test_a_signal_between_the_two_renames_of_a_frame_directory_swap(files, tmp_p
 def _interrupt(args, cwd: Path, sig: int, ready) -> subprocess.CompletedProcess:
     """Start ``motionfx args``, wait until ``ready()`` says the render is under way, send
     ``sig``; return the finished process."""
-    proc = subprocess.Popen([sys.executable, "-m", "motionfx", *map(str, args)], cwd=cwd,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "motionfx", *map(str, args)],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 60
         while not ready():
@@ -600,6 +704,7 @@ def _interrupt(args, cwd: Path, sig: int, ready) -> subprocess.CompletedProcess:
 
 def _staged(folder: Path, name: str, min_entries: int = 0):
     """A predicate: the writer's temporary output for ``name`` has begun to fill."""
+
     def ready() -> bool:
         for p in folder.glob(f".{name}.*"):
             try:
@@ -610,24 +715,34 @@ def _staged(folder: Path, name: str, min_entries: int = 0):
             except OSError:
                 pass
         return False
+
     return ready
 
 
-@pytest.mark.parametrize("sig,status,word", [(signal.SIGINT, 130, "interrupted"),
-                                             (signal.SIGTERM, 143, "terminated")])
+@pytest.mark.parametrize(
+    "sig,status,word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")]
+)
 def test_signal_mid_render_keeps_the_previous_file(files, tmp_path, sig, status, word):
     target = tmp_path / "out.mp4"
     target.write_bytes(b"previous complete file")
-    proc = _interrupt(["render", files.long, "--size", "1920x1080", "-o", "out.mp4"],
-                      tmp_path, sig, _staged(tmp_path, "out.mp4"))
+    proc = _interrupt(
+        ["render", files.long, "--size", "1920x1080", "-o", "out.mp4"],
+        tmp_path,
+        sig,
+        _staged(tmp_path, "out.mp4"),
+    )
     assert proc.returncode == status, proc.stderr
     assert proc.stderr.strip() == f"motionfx: {word}"
     assert_untouched(tmp_path, {"out.mp4": b"previous complete file"})
 
 
 def test_sigterm_mid_render_into_new_folders_leaves_nothing(files, tmp_path):
-    proc = _interrupt(["render", files.long, "--size", "640x480", "-o", "a/b/out"],
-                      tmp_path, signal.SIGTERM, _staged(tmp_path / "a" / "b", "out", 2))
+    proc = _interrupt(
+        ["render", files.long, "--size", "640x480", "-o", "a/b/out"],
+        tmp_path,
+        signal.SIGTERM,
+        _staged(tmp_path / "a" / "b", "out", 2),
+    )
     assert proc.returncode == 143, proc.stderr
     assert list(tmp_path.iterdir()) == []  # the folders it created are gone too
 
@@ -647,8 +762,9 @@ def test_sigint_while_the_gif_is_encoded_at_close(files, tmp_path):
                 pass
         return False
 
-    proc = _interrupt(["render", files.identity, "-o", "out.gif"], tmp_path, signal.SIGINT,
-                      encoding)
+    proc = _interrupt(
+        ["render", files.identity, "-o", "out.gif"], tmp_path, signal.SIGINT, encoding
+    )
     assert proc.returncode == 130, proc.stderr
     assert proc.stderr.strip() == "motionfx: interrupted"
     assert_untouched(tmp_path, {"out.gif": b"previous complete gif"})
@@ -659,8 +775,9 @@ def test_sigint_while_the_gif_is_encoded_at_close(files, tmp_path):
 
 def test_same_preset_and_input_give_identical_png_frames(files, tmp_path):
     for name in ("one", "two"):
-        proc = run("render", "zoom-in", "-i", files.bgra, "--size", "48x32", "-o", name,
-                   cwd=tmp_path)
+        proc = run(
+            "render", "zoom-in", "-i", files.bgra, "--size", "48x32", "-o", name, cwd=tmp_path
+        )
         assert proc.returncode == 0, proc.stderr
     one, two = sorted((tmp_path / "one").iterdir()), sorted((tmp_path / "two").iterdir())
     assert [p.name for p in one] == [p.name for p in two] and len(one) == 16
@@ -678,8 +795,10 @@ USAGE = {
     "unknown-command": (["rendr"], ["invalid choice: 'rendr'"]),
     "no-command": ([], ["required: command"]),
     "frame-outside": (["validate", "zoom-in", "--frame", "99"], ["--frame 99", "0 to 15"]),
-    "still-outside": (["compare", "zoom-in", "--still", "99", "-o", "f.png"],
-                      ["frame 99", "0 to 15"]),
+    "still-outside": (
+        ["compare", "zoom-in", "--still", "99", "-o", "f.png"],
+        ["frame 99", "0 to 15"],
+    ),
 }
 
 
@@ -693,8 +812,12 @@ def test_usage_error(tmp_path, case):
 def test_closed_stdout_ends_quietly(files, tmp_path):
     # 1002 table rows (~80 kB) do not fit in a pipe buffer: show blocks until the reader
     # goes away, like 'motionfx show ... | head -1'.
-    proc = subprocess.Popen([sys.executable, "-m", "motionfx", "show", files.long],
-                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "motionfx", "show", files.long],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     proc.stdout.readline()
     proc.stdout.close()
     err = proc.stderr.read().decode()

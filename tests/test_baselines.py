@@ -137,9 +137,8 @@ def bilinear(img: np.ndarray, col: float, row: float) -> np.ndarray:
     c0, r0 = int(math.floor(col)), int(math.floor(row))
     fc, fr = col - c0, row - r0
     c1, r1 = min(c0 + 1, img.shape[1] - 1), min(r0 + 1, img.shape[0] - 1)
-    return (
-        (1 - fr) * ((1 - fc) * img[r0, c0] + fc * img[r0, c1])
-        + fr * ((1 - fc) * img[r1, c0] + fc * img[r1, c1])
+    return (1 - fr) * ((1 - fc) * img[r0, c0] + fc * img[r0, c1]) + fr * (
+        (1 - fc) * img[r1, c0] + fc * img[r1, c1]
     )
 
 
@@ -347,11 +346,14 @@ def test_apply_method_maps_to_the_functions(image):
     )
     np.testing.assert_array_equal(
         apply_method("martinsen", image, ZOOM, ZOOM_Y),
-        martinsen_zoom(image, (16.0, 10.0), 16, inward=True)  # 1 + 2·0.15/0.02,
+        martinsen_zoom(image, (16.0, 10.0), 16, inward=True),  # 1 + 2·0.15/0.02,
     )
     # Freeman: θ from the mean flow (here uniform), phase 2π·index/n_frames.
-    for x, y, theta in [(Flow1D(3.0), None, 0.0), (None, Flow1D(2.0), 90.0),
-                        (Flow1D(-1.0), Flow1D(1.0), 135.0)]:
+    for x, y, theta in [
+        (Flow1D(3.0), None, 0.0),
+        (None, Flow1D(2.0), 90.0),
+        (Flow1D(-1.0), Flow1D(1.0), 135.0),
+    ]:
         np.testing.assert_allclose(  # θ from atan2 may be off by an ulp
             apply_method("freeman", image, x, y, index=3, n_frames=8),
             freeman_motion(image, theta, 3 * math.pi / 4),

@@ -22,8 +22,13 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "motionfx", *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "motionfx", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def test_render_all_is_make_presets(tmp_path, capsys):
@@ -37,9 +42,12 @@ def test_render_all_is_make_presets(tmp_path, capsys):
         h, w = cv2.imread(str(preset.sample)).shape[:2]
         n = len(preset.schedule())
         assert count_frames(tmp_path / f"{preset.name}.gif") == (n, (w, h)), preset.name
-        assert count_frames(tmp_path / f"{preset.name}.mp4") == (n, (w + w % 2, h + h % 2)), preset.name
+        assert count_frames(tmp_path / f"{preset.name}.mp4") == (n, (w + w % 2, h + h % 2)), (
+            preset.name
+        )
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
-        f"{p.name}{s}" for p in presets for s in (".mp4", ".gif"))
+        f"{p.name}{s}" for p in presets for s in (".mp4", ".gif")
+    )
     out, err = capsys.readouterr()  # one message per preset, on stderr
     lines = err.splitlines()
     assert out == "" and len(lines) == 8 and all(" frames, " in line for line in lines)
@@ -58,8 +66,9 @@ def test_presets_and_show(capsys):
     assert main(["presets"]) == 0
     listing = capsys.readouterr().out.splitlines()
     # the bundled presets and the Fig. 8 case (bundled extra/, found by name too)
-    assert [line.split()[0] for line in listing] == sorted([p.name for p in list_presets()]
-                                                           + ["fig8"])
+    assert [line.split()[0] for line in listing] == sorted(
+        [p.name for p in list_presets()] + ["fig8"]
+    )
     assert main(["show", "zoom-in", "--size", "256x256"]) == 0
     out = capsys.readouterr().out.splitlines()
     rows = [line.split() for line in out[3:]]
@@ -75,7 +84,10 @@ def test_compare_still_and_video(tmp_path, capsys):
     img = cv2.imread(str(still))
     assert img.shape == (258, 778, 3)
     video = tmp_path / "cmp.gif"
-    assert main(["compare", "zoom-in", "-o", str(video), "--methods", "green,martinsen", "--quiet"]) == 0
+    assert (
+        main(["compare", "zoom-in", "-o", str(video), "--methods", "green,martinsen", "--quiet"])
+        == 0
+    )
     assert count_frames(video) == (16, (3 * 128 + 2 * 2, 128))
 
 

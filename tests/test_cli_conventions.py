@@ -36,19 +36,27 @@ PYPROJECT = Path(__file__).resolve().parent.parent / "pyproject.toml"
 
 
 def run(*args: str, cwd: Path, env: dict | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "motionfx", *args], cwd=cwd, text=True,
-                          capture_output=True, timeout=300, env={**os.environ, **(env or {})})
+    return subprocess.run(
+        [sys.executable, "-m", "motionfx", *args],
+        cwd=cwd,
+        text=True,
+        capture_output=True,
+        timeout=300,
+        env={**os.environ, **(env or {})},
+    )
 
 
 def user_preset(folder: Path, file: str, name: str, fps: int = 12) -> Path:
     """A small valid preset in ``folder`` (its sample: the bundled zoom sample, absolute)."""
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / file
-    path.write_text(f"name: {name}\n"
-                    f"description: A user's zoom. Made for the test, not by the paper.\n"
-                    f"sample: {resolve_preset('zoom-in').sample}\n"
-                    f"reference_size: [128, 128]\nfps: {fps}\nloop: none\n"
-                    f"frames:\n  - {{}}\n  - x: {{u0: -2, x_U: 64}}\n")
+    path.write_text(
+        f"name: {name}\n"
+        f"description: A user's zoom. Made for the test, not by the paper.\n"
+        f"sample: {resolve_preset('zoom-in').sample}\n"
+        f"reference_size: [128, 128]\nfps: {fps}\nloop: none\n"
+        f"frames:\n  - {{}}\n  - x: {{u0: -2, x_U: 64}}\n"
+    )
     return path
 
 
@@ -77,8 +85,11 @@ def test_a_user_preset_is_found_by_name_before_the_bundled_ones(library, monkeyp
     assert resolve_preset("my-zoom").fps == 5
     assert resolve_preset("zoom-in").path == files["a_zoom"]  # before the bundled zoom-in
     assert resolve_preset("zoom-out").path == PRESETS_DIR / "zoom-out.yaml"  # still there
-    with pytest.raises(PresetError, match=rf"my-zom: .*in {PRESET_PATH_VAR} .*"
-                                          r"did you mean 'my-zoom'\?"):
+    with pytest.raises(
+        PresetError,
+        match=rf"my-zom: .*in {PRESET_PATH_VAR} .*"
+        r"did you mean 'my-zoom'\?",
+    ):
         resolve_preset("my-zom")
     monkeypatch.delenv(PRESET_PATH_VAR)
     assert resolve_preset("zoom-in").path == PRESETS_DIR / "zoom-in.yaml"
@@ -133,7 +144,9 @@ def test_presets_json(library, capsys):
     assert mine["summary"] == "A user's zoom." and mine["frames"] == 2
     bundled = {row["name"]: row for row in rows if row["origin"] == BUNDLED}
     assert set(bundled) == {p.name for p in list_presets()} | {"fig8"}
-    assert bundled["zoom-in"]["frames"] == 16 and bundled["zoom-in"]["shadowed_by"] == str(files["a_zoom"])
+    assert bundled["zoom-in"]["frames"] == 16 and bundled["zoom-in"]["shadowed_by"] == str(
+        files["a_zoom"]
+    )
 
 
 # ------------------------------------------------------------------------ whole sentences
@@ -141,10 +154,14 @@ def test_presets_json(library, capsys):
 
 def test_first_sentence():
     assert first_sentence("Zoom of the paper's Fig. 8: a blur.  More here.") == (
-        "Zoom of the paper's Fig. 8: a blur.")
+        "Zoom of the paper's Fig. 8: a blur."
+    )
     assert first_sentence("See Figs. 12 and 15, e.g. The heart. Next.") == (
-        "See Figs. 12 and 15, e.g. The heart.")
-    assert first_sentence("u0 = 1, 2, ..., 8 over\n  two lines") == "u0 = 1, 2, ..., 8 over two lines"
+        "See Figs. 12 and 15, e.g. The heart."
+    )
+    assert (
+        first_sentence("u0 = 1, 2, ..., 8 over\n  two lines") == "u0 = 1, 2, ..., 8 over two lines"
+    )
     assert first_sentence("Is it? Yes.") == "Is it?"
     assert first_sentence("") == ""
 
@@ -153,8 +170,9 @@ def test_presets_shows_whole_first_sentences(monkeypatch, capsys):
     monkeypatch.delenv(PRESET_PATH_VAR, raising=False)
     assert main(["presets"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert [line.split()[0] for line in lines] == sorted([p.name for p in list_presets()]
-                                                          + ["fig8"])
+    assert [line.split()[0] for line in lines] == sorted(
+        [p.name for p in list_presets()] + ["fig8"]
+    )
     for line in lines:
         name, origin, summary = (cell for cell in line.split("  ") if cell)
         description = " ".join(resolve_preset(name.strip()).description.split())
@@ -164,7 +182,7 @@ def test_presets_shows_whole_first_sentences(monkeypatch, capsys):
         # (the old listing cut every one at "Fig"), and is followed by the next sentence
         assert summary.endswith(".") and description.startswith(summary), name
         assert "Fig. " in summary, name
-        rest = description[len(summary):]
+        rest = description[len(summary) :]
         assert rest == "" or rest[0] == " " and rest[1].isupper(), name
 
 
@@ -208,8 +226,9 @@ def test_render_json_and_verbose(tmp_path):
     assert count_frames(out) == (16, (128, 128))
     # -v: where the preset and its input came from, on stderr
     preset = resolve_preset("zoom-in")
-    assert proc.stderr == (f"motionfx: zoom-in: preset {preset.path}; input {preset.sample}; "
-                           f"method green\n")
+    assert proc.stderr == (
+        f"motionfx: zoom-in: preset {preset.path}; input {preset.sample}; method green\n"
+    )
     # -q with --json: the JSON asked for, nothing else
     proc = run("render", "zoom-in", "--json", "-q", "-o", "z.gif", cwd=tmp_path)
     assert proc.returncode == 0 and proc.stderr == ""

@@ -27,15 +27,27 @@ def random_tiles(n, shape=(128, 128, 3), dtype=np.uint8, seed=0):
     for k in range(n):
         # Mid-range values, so a white text pixel or the black box always differs.
         a = rng.uniform(0.2 * top, 0.8 * top, shape)
-        tiles.append((NAMES[k % len(NAMES)] + ("" if k < len(NAMES) else str(k)),
-                      a.astype(dtype) if dtype != np.uint8 else np.rint(a).astype(dtype)))
+        tiles.append(
+            (
+                NAMES[k % len(NAMES)] + ("" if k < len(NAMES) else str(k)),
+                a.astype(dtype) if dtype != np.uint8 else np.rint(a).astype(dtype),
+            )
+        )
     return tiles
 
 
 @pytest.mark.parametrize(
     "n, columns, expected",
-    [(1, None, (1, 1)), (4, None, (1, 4)), (5, None, (2, 3)), (6, None, (2, 3)),
-     (9, None, (3, 3)), (10, None, (3, 4)), (5, 2, (3, 2)), (3, 7, (1, 3))],
+    [
+        (1, None, (1, 1)),
+        (4, None, (1, 4)),
+        (5, None, (2, 3)),
+        (6, None, (2, 3)),
+        (9, None, (3, 3)),
+        (10, None, (3, 4)),
+        (5, 2, (3, 2)),
+        (3, 7, (1, 3)),
+    ],
 )
 def test_grid_shape(n, columns, expected):
     assert grid_shape(n, columns) == expected
@@ -43,7 +55,7 @@ def test_grid_shape(n, columns, expected):
 
 @pytest.mark.parametrize("dtype", [np.uint8, np.uint16, np.float32])
 def test_label_changes_the_box_and_nothing_else(dtype):
-    (name, tile), = random_tiles(1, dtype=dtype)
+    ((name, tile),) = random_tiles(1, dtype=dtype)
     name = "acha-peleg"
     x, y, w, h = label_box(tile.shape, name)
     labelled = label_tile(tile, name)
@@ -144,8 +156,9 @@ def test_still_figure_wide_crop_widens_the_column():
 def test_method_tiles_puts_the_input_first():
     img = np.random.default_rng(1).random((24, 32, 3)).astype(np.float32)
     flow = Flow1D.from_fixed_point(-2.0, 16.0)
-    tiles = method_tiles(img, ["exact", "acha-peleg"], flow, flow, 0, 4,
-                         {"acha-peleg": {"sigma": 1.0}})
+    tiles = method_tiles(
+        img, ["exact", "acha-peleg"], flow, flow, 0, 4, {"acha-peleg": {"sigma": 1.0}}
+    )
     assert [name for name, _ in tiles] == ["input", "exact", "acha-peleg"]
     assert tiles[0][1] is img
     assert all(t.shape == img.shape and t.dtype == img.dtype for _, t in tiles)

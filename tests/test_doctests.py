@@ -17,7 +17,8 @@ import pytest
 import motionfx
 
 MODULES = sorted(
-    name for _, name, _ in pkgutil.walk_packages(motionfx.__path__, "motionfx.")
+    name
+    for _, name, _ in pkgutil.walk_packages(motionfx.__path__, "motionfx.")
     if name != "motionfx.__main__"
 )
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
@@ -33,6 +34,9 @@ def test_examples_run(name, tmp_path, monkeypatch):
 
 
 def test_every_public_name_has_examples():
-    missing = [name for name in motionfx.__all__
-               if "\nExamples\n" not in (getattr(motionfx, name).__doc__ or "").replace(" ", "")]
+    missing = [
+        name
+        for name in motionfx.__all__
+        if "\nExamples\n" not in (getattr(motionfx, name).__doc__ or "").replace(" ", "")
+    ]
     assert missing == []

@@ -46,7 +46,7 @@ def textured_disc(height, width, seed=0):
     """A bright textured disc (radius 0.35·min side, soft edge) on an exactly black background."""
     rows, cols = np.mgrid[0:height, 0:width]
     radius = 0.35 * min(height, width)
-    inside = ((cols - (width - 1) / 2) ** 2 + (rows - (height - 1) / 2) ** 2 <= radius**2)
+    inside = (cols - (width - 1) / 2) ** 2 + (rows - (height - 1) / 2) ** 2 <= radius**2
     inside = cv2.GaussianBlur(inside.astype(np.float32), (0, 0), 1.0)
     return as_uint8(inside * (0.5 + 0.5 * texture(height, width, seed)))
 
@@ -83,11 +83,14 @@ def test_recovers_exact_warp(case):
     check_recovery(estimate, x, y)
 
 
-@pytest.mark.parametrize("x, y", [
-    (Flow1D(2, -0.015), None),            # the heart's contraction (x_U = 137)
-    (Flow1D(-4, 0.071), None),            # the ball's moderate setting (x_U = 56)
-    (Flow1D(-2, 0.031), Flow1D(-2, 0.031)),  # a zoom of the figure
-])
+@pytest.mark.parametrize(
+    "x, y",
+    [
+        (Flow1D(2, -0.015), None),  # the heart's contraction (x_U = 137)
+        (Flow1D(-4, 0.071), None),  # the ball's moderate setting (x_U = 56)
+        (Flow1D(-2, 0.031), Flow1D(-2, 0.031)),  # a zoom of the figure
+    ],
+)
 def test_bright_figure_on_black_background(x, y):
     # The case that defeated the paper's estimator (Tables 4-5): most pixels are exactly 0.
     f1 = textured_disc(101, 113) if x.u1 > 0.05 else textured_disc(128, 137)
@@ -127,7 +130,9 @@ def test_dtypes_and_colour_agree():
         estimate = estimate_affine(f1, exact_warp(f1, x=x, y=y))
         check_recovery(estimate, x, y)
         # uint8 rounding is the only difference: the estimates agree to well below tolerance.
-        assert abs(estimate.u1 - reference.u1) < 2e-4 and abs(estimate.v0 - reference.v0) < 0.02, name
+        assert abs(estimate.u1 - reference.u1) < 2e-4 and abs(estimate.v0 - reference.v0) < 0.02, (
+            name
+        )
 
 
 def test_mask_excludes_a_corrupted_region():
@@ -196,7 +201,12 @@ def test_centre_based_parameters_follow_eq_24():
     # Eq. (24) applied literally to the centre-based values gives back eq. (16)'s.
     assert t["u0"] - t["u1"] * cx - t["u2"] * cy == pytest.approx(estimate.u0, abs=1e-9)
     assert -t["v0"] + t["v1"] * cx - t["v2"] * cy == pytest.approx(estimate.v0, abs=1e-9)
-    assert (t["u1"], t["u2"], -t["v1"], t["v2"]) == (estimate.u1, estimate.u2, estimate.v1, estimate.v2)
+    assert (t["u1"], t["u2"], -t["v1"], t["v2"]) == (
+        estimate.u1,
+        estimate.u2,
+        estimate.v1,
+        estimate.v2,
+    )
     # The saddle's fixed point (92, 78) is the centre: the flow there is ~0.
     assert abs(t["u0"]) < 0.05 and abs(t["v0"]) < 0.05
     other = estimate_affine(f1, exact_warp(f1, x=x, y=y), centre=(0, 0))
@@ -212,7 +222,9 @@ def test_validation_table_rows_and_formats():
     assert u1["error"] == pytest.approx(0.0005 / 0.031)
     assert u0["paper"] == 2.248355 and u0["paper_error"] == pytest.approx(0.248355 / 2)
     # Input 0: the absolute error, labelled as such.
-    assert u2["input"] == 0 and u2["error_kind"] == "absolute" and u2["error"] == pytest.approx(2e-4)
+    assert (
+        u2["input"] == 0 and u2["error_kind"] == "absolute" and u2["error"] == pytest.approx(2e-4)
+    )
     assert rows[4]["paper"] == -0.001106  # v1 = -ṽ1 (eq. 24)
     text = format_table(rows)
     lines = text.splitlines()

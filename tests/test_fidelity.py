@@ -40,25 +40,41 @@ N_ODE = 6000
 X_IN = 3000.3  # a fixed point inside the row, between samples
 ODE_CASES = {
     # name: (flow, f1(x), pixels kept)
-    "contraction, x_U inside": (Flow1D.from_fixed_point(0.3 * X_IN, X_IN),
-                                lambda x: np.sin(3 * np.log(np.abs(x - X_IN) + 1)),
-                                lambda x: np.abs(x - X_IN) > 200),
-    "contraction, x_U outside": (Flow1D.from_fixed_point(-300.0, -1000.0),
-                                 lambda x: np.sin(3 * np.log(x + 1000.0)),
-                                 lambda x: (x > 100) & (x < N_ODE - 100)),
-    "expansion, x_U inside": (Flow1D.from_fixed_point(-0.3 * X_IN, X_IN),
-                              lambda x: np.sin(3 * np.log(np.abs(x - X_IN) + 1)),
-                              lambda x: np.abs(x - X_IN) > 200),
-    "uniform, positive": (Flow1D(30.0), lambda x: np.sin(2 * np.pi * x / 300),
-                          lambda x: (x > 600) & (x < N_ODE - 600)),
-    "uniform, negative": (Flow1D(-30.0), lambda x: np.sin(2 * np.pi * x / 300),
-                          lambda x: (x > 600) & (x < N_ODE - 600)),
-    "near the lower bound, u1 = -0.81": (Flow1D.from_fixed_point(0.81 * 1000.3, 1000.3),
-                                         lambda x: np.sin(2 * np.log(np.abs(x - 1000.3) + 1)),
-                                         lambda x: np.abs(x - 1000.3) > 200),
-    "near the upper bound, u1 = 1.99": (Flow1D.from_fixed_point(-1.99 * 1000.3, 1000.3),
-                                        lambda x: np.sin(2 * np.log(np.abs(x - 1000.3) + 1)),
-                                        lambda x: np.abs(x - 1000.3) > 200),
+    "contraction, x_U inside": (
+        Flow1D.from_fixed_point(0.3 * X_IN, X_IN),
+        lambda x: np.sin(3 * np.log(np.abs(x - X_IN) + 1)),
+        lambda x: np.abs(x - X_IN) > 200,
+    ),
+    "contraction, x_U outside": (
+        Flow1D.from_fixed_point(-300.0, -1000.0),
+        lambda x: np.sin(3 * np.log(x + 1000.0)),
+        lambda x: (x > 100) & (x < N_ODE - 100),
+    ),
+    "expansion, x_U inside": (
+        Flow1D.from_fixed_point(-0.3 * X_IN, X_IN),
+        lambda x: np.sin(3 * np.log(np.abs(x - X_IN) + 1)),
+        lambda x: np.abs(x - X_IN) > 200,
+    ),
+    "uniform, positive": (
+        Flow1D(30.0),
+        lambda x: np.sin(2 * np.pi * x / 300),
+        lambda x: (x > 600) & (x < N_ODE - 600),
+    ),
+    "uniform, negative": (
+        Flow1D(-30.0),
+        lambda x: np.sin(2 * np.pi * x / 300),
+        lambda x: (x > 600) & (x < N_ODE - 600),
+    ),
+    "near the lower bound, u1 = -0.81": (
+        Flow1D.from_fixed_point(0.81 * 1000.3, 1000.3),
+        lambda x: np.sin(2 * np.log(np.abs(x - 1000.3) + 1)),
+        lambda x: np.abs(x - 1000.3) > 200,
+    ),
+    "near the upper bound, u1 = 1.99": (
+        Flow1D.from_fixed_point(-1.99 * 1000.3, 1000.3),
+        lambda x: np.sin(2 * np.log(np.abs(x - 1000.3) + 1)),
+        lambda x: np.abs(x - 1000.3) > 200,
+    ),
 }
 
 
@@ -141,8 +157,9 @@ H_DIR, W_DIR = 160, 192
 
 def _smooth(x, y):
     """An analytic smooth image in the paper's frame (wavelengths 58 to 106 px)."""
-    return (np.sin(2 * np.pi * x / 74.0 + 0.3) * np.cos(2 * np.pi * y / 58.0)
-            + 0.5 * np.sin(2 * np.pi * (x + 2 * y) / 106.0))
+    return np.sin(2 * np.pi * x / 74.0 + 0.3) * np.cos(2 * np.pi * y / 58.0) + 0.5 * np.sin(
+        2 * np.pi * (x + 2 * y) / 106.0
+    )
 
 
 def _line_integral(u, theta, xs, ys):

@@ -101,8 +101,15 @@ def test_ode_residual():
     assert np.max(np.abs(f2 - f1)[1:-1][keep]) > 0.3
 
 
-@pytest.mark.parametrize("flow", [Flow1D.from_fixed_point(-2.0, 64.0), Flow1D.from_fixed_point(3.0, 64.0),
-                                  Flow1D(2.0), Flow1D.from_fixed_point(2.0, -300.0)])
+@pytest.mark.parametrize(
+    "flow",
+    [
+        Flow1D.from_fixed_point(-2.0, 64.0),
+        Flow1D.from_fixed_point(3.0, 64.0),
+        Flow1D(2.0),
+        Flow1D.from_fixed_point(2.0, -300.0),
+    ],
+)
 def test_approximates_the_exact_matching(flow):
     n = 128
     x = np.arange(n, dtype=float)
@@ -138,7 +145,10 @@ def test_mirror_symmetry(name):
 def test_continuity_towards_uniform_flow():
     f = np.random.default_rng(3).random(64)
     uniform = green_filter_1d(f, Flow1D(2.0))
-    gaps = [np.max(np.abs(green_filter_1d(f, Flow1D(2.0, u1)) - uniform)) for u1 in (1e-3, 1e-4, 1e-5, 1e-6)]
+    gaps = [
+        np.max(np.abs(green_filter_1d(f, Flow1D(2.0, u1)) - uniform))
+        for u1 in (1e-3, 1e-4, 1e-5, 1e-6)
+    ]
     # the flow differs from uniform by u1·x ≤ 64·u1 px: the gap shrinks in proportion
     assert gaps[0] > 1e-4
     for coarse, fine in zip(gaps, gaps[1:]):
@@ -246,8 +256,13 @@ def test_float32_agrees_with_float64():
 
 @pytest.mark.parametrize(
     "args, match",
-    [((1.0, 2.0), r"\(2 - 2\*sqrt\(2\), 2\)"), ((1.0, -0.9), r"\(2 - 2\*sqrt\(2\), 2\)"),
-     ((math.nan, 0.0), "finite"), ((1.0, math.inf), "finite"), (("a", 0.0), "real number")],
+    [
+        ((1.0, 2.0), r"\(2 - 2\*sqrt\(2\), 2\)"),
+        ((1.0, -0.9), r"\(2 - 2\*sqrt\(2\), 2\)"),
+        ((math.nan, 0.0), "finite"),
+        ((1.0, math.inf), "finite"),
+        (("a", 0.0), "real number"),
+    ],
 )
 def test_invalid_flow_raises_with_allowed_range(args, match):
     with pytest.raises(ValueError, match=match):
@@ -265,12 +280,15 @@ def test_invalid_fixed_points():
 
 def test_directional_filter_matches_axis_filters_and_moves_diagonally():
     img = np.random.default_rng(6).random((24, 32))
-    np.testing.assert_allclose(directional_green_filter(img, 2.0, 0.0),
-                               green_filter(img, x=Flow1D(2.0)), atol=1e-12)
-    np.testing.assert_allclose(directional_green_filter(img, 2.0, 90.0),
-                               green_filter(img, y=Flow1D(2.0)), atol=1e-12)
-    np.testing.assert_allclose(directional_green_filter(img, 2.0, 180.0),
-                               green_filter(img, x=Flow1D(-2.0)), atol=1e-12)
+    np.testing.assert_allclose(
+        directional_green_filter(img, 2.0, 0.0), green_filter(img, x=Flow1D(2.0)), atol=1e-12
+    )
+    np.testing.assert_allclose(
+        directional_green_filter(img, 2.0, 90.0), green_filter(img, y=Flow1D(2.0)), atol=1e-12
+    )
+    np.testing.assert_allclose(
+        directional_green_filter(img, 2.0, 180.0), green_filter(img, x=Flow1D(-2.0)), atol=1e-12
+    )
     dot = np.zeros((61, 61))
     dot[28:33, 28:33] = 1.0  # a small square: smooth enough for the shears' interpolation
     r0, c0 = _centroid(dot)

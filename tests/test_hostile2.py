@@ -37,9 +37,14 @@ W, H = 24, 16
 
 
 def motionfx(*args, cwd: Path, timeout: float = 120, env=None, **kw):
-    return subprocess.run([sys.executable, "-m", "motionfx", *args], cwd=cwd,
-                          capture_output="stdout" not in kw and "stderr" not in kw,
-                          timeout=timeout, env=env, **kw)
+    return subprocess.run(
+        [sys.executable, "-m", "motionfx", *args],
+        cwd=cwd,
+        capture_output="stdout" not in kw and "stderr" not in kw,
+        timeout=timeout,
+        env=env,
+        **kw,
+    )
 
 
 def one_error_line(proc, *needles: str, status: int = 2) -> str:
@@ -59,14 +64,19 @@ def one_error_line(proc, *needles: str, status: int = 2) -> str:
 
 def listing(folder: Path) -> dict[str, bytes | None]:
     """Every path under ``folder`` (hidden ones too), with the bytes of regular files."""
-    return {str(p.relative_to(folder)): p.read_bytes() if p.is_file() and not p.is_symlink()
-            else None for p in sorted(folder.rglob("*"))}
+    return {
+        str(p.relative_to(folder)): p.read_bytes() if p.is_file() and not p.is_symlink() else None
+        for p in sorted(folder.rglob("*"))
+    }
 
 
-def preset_text(name="case", *, sample, frames="- x: {u0: 1.5}\n", extra="", loop="none",
-                size=(W, H)) -> str:
-    return (f"name: {name}\nsample: {sample}\nreference_size: [{size[0]}, {size[1]}]\n"
-            f"fps: 10\nloop: {loop}\n{extra}frames:\n{textwrap.indent(frames, '  ')}")
+def preset_text(
+    name="case", *, sample, frames="- x: {u0: 1.5}\n", extra="", loop="none", size=(W, H)
+) -> str:
+    return (
+        f"name: {name}\nsample: {sample}\nreference_size: [{size[0]}, {size[1]}]\n"
+        f"fps: 10\nloop: {loop}\n{extra}frames:\n{textwrap.indent(frames, '  ')}"
+    )
 
 
 def frame_count(path: Path) -> int:
@@ -94,26 +104,52 @@ def files(tmp_path_factory) -> SimpleNamespace:
 # ------------------------------------------------------ 1. unbounded work asked by a preset
 
 OPTIONS = {  # id: (options text, the frames, needles)
-    "acha-peleg-sigma-overflow": ("acha-peleg: {sigma: 1e300}", None,
-                                  ["options.acha-peleg.sigma", "1e+300", "(0, 100]"]),
-    "acha-peleg-sigma-6-gb": ("acha-peleg: {sigma: 1e8}", None,
-                              ["options.acha-peleg.sigma", "(0, 100]", "801"]),
-    "freeman-sigma-huge-kernel": ("freeman: {sigma: 1e3}", None,
-                                  ["options.freeman.sigma", "1000", "[0.5, 64]"]),
-    "freeman-sigma-nan-kernel": ("freeman: {sigma: 1e-300}", None,
-                                 ["options.freeman.sigma", "[0.5, 64]", "alias"]),
-    "freeman-amplitude": ("freeman: {amplitude: 1e300}", None,
-                          ["options.freeman.amplitude", "(0, 10]"]),
-    "martinsen-step-tiny": ("martinsen: {step: 1e-6}", None,
-                            ["options.martinsen.step", "[0.001, 1]"]),
-    "martinsen-length-billion": ("martinsen: {length: 1000000000}", None,
-                                 ["options.martinsen.length", "1000000000", "[1, 256]"]),
-    "martinsen-length-not-integer": ("martinsen: {length: 7.5}", None,
-                                     ["options.martinsen.length", "must be an integer"]),
+    "acha-peleg-sigma-overflow": (
+        "acha-peleg: {sigma: 1e300}",
+        None,
+        ["options.acha-peleg.sigma", "1e+300", "(0, 100]"],
+    ),
+    "acha-peleg-sigma-6-gb": (
+        "acha-peleg: {sigma: 1e8}",
+        None,
+        ["options.acha-peleg.sigma", "(0, 100]", "801"],
+    ),
+    "freeman-sigma-huge-kernel": (
+        "freeman: {sigma: 1e3}",
+        None,
+        ["options.freeman.sigma", "1000", "[0.5, 64]"],
+    ),
+    "freeman-sigma-nan-kernel": (
+        "freeman: {sigma: 1e-300}",
+        None,
+        ["options.freeman.sigma", "[0.5, 64]", "alias"],
+    ),
+    "freeman-amplitude": (
+        "freeman: {amplitude: 1e300}",
+        None,
+        ["options.freeman.amplitude", "(0, 10]"],
+    ),
+    "martinsen-step-tiny": (
+        "martinsen: {step: 1e-6}",
+        None,
+        ["options.martinsen.step", "[0.001, 1]"],
+    ),
+    "martinsen-length-billion": (
+        "martinsen: {length: 1000000000}",
+        None,
+        ["options.martinsen.length", "1000000000", "[1, 256]"],
+    ),
+    "martinsen-length-not-integer": (
+        "martinsen: {length: 7.5}",
+        None,
+        ["options.martinsen.length", "must be an integer"],
+    ),
     # a step inside its range whose *derived* length (1 + 2k/step) is not
-    "martinsen-derived-length": ("martinsen: {step: 0.005}", "- {}\n- x: {u0: -12, x_U: 12}\n",
-                                 ["options.martinsen.step", "401 samples", "frames[1]",
-                                  "more than 256"]),
+    "martinsen-derived-length": (
+        "martinsen: {step: 0.005}",
+        "- {}\n- x: {u0: -12, x_U: 12}\n",
+        ["options.martinsen.step", "401 samples", "frames[1]", "more than 256"],
+    ),
 }
 
 
@@ -121,25 +157,33 @@ OPTIONS = {  # id: (options text, the frames, needles)
 def test_an_option_out_of_range_is_refused_at_load(files, tmp_path, case):
     options, frames, needles = OPTIONS[case]
     method = options.split(":")[0]
-    text = preset_text(sample=files.tiny, extra=f"options:\n  {options}\n",
-                       **({"frames": frames} if frames else {}))
+    text = preset_text(
+        sample=files.tiny,
+        extra=f"options:\n  {options}\n",
+        **({"frames": frames} if frames else {}),
+    )
     (tmp_path / "p.yaml").write_text(text)
     before = listing(tmp_path)
-    proc = motionfx("render", "p.yaml", "--method", method, "-o", "out.mp4", cwd=tmp_path,
-                    timeout=60)
+    proc = motionfx(
+        "render", "p.yaml", "--method", method, "-o", "out.mp4", cwd=tmp_path, timeout=60
+    )
     one_error_line(proc, "p.yaml:7:", *needles)
     assert listing(tmp_path) == before  # no output, no temporary
 
 
 def test_options_at_their_bounds_are_accepted(files, tmp_path):
-    text = preset_text(sample=files.tiny, frames="- {}\n- x: {u0: -12, x_U: 12}\n",
-                       extra="options:\n  acha-peleg: {sigma: 100}\n"
-                             "  martinsen: {length: 256, step: 0.001}\n"
-                             "  freeman: {sigma: 64, amplitude: 10}\n")
+    text = preset_text(
+        sample=files.tiny,
+        frames="- {}\n- x: {u0: -12, x_U: 12}\n",
+        extra="options:\n  acha-peleg: {sigma: 100}\n"
+        "  martinsen: {length: 256, step: 0.001}\n"
+        "  freeman: {sigma: 64, amplitude: 10}\n",
+    )
     (tmp_path / "p.yaml").write_text(text)
     for method in ("acha-peleg", "martinsen", "freeman"):
-        proc = motionfx("render", "p.yaml", "--method", method, "-o", f"{method}.mp4",
-                        "--quiet", cwd=tmp_path)
+        proc = motionfx(
+            "render", "p.yaml", "--method", method, "-o", f"{method}.mp4", "--quiet", cwd=tmp_path
+        )
         assert proc.returncode == 0, proc.stderr
         assert frame_count(tmp_path / f"{method}.mp4") == 2
 
@@ -164,15 +208,20 @@ def test_the_total_frame_count_is_bounded(files, tmp_path, case):
         assert proc.returncode == 0, proc.stderr
         assert proc.stdout.decode().count("\n") == 3 + P.MAX_FRAMES
     else:
-        one_error_line(proc, "p.yaml:7:", "field 'frames'", f"{total} frames",
-                       f"more than {P.MAX_FRAMES}")
+        one_error_line(
+            proc, "p.yaml:7:", "field 'frames'", f"{total} frames", f"more than {P.MAX_FRAMES}"
+        )
     assert sorted(os.listdir(tmp_path)) == ["p.yaml"]
 
 
 def test_reference_size_is_bounded(files, tmp_path):
     (tmp_path / "p.yaml").write_text(preset_text(sample=files.tiny, size=(W, 70000)))
-    one_error_line(motionfx("show", "p.yaml", cwd=tmp_path), "p.yaml:3:",
-                   "field 'reference_size[1]'", "1 to 65535")
+    one_error_line(
+        motionfx("show", "p.yaml", cwd=tmp_path),
+        "p.yaml:3:",
+        "field 'reference_size[1]'",
+        "1 to 65535",
+    )
 
 
 def test_apply_method_checks_the_same_ranges():
@@ -181,12 +230,14 @@ def test_apply_method_checks_the_same_ranges():
 
     image = np.zeros((H, W, 3), np.uint8)
     zoom = Flow1D.from_fixed_point(-2.0, 12.0)
-    for method, options, needle in [("acha-peleg", {"sigma": 1e8}, r"\(0, 100\]"),
-                                    ("freeman", {"sigma": 1e3}, r"\[0\.5, 64\]"),
-                                    ("martinsen", {"length": 10**9}, r"\[1, 256\]"),
-                                    ("martinsen", {"step": 0.001}, "default length"),
-                                    ("martinsen", {"inward": "yes"}, "True or False"),
-                                    ("freeman", {"theta": float("nan")}, "finite")]:
+    for method, options, needle in [
+        ("acha-peleg", {"sigma": 1e8}, r"\(0, 100\]"),
+        ("freeman", {"sigma": 1e3}, r"\[0\.5, 64\]"),
+        ("martinsen", {"length": 10**9}, r"\[1, 256\]"),
+        ("martinsen", {"step": 0.001}, "default length"),
+        ("martinsen", {"inward": "yes"}, "True or False"),
+        ("freeman", {"theta": float("nan")}, "finite"),
+    ]:
         with pytest.raises(ValueError, match=needle):
             apply_method(method, image, zoom, None, options=options)
 
@@ -208,8 +259,12 @@ def test_a_fifo_without_writer_is_refused_in_time(tmp_path):
 def test_a_fifo_whose_writer_ends_is_read(files, tmp_path):
     fifo = tmp_path / "fifo.yaml"
     os.mkfifo(fifo)
-    proc = subprocess.Popen([sys.executable, "-m", "motionfx", "show", "fifo.yaml"],
-                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "motionfx", "show", "fifo.yaml"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     deadline = time.monotonic() + 30
     while True:  # a FIFO's write end opens once motionfx holds the read end
         try:
@@ -241,8 +296,15 @@ def test_dev_zero_is_refused_without_reading_it(tmp_path, how):
 def test_an_endless_pipe_is_cut_at_the_size_bound(tmp_path):
     yes = subprocess.Popen(["yes", "x: 1"], stdout=subprocess.PIPE)
     try:
-        proc = motionfx("show", "/dev/stdin", cwd=tmp_path, stdin=yes.stdout,
-                        stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=30)
+        proc = motionfx(
+            "show",
+            "/dev/stdin",
+            cwd=tmp_path,
+            stdin=yes.stdout,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            timeout=30,
+        )
     finally:
         yes.kill()
         yes.wait()
@@ -250,8 +312,14 @@ def test_an_endless_pipe_is_cut_at_the_size_bound(tmp_path):
 
 
 def test_a_piped_preset_on_stdin_is_read(files, tmp_path):
-    proc = motionfx("show", "/dev/stdin", cwd=tmp_path, input=files.good.read_bytes(),
-                    stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = motionfx(
+        "show",
+        "/dev/stdin",
+        cwd=tmp_path,
+        input=files.good.read_bytes(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.decode().startswith("case: ")
 
@@ -270,11 +338,18 @@ def _kernel_cached(cache: Path) -> bool:
     return any(cache.rglob("*_sweep_inner*.nbi")) or any(cache.rglob("*_sweep_outer*.nbi"))
 
 
-@pytest.mark.parametrize("sig,status,word,delay", [
-    (signal.SIGINT, 130, "interrupted", 0.2), (signal.SIGINT, 130, "interrupted", 1.0),
-    (signal.SIGTERM, 143, "terminated", 0.2), (signal.SIGTERM, 143, "terminated", 1.0)])
-def test_a_signal_during_the_first_compile_keeps_the_previous_output(tmp_path, sig, status,
-                                                                     word, delay):
+@pytest.mark.parametrize(
+    "sig,status,word,delay",
+    [
+        (signal.SIGINT, 130, "interrupted", 0.2),
+        (signal.SIGINT, 130, "interrupted", 1.0),
+        (signal.SIGTERM, 143, "terminated", 0.2),
+        (signal.SIGTERM, 143, "terminated", 1.0),
+    ],
+)
+def test_a_signal_during_the_first_compile_keeps_the_previous_output(
+    tmp_path, sig, status, word, delay
+):
     """A cold cache: the kernels compile (several seconds) once the writer has opened its
     temporary file; the signal arrives then. Before the fix SIGINT printed six "Exception
     ignored" and the render replaced the output with exit 0; SIGTERM crashed with SIGSEGV."""
@@ -283,9 +358,13 @@ def test_a_signal_during_the_first_compile_keeps_the_previous_output(tmp_path, s
     work = tmp_path / "work"
     work.mkdir()
     (work / "out.mp4").write_bytes(b"previous complete file")
-    proc = subprocess.Popen([sys.executable, "-m", "motionfx", "render", "zoom-in", "-o",
-                             "out.mp4", "--quiet"], cwd=work, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "motionfx", "render", "zoom-in", "-o", "out.mp4", "--quiet"],
+        cwd=work,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     try:
         deadline = time.monotonic() + 60
         while not list(work.glob(".out.mp4.*")):  # the writer is open: frames come next
@@ -349,8 +428,7 @@ FULL_STDOUT = {
 def test_a_full_stdout_is_one_line_and_status_74(tmp_path, case):
     with open("/dev/full", "w") as full:
         proc = motionfx(*FULL_STDOUT[case], cwd=tmp_path, stdout=full, stderr=subprocess.PIPE)
-    one_error_line(proc, "standard output: cannot write (no space left on device)",
-                   status=74)
+    one_error_line(proc, "standard output: cannot write (no space left on device)", status=74)
     assert os.listdir(tmp_path) == []
 
 
@@ -358,8 +436,17 @@ def test_render_into_a_full_stdout_keeps_its_complete_output(tmp_path):
     """The video is complete and in place; only the summary (asked on stdout with --json)
     could not be printed."""
     with open("/dev/full", "w") as full:
-        proc = motionfx("render", "zoom-in", "-o", "out.mp4", "--quiet", "--json", cwd=tmp_path,
-                        stdout=full, stderr=subprocess.PIPE)
+        proc = motionfx(
+            "render",
+            "zoom-in",
+            "-o",
+            "out.mp4",
+            "--quiet",
+            "--json",
+            cwd=tmp_path,
+            stdout=full,
+            stderr=subprocess.PIPE,
+        )
     one_error_line(proc, "standard output", "no space left on device", status=74)
     assert sorted(os.listdir(tmp_path)) == ["out.mp4"]
     assert frame_count(tmp_path / "out.mp4") == len(resolve_preset("zoom-in").schedule())
@@ -370,8 +457,7 @@ def _closing(*fds):
 
 
 def test_a_closed_stdout_is_one_line_and_status_74(tmp_path):
-    proc = motionfx("show", "zoom-in", cwd=tmp_path, stderr=subprocess.PIPE,
-                    preexec_fn=_closing(1))
+    proc = motionfx("show", "zoom-in", cwd=tmp_path, stderr=subprocess.PIPE, preexec_fn=_closing(1))
     one_error_line(proc, "standard output: cannot write (bad file descriptor)", status=74)
     assert os.listdir(tmp_path) == []
 
@@ -380,8 +466,16 @@ def test_a_closed_stdout_is_one_line_and_status_74(tmp_path):
 def test_render_with_closed_stderr_still_works(tmp_path, closed):
     """No file may take the closed numbers: the video must hold only frames (a message
     printed to fd 2 would otherwise land in it)."""
-    proc = motionfx("render", "zoom-in", "-o", "out.mp4", "--json", cwd=tmp_path,
-                    stdout=subprocess.PIPE, preexec_fn=_closing(*closed))
+    proc = motionfx(
+        "render",
+        "zoom-in",
+        "-o",
+        "out.mp4",
+        "--json",
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        preexec_fn=_closing(*closed),
+    )
     assert proc.returncode == 0
     assert json.loads(proc.stdout)["frames"] == 16
     assert sorted(os.listdir(tmp_path)) == ["out.mp4"]
@@ -389,12 +483,26 @@ def test_render_with_closed_stderr_still_works(tmp_path, closed):
 
 
 def test_an_error_with_closed_or_full_stderr_keeps_its_status(tmp_path):
-    proc = motionfx("render", "absent.yaml", "-o", "out.mp4", cwd=tmp_path,
-                    stdout=subprocess.PIPE, preexec_fn=_closing(2))
+    proc = motionfx(
+        "render",
+        "absent.yaml",
+        "-o",
+        "out.mp4",
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        preexec_fn=_closing(2),
+    )
     assert proc.returncode == 2
     with open("/dev/full", "w") as full:
-        proc = motionfx("render", "absent.yaml", "-o", "out.mp4", cwd=tmp_path,
-                        stdout=subprocess.PIPE, stderr=full)
+        proc = motionfx(
+            "render",
+            "absent.yaml",
+            "-o",
+            "out.mp4",
+            cwd=tmp_path,
+            stdout=subprocess.PIPE,
+            stderr=full,
+        )
     assert proc.returncode == 2
     assert os.listdir(tmp_path) == []
 
@@ -422,10 +530,14 @@ def test_a_name_must_be_a_plain_file_name(files, tmp_path, case):
     work.mkdir(parents=True)
     (work / "p.yaml").write_text(preset_text(BAD_NAMES[case], sample=files.tiny))
     for command in ("render", "compare"):  # their default outputs come from the name
-        one_error_line(motionfx(command, "p.yaml", cwd=work), "p.yaml:1:", "field 'name'",
-                       "plain file name")
-    assert listing(tmp_path) == {"a": None, "a/b": None,
-                                 "a/b/p.yaml": (work / "p.yaml").read_bytes()}
+        one_error_line(
+            motionfx(command, "p.yaml", cwd=work), "p.yaml:1:", "field 'name'", "plain file name"
+        )
+    assert listing(tmp_path) == {
+        "a": None,
+        "a/b": None,
+        "a/b/p.yaml": (work / "p.yaml").read_bytes(),
+    }
     assert not Path("/tmp/motionfx-abs.mp4").exists()
 
 
@@ -438,27 +550,37 @@ def test_a_plain_name_gives_out_name_mp4(files, tmp_path):
 
 @pytest.mark.parametrize("text", ['"red \\e[31m"', '"x\\ud800"', '"\\u202eevil"'])
 def test_a_description_cannot_hold_terminal_controls(files, tmp_path, text):
-    (tmp_path / "p.yaml").write_text(preset_text(sample=files.tiny,
-                                                 extra=f"description: {text}\n"))
-    one_error_line(motionfx("show", "p.yaml", cwd=tmp_path), "p.yaml:6:",
-                   "field 'description'", "control character")
+    (tmp_path / "p.yaml").write_text(preset_text(sample=files.tiny, extra=f"description: {text}\n"))
+    one_error_line(
+        motionfx("show", "p.yaml", cwd=tmp_path),
+        "p.yaml:6:",
+        "field 'description'",
+        "control character",
+    )
 
 
 # -------------------------------------------------- 7. every message on one printable line
 
 PATHS = {  # id: (arguments, needles); {good} is a valid preset
-    "newline-in-input": (["render", "{good}", "-i", "a\nb.png", "-o", "out.mp4"],
-                         ["a\\nb.png", "no such file"]),
-    "escape-in-input": (["render", "{good}", "-i", "a\x1b[2Jb.png", "-o", "out.mp4"],
-                        ["a\\x1b[2Jb.png"]),
-    "newline-in-output": (["render", "{good}", "-o", "x\ny.xyz"],
-                          ["x\\ny.xyz", "unsupported output extension"]),
+    "newline-in-input": (
+        ["render", "{good}", "-i", "a\nb.png", "-o", "out.mp4"],
+        ["a\\nb.png", "no such file"],
+    ),
+    "escape-in-input": (
+        ["render", "{good}", "-i", "a\x1b[2Jb.png", "-o", "out.mp4"],
+        ["a\\x1b[2Jb.png"],
+    ),
+    "newline-in-output": (
+        ["render", "{good}", "-o", "x\ny.xyz"],
+        ["x\\ny.xyz", "unsupported output extension"],
+    ),
     "newline-in-preset-path": (["show", "bad\nname.yaml"], ["no such preset file"]),
     "carriage-return-in-preset-name": (["show", "zoom\rin"], ["no bundled preset"]),
-    "newline-in-an-option": (["render", "{good}", "--fps", "1\n2"], ["argument --fps",
-                                                                    "'1\\n2'"]),
-    "undecodable-bytes": ([b"render", b"{good}", b"-i", b"x\xff.png", b"-o", b"out.mp4"],
-                          ["x\\udcff.png"]),
+    "newline-in-an-option": (["render", "{good}", "--fps", "1\n2"], ["argument --fps", "'1\\n2'"]),
+    "undecodable-bytes": (
+        [b"render", b"{good}", b"-i", b"x\xff.png", b"-o", b"out.mp4"],
+        ["x\\udcff.png"],
+    ),
 }
 
 
@@ -476,21 +598,32 @@ def test_one_line_escapes_what_is_not_printable():
 
     assert one_line("plain / é ü 日本") == "plain / é ü 日本"
     assert one_line("a\nb\tc\rd\x1be\x7ff\u2028g\u202eh\udcffi") == (
-        "a\\nb\\tc\\rd\\x1be\\x7ff\\u2028g\\u202eh\\udcffi")
+        "a\\nb\\tc\\rd\\x1be\\x7ff\\u2028g\\u202eh\\udcffi"
+    )
 
 
 # ------------------------------------------- 7. an input or sample that is not an image file
 
 
-@pytest.mark.parametrize("kind, needle", [
-    ("dev-zero", "is not a regular file"), ("fifo", "is not a regular file"),
-    ("empty-dir", "is a directory with no image frames"), ("missing", "no such")])
+@pytest.mark.parametrize(
+    "kind, needle",
+    [
+        ("dev-zero", "is not a regular file"),
+        ("fifo", "is not a regular file"),
+        ("empty-dir", "is a directory with no image frames"),
+        ("missing", "no such"),
+    ],
+)
 def test_a_sample_that_is_not_an_image_file_names_the_real_cause(tmp_path, kind, needle):
     """A ``sample:`` (or ``-i``) that is /dev/zero, a FIFO with no writer, an empty folder or
     a missing file: one line with the real cause, before anything is read or written (no hang
     on the FIFO, no read of /dev/zero)."""
-    sample = {"dev-zero": Path("/dev/zero"), "fifo": tmp_path / "pipe.png",
-              "empty-dir": tmp_path / "frames", "missing": tmp_path / "absent.png"}[kind]
+    sample = {
+        "dev-zero": Path("/dev/zero"),
+        "fifo": tmp_path / "pipe.png",
+        "empty-dir": tmp_path / "frames",
+        "missing": tmp_path / "absent.png",
+    }[kind]
     if kind == "fifo":
         os.mkfifo(sample)
     if kind == "empty-dir":

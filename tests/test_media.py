@@ -31,8 +31,13 @@ W, H = 64, 48
 
 def run(*args, cwd=None, timeout=300):
     args = [os.fsdecode(a) if isinstance(a, (str, bytes, os.PathLike)) else str(a) for a in args]
-    return subprocess.run([sys.executable, "-m", "motionfx", *args],
-                          cwd=cwd, capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "motionfx", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def one_error_line(proc, *needles):
@@ -59,25 +64,32 @@ def probe(path):
             info["streams"].setdefault(s.type, []).append(s)
         video = c.streams.video[0]
         frames = list(c.decode(video))
-        info["video"] = dict(codec=video.codec_context.name, pix_fmt=video.codec_context.pix_fmt,
-                             width=video.codec_context.width, height=video.codec_context.height,
-                             times=[float(f.time) for f in frames], count=len(frames),
-                             duration=float(video.duration * video.time_base)
-                             if video.duration else None)
+        info["video"] = dict(
+            codec=video.codec_context.name,
+            pix_fmt=video.codec_context.pix_fmt,
+            width=video.codec_context.width,
+            height=video.codec_context.height,
+            times=[float(f.time) for f in frames],
+            count=len(frames),
+            duration=float(video.duration * video.time_base) if video.duration else None,
+        )
     info["audio"] = None
     with av.open(os.fsdecode(path)) as c:  # again: the video pass read the file to its end
         if c.streams.audio:
             a = c.streams.audio[0]
             samples = sum(f.samples for f in c.decode(a))
-            info["audio"] = dict(codec=a.codec_context.name, rate=a.codec_context.sample_rate,
-                                 seconds=samples / a.codec_context.sample_rate,
-                                 start=float(a.start_time * a.time_base) if a.start_time
-                                 is not None else 0.0)
+            info["audio"] = dict(
+                codec=a.codec_context.name,
+                rate=a.codec_context.sample_rate,
+                seconds=samples / a.codec_context.sample_rate,
+                start=float(a.start_time * a.time_base) if a.start_time is not None else 0.0,
+            )
     return info
 
 
-def make_clip(path, times, *, audio_seconds=None, audio_codec="aac", rotation=None,
-              container=None, w=W, h=H):
+def make_clip(
+    path, times, *, audio_seconds=None, audio_codec="aac", rotation=None, container=None, w=W, h=H
+):
     """A video whose frame i is textured(i) shown at times[i] (s), with a 440 Hz tone."""
     with av.open(str(path), "w", format=container) as c:
         v = c.add_stream("libx264", rate=30)
@@ -102,9 +114,10 @@ def make_clip(path, times, *, audio_seconds=None, audio_codec="aac", rotation=No
             tone = (0.2 * np.sin(2 * np.pi * 440 * np.arange(n) / 48000)).astype(np.float32)
             step = 960
             for k in range(0, n, step):
-                chunk = tone[k:k + step]
-                frame = av.AudioFrame.from_ndarray(np.stack([chunk, chunk]), format="fltp",
-                                                   layout="stereo")
+                chunk = tone[k : k + step]
+                frame = av.AudioFrame.from_ndarray(
+                    np.stack([chunk, chunk]), format="fltp", layout="stereo"
+                )
                 frame.sample_rate = 48000
                 frame.pts = k
                 for p in a.encode(frame):
@@ -148,15 +161,20 @@ def test_default_mp4_is_h264_yuv420p_faststart(tmp_path):
 
 def test_webm_is_vp9_and_codecs_follow_ffmpeg_names(tmp_path):
     frames = [textured(i) for i in range(6)]
-    for name, codec, expected in [("a.webm", None, "vp9"), ("b.webm", "av1", "av1"),
-                                  ("c.mp4", "hevc", "hevc"), ("d.mp4", "vp9", "vp9"),
-                                  ("e.mp4", "libx264", "h264")]:
+    for name, codec, expected in [
+        ("a.webm", None, "vp9"),
+        ("b.webm", "av1", "av1"),
+        ("c.mp4", "hevc", "hevc"),
+        ("d.mp4", "vp9", "vp9"),
+        ("e.mp4", "libx264", "h264"),
+    ]:
         with open_writer(tmp_path / name, 12, codec=codec) as w:
             for f in frames:
                 w.write(f)
         info = probe(tmp_path / name)
-        decoded = {"libdav1d": "av1", "libaom-av1": "av1"}.get(info["video"]["codec"],
-                                                                info["video"]["codec"])
+        decoded = {"libdav1d": "av1", "libaom-av1": "av1"}.get(
+            info["video"]["codec"], info["video"]["codec"]
+        )
         assert decoded == expected, name
         assert info["video"]["count"] == 6
 
@@ -245,8 +263,7 @@ def test_opus_is_reencoded_to_aac_in_mp4_unless_dropped(clips, tmp_path):
     info = probe(tmp_path / "a.mp4")
     # Opus fits MP4 too; FFmpeg's MP4 muxer takes it, so it is copied.
     assert info["audio"]["codec"] in ("opus", "aac")
-    proc = run("render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "b.mp4",
-               "--no-audio")
+    proc = run("render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "b.mp4", "--no-audio")
     assert proc.returncode == 0, proc.stderr
     assert probe(tmp_path / "b.mp4")["audio"] is None
     assert "was not kept" not in proc.stderr
@@ -256,10 +273,10 @@ def test_formats_without_audio_say_so(clips, tmp_path):
     proc = run("render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "a.gif")
     assert proc.returncode == 0, proc.stderr
     notes = [line for line in proc.stderr.splitlines() if "was not kept" in line]
-    assert len(notes) == 1 and notes[0].startswith("motionfx: warning: the input's audio was "
-                                                   "not kept in"), proc.stderr
-    proc = run("render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "a2.gif",
-               "--no-audio")
+    assert len(notes) == 1 and notes[0].startswith(
+        "motionfx: warning: the input's audio was not kept in"
+    ), proc.stderr
+    proc = run("render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "a2.gif", "--no-audio")
     assert "was not kept" not in proc.stderr
     proc = run("-q", "render", "zoom-in", "-i", clips["audio"], "-o", tmp_path / "a3.gif")
     assert proc.returncode == 0 and proc.stderr == ""  # -q: errors only
@@ -341,9 +358,11 @@ def test_loop_none_plays_once(tmp_path, ext):
 
 def test_preset_loop_none_reaches_the_writer(tmp_path):
     preset = tmp_path / "once.yaml"
-    preset.write_text(f"name: once\nsample: {resolve_preset('zoom-in').sample}\n"
-                      "reference_size: [128, 128]\nfps: 10\nloop: none\nframes:\n"
-                      "  - tween: 1\n  - x: {u0: -2, x_U: 64}\n")
+    preset.write_text(
+        f"name: once\nsample: {resolve_preset('zoom-in').sample}\n"
+        "reference_size: [128, 128]\nfps: 10\nloop: none\nframes:\n"
+        "  - tween: 1\n  - x: {u0: -2, x_U: 64}\n"
+    )
     render(preset, output=tmp_path / "once.gif", size=(32, 32))
     assert b"NETSCAPE" not in (tmp_path / "once.gif").read_bytes()
 
@@ -353,11 +372,11 @@ def test_preset_loop_none_reaches_the_writer(tmp_path):
 
 def test_frame_writes_one_still(tmp_path):
     render("zoom-in", output=tmp_path / "frames", size=(64, 64))
-    proc = run("render", "zoom-in", "--size", "64x64", "--frame", "5", "-o",
-               tmp_path / "still.png")
+    proc = run("render", "zoom-in", "--size", "64x64", "--frame", "5", "-o", tmp_path / "still.png")
     assert proc.returncode == 0, proc.stderr
-    np.testing.assert_array_equal(read_image(tmp_path / "still.png"),
-                                  read_image(tmp_path / "frames" / "frame_00005.png"))
+    np.testing.assert_array_equal(
+        read_image(tmp_path / "still.png"), read_image(tmp_path / "frames" / "frame_00005.png")
+    )
     proc = run("render", "zoom-in", "--frame", "9999", "-o", tmp_path / "x.png")
     one_error_line(proc, "outside the schedule")
     assert not (tmp_path / "x.png").exists()
@@ -394,8 +413,16 @@ def test_no_library_line_reaches_the_terminal(clips, tmp_path):
         assert proc.returncode == 0, proc.stderr
         assert no_library_lines(proc.stderr), (out, proc.stderr)
     for codec in ("hevc", "av1"):
-        proc = run("render", "zoom-in", "--size", "64x64", "-o", tmp_path / f"{codec}.mp4",
-                   "--codec", codec)
+        proc = run(
+            "render",
+            "zoom-in",
+            "--size",
+            "64x64",
+            "-o",
+            tmp_path / f"{codec}.mp4",
+            "--codec",
+            codec,
+        )
         assert proc.returncode == 0, proc.stderr
         assert no_library_lines(proc.stderr), (codec, proc.stderr)
 
@@ -405,17 +432,37 @@ def test_any_bytes_in_a_path(tmp_path):
     folder = os.fsencode(tmp_path) + b"/\xff\xfe"
     os.mkdir(folder)
     out = folder + b"/\xfa.mp4"
-    proc = subprocess.run([sys.executable, "-m", "motionfx", "render", "zoom-in", "--size",
-                           "64x64", "-o", out], capture_output=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "motionfx", "render", "zoom-in", "--size", "64x64", "-o", out],
+        capture_output=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     assert probe(out)["video"]["count"] == len(resolve_preset("zoom-in").schedule((64, 64)))
     again = folder + b"/\xfb.webm"
-    proc = subprocess.run([sys.executable, "-m", "motionfx", "render", "zoom-in", "-i", out,
-                           "-o", again], capture_output=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "motionfx", "render", "zoom-in", "-i", out, "-o", again],
+        capture_output=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
-    proc = subprocess.run([sys.executable, "-m", "motionfx", "render", "zoom-in", "-i", out,
-                           "-o", folder + b"/\xfc.mp4", "--codec", "mp4v"],
-                          capture_output=True, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "motionfx",
+            "render",
+            "zoom-in",
+            "-i",
+            out,
+            "-o",
+            folder + b"/\xfc.mp4",
+            "--codec",
+            "mp4v",
+        ],
+        capture_output=True,
+        timeout=300,
+    )
     assert proc.returncode == 2 and b"not UTF-8" in proc.stderr and b"Traceback" not in proc.stderr
 
 
@@ -424,8 +471,12 @@ def small_disk(tmp_path):
     """A 2 MiB tmpfs (root only); skipped where mounting is not allowed."""
     mnt = tmp_path / "disk"
     mnt.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(mnt)],
-                      capture_output=True).returncode != 0:
+    if (
+        subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(mnt)], capture_output=True
+        ).returncode
+        != 0
+    ):
         pytest.skip("cannot mount a tmpfs here (needs root)")
     try:
         yield mnt
@@ -438,16 +489,18 @@ def test_disk_full_is_one_line_and_keeps_the_previous_output(small_disk, ext):
     target = small_disk / (f"out.{ext}" if ext != "frames" else "frames")
     proc = run("render", "zoom-in", "--size", "32x32", "-o", target)
     assert proc.returncode == 0, proc.stderr
-    before = {p.name: p.read_bytes() for p in ([target] if target.is_file()
-                                                  else sorted(target.iterdir()))}
+    before = {
+        p.name: p.read_bytes() for p in ([target] if target.is_file() else sorted(target.iterdir()))
+    }
     filler = small_disk / "filler"
     free = os.statvfs(small_disk).f_bavail * os.statvfs(small_disk).f_frsize
     filler.write_bytes(b"\0" * max(0, free - 8 * 1024))  # leave 8 KiB
     proc = run("render", "zoom-in", "--size", "400x400", "-o", target)
     line = one_error_line(proc)
     assert "no space left" in line.lower() or "disk full" in line.lower(), line
-    after = {p.name: p.read_bytes() for p in ([target] if target.is_file()
-                                                 else sorted(target.iterdir()))}
+    after = {
+        p.name: p.read_bytes() for p in ([target] if target.is_file() else sorted(target.iterdir()))
+    }
     assert after == before
     assert sorted(p.name for p in small_disk.iterdir()) == sorted([target.name, "filler"])
 
@@ -501,8 +554,7 @@ def test_stale_leftovers_of_a_killed_run_are_cleared(tmp_path):
     for p in (old, other, live):
         os.utime(p, (past, past))
     assert clear_stale(target) == [old.name]
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([fresh.name, other.name,
-                                                                 live.name])
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([fresh.name, other.name, live.name])
 
 
 def test_sigkill_leftover_is_cleared_by_the_next_run(tmp_path):
@@ -511,9 +563,21 @@ def test_sigkill_leftover_is_cleared_by_the_next_run(tmp_path):
     import signal
     import time
 
-    proc = subprocess.Popen([sys.executable, "-m", "motionfx", "render", "zoom-in", "--size",
-                             "1200x1200", "-o", tmp_path / "z.mp4"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "motionfx",
+            "render",
+            "zoom-in",
+            "--size",
+            "1200x1200",
+            "-o",
+            tmp_path / "z.mp4",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + 120
     while not list(tmp_path.glob(".z.mp4.*")) and time.monotonic() < deadline:
         time.sleep(0.01)
@@ -530,8 +594,9 @@ def test_sigkill_leftover_is_cleared_by_the_next_run(tmp_path):
 
 
 def test_encoding_api(tmp_path):
-    summary = render("zoom-in", output=tmp_path / "frames", size=(32, 32),
-                     encoding=Encoding(compression_level=9))
+    summary = render(
+        "zoom-in", output=tmp_path / "frames", size=(32, 32), encoding=Encoding(compression_level=9)
+    )
     assert summary.frames == len(os.listdir(tmp_path / "frames"))
     with pytest.raises(OutputError, match="0..9"):
         render("zoom-in", output=tmp_path / "f2", encoding=Encoding(compression_level=12))

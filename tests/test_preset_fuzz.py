@@ -32,8 +32,12 @@ MARKER = Path(tempfile.gettempdir()) / f"motionfx-fuzz-marker-{os.getpid()}"
 
 # 200 examples per strategy keep the file at a few seconds; no deadline from hypothesis (the
 # one-second bound is checked by _load itself, robust to a load spike on a shared machine).
-FUZZ = settings(max_examples=200, deadline=None, database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FUZZ = settings(
+    max_examples=200,
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 SECOND = 1.0  # the issue's bound on one load
 
@@ -41,36 +45,128 @@ SECOND = 1.0  # the issue's bound on one load
 # convert, special floats, YAML 1.1 booleans, dates, every kind of tag, anchors/aliases,
 # broken quoting, control and bidi characters.
 RAW = [
-    "0b_", "0x_", "0o", "._", ".nan", ".NaN", "-.inf", "+.inf", ".Inf", "1e400", "-1e400",
-    "1e-400", "1_000", "190:20:30", "1" + ":0" * 200, "9" * 5000, "-" + "9" * 400,
-    "0x" + "f" * 300, "1." + "0" * 300 + "1", "~", "null", "yes", "No", "on", "OFF",
-    "2001-12-14", "2001-12-14t21:59:43.10-05:00", "=", "<<", "!!binary aGk=",
+    "0b_",
+    "0x_",
+    "0o",
+    "._",
+    ".nan",
+    ".NaN",
+    "-.inf",
+    "+.inf",
+    ".Inf",
+    "1e400",
+    "-1e400",
+    "1e-400",
+    "1_000",
+    "190:20:30",
+    "1" + ":0" * 200,
+    "9" * 5000,
+    "-" + "9" * 400,
+    "0x" + "f" * 300,
+    "1." + "0" * 300 + "1",
+    "~",
+    "null",
+    "yes",
+    "No",
+    "on",
+    "OFF",
+    "2001-12-14",
+    "2001-12-14t21:59:43.10-05:00",
+    "=",
+    "<<",
+    "!!binary aGk=",
     f"!!python/object/apply:builtins.open ['{MARKER}', 'w']",
     f"!!python/object/new:builtins.open ['{MARKER}', 'w']",
-    "!!python/name:os.system", "!!python/tuple [1, 2]", "!!set {a}", "!!omap [a: 1]",
-    "!!float abc", "!!int 1.5", "!!str 3", "!!bool maybe", "!!null x", "!custom 1",
-    "!<tag:yaml.org,2002:python/none> ''", "&a 1", "*a", "*undefined", "'unterminated",
-    '"\\ud800"', '"\\0"', '"\\x85"', '"\\U0010ffff"', "|\n  block", ">-\n  folded",
-    "? complex", "[", "{", "}", "]", "- ", "@", "`", "%", "\t", "\ufeff", "\u2028", "\x85",
-    "\u202e", "\U0001f4a5", "ä", "-0", "-0.0", "0.0", "1e-320", "2.0", "-0.8284271247461903",
+    "!!python/name:os.system",
+    "!!python/tuple [1, 2]",
+    "!!set {a}",
+    "!!omap [a: 1]",
+    "!!float abc",
+    "!!int 1.5",
+    "!!str 3",
+    "!!bool maybe",
+    "!!null x",
+    "!custom 1",
+    "!<tag:yaml.org,2002:python/none> ''",
+    "&a 1",
+    "*a",
+    "*undefined",
+    "'unterminated",
+    '"\\ud800"',
+    '"\\0"',
+    '"\\x85"',
+    '"\\U0010ffff"',
+    "|\n  block",
+    ">-\n  folded",
+    "? complex",
+    "[",
+    "{",
+    "}",
+    "]",
+    "- ",
+    "@",
+    "`",
+    "%",
+    "\t",
+    "\ufeff",
+    "\u2028",
+    "\x85",
+    "\u202e",
+    "\U0001f4a5",
+    "ä",
+    "-0",
+    "-0.0",
+    "0.0",
+    "1e-320",
+    "2.0",
+    "-0.8284271247461903",
 ]
 _PLACEHOLDER = re.compile(r"zzRAW(\d+)zz")
 
-TOP_KEYS = ["name", "description", "sample", "reference_size", "fps", "loop", "method",
-            "options", "frames", "x", "y", "tween", "u0", "u1", "x_U", "v0", "v2", "y_V",
-            "green", "acha-peleg", "martinsen", "freeman", "sigma", "length", "step",
-            "amplitude"]
+TOP_KEYS = [
+    "name",
+    "description",
+    "sample",
+    "reference_size",
+    "fps",
+    "loop",
+    "method",
+    "options",
+    "frames",
+    "x",
+    "y",
+    "tween",
+    "u0",
+    "u1",
+    "x_U",
+    "v0",
+    "v2",
+    "y_V",
+    "green",
+    "acha-peleg",
+    "martinsen",
+    "freeman",
+    "sigma",
+    "length",
+    "step",
+    "amplitude",
+]
 
 keys = st.one_of(st.sampled_from(TOP_KEYS), st.text(max_size=8))
 leaves = st.one_of(
-    st.none(), st.booleans(), st.integers(),
-    st.integers(min_value=-(10 ** 400), max_value=10 ** 400),
+    st.none(),
+    st.booleans(),
+    st.integers(),
+    st.integers(min_value=-(10**400), max_value=10**400),
     st.floats(),  # includes NaN, ±inf, subnormals, -0.0
     st.text(max_size=20),
     st.sampled_from(range(len(RAW))).map(lambda i: f"zzRAW{i}zz"),
 )
-trees = st.recursive(leaves, lambda kids: st.lists(kids, max_size=4)
-                     | st.dictionaries(keys, kids, max_size=4), max_leaves=40)
+trees = st.recursive(
+    leaves,
+    lambda kids: st.lists(kids, max_size=4) | st.dictionaries(keys, kids, max_size=4),
+    max_leaves=40,
+)
 
 
 def _dump(value, flow: bool, share: bool) -> str:
@@ -86,12 +182,19 @@ def _dump(value, flow: bool, share: bool) -> str:
 
 def _valid_preset() -> dict:
     return {
-        "name": "fuzz", "description": "a valid preset, then mutated", "sample": str(SAMPLE),
-        "reference_size": [128, 128], "fps": 12, "loop": "pingpong", "method": "green",
+        "name": "fuzz",
+        "description": "a valid preset, then mutated",
+        "sample": str(SAMPLE),
+        "reference_size": [128, 128],
+        "fps": 12,
+        "loop": "pingpong",
+        "method": "green",
         "options": {"acha-peleg": {"sigma": 5}, "martinsen": {"length": 7}},
-        "frames": [{"tween": 2},
-                   {"x": {"u0": -2, "u1": 0.031, "x_U": 64}, "y": {"v0": -2, "y_V": 64}},
-                   {"x": {"u0": 1.5}, "tween": 1}],
+        "frames": [
+            {"tween": 2},
+            {"x": {"u0": -2, "u1": 0.031, "x_U": 64}, "y": {"v0": -2, "y_V": 64}},
+            {"x": {"u0": 1.5}, "tween": 1},
+        ],
     }
 
 
@@ -136,21 +239,44 @@ def mutated_presets(draw) -> str:
 
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
-extreme = st.one_of(finite, st.sampled_from([0.0, -0.0, 1e-300, -1e-300, 1e300, -1e300, 5e-324,
-                                             1.7976931348623157e308, -1e9, 1.0000001e9,
-                                             U1_MIN, U1_MAX, math.nextafter(U1_MIN, 0),
-                                             math.nextafter(U1_MIN, 1),
-                                             math.nextafter(U1_MAX, 0), 64.0, -0.5]))
+extreme = st.one_of(
+    finite,
+    st.sampled_from(
+        [
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            1e300,
+            -1e300,
+            5e-324,
+            1.7976931348623157e308,
+            -1e9,
+            1.0000001e9,
+            U1_MIN,
+            U1_MAX,
+            math.nextafter(U1_MIN, 0),
+            math.nextafter(U1_MIN, 1),
+            math.nextafter(U1_MAX, 0),
+            64.0,
+            -0.5,
+        ]
+    ),
+)
 # Mostly plausible values (so that many documents load and their schedule is checked), with
 # extreme ones mixed in.
-plausible = {"offset": st.floats(-50, 50), "slope": st.floats(U1_MIN, U1_MAX),
-             "fixed": st.floats(-200, 400)}
+plausible = {
+    "offset": st.floats(-50, 50),
+    "slope": st.floats(U1_MIN, U1_MAX),
+    "fixed": st.floats(-200, 400),
+}
 _ROLE = dict(zip(("u0", "u1", "x_U", "v0", "v2", "y_V"), ("offset", "slope", "fixed") * 2))
 
 
 @st.composite
 def flow_presets(draw) -> str:
     """Well-formed presets whose flows take random, often extreme, values and key subsets."""
+
     def value(key):
         return draw(st.one_of(plausible[_ROLE[key]], plausible[_ROLE[key]], extreme))
 
@@ -159,17 +285,21 @@ def flow_presets(draw) -> str:
         frame = {}
         for axis, names in (("x", ("u0", "u1", "x_U")), ("y", ("v0", "v2", "y_V"))):
             if draw(st.booleans()):
-                chosen = draw(st.lists(st.sampled_from(names), min_size=1, max_size=3,
-                                       unique=True))
+                chosen = draw(st.lists(st.sampled_from(names), min_size=1, max_size=3, unique=True))
                 frame[axis] = {k: value(k) for k in chosen}
         if draw(st.booleans()):
             frame["tween"] = draw(st.one_of(st.integers(0, 4), st.integers(-2, 1002)))
         frames.append(frame)
     size = st.integers(1, 5000) if draw(st.integers(0, 9)) != 9 else st.integers(-1, 0)
     fps = st.floats(0.01, 1000) if draw(st.integers(0, 9)) != 9 else extreme
-    doc = {"name": "flows", "sample": str(SAMPLE), "reference_size": [draw(size), draw(size)],
-           "fps": draw(fps),
-           "loop": draw(st.sampled_from(["none", "loop", "pingpong"])), "frames": frames}
+    doc = {
+        "name": "flows",
+        "sample": str(SAMPLE),
+        "reference_size": [draw(size), draw(size)],
+        "fps": draw(fps),
+        "loop": draw(st.sampled_from(["none", "loop", "pingpong"])),
+        "frames": frames,
+    }
     return yaml.safe_dump(doc, sort_keys=False)
 
 
@@ -181,18 +311,43 @@ def alias_bombs(draw) -> str:
     for i in range(1, depth + 1):
         lines.append(f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * width)}]")
     if draw(st.booleans()):
-        lines = ["name: bomb", f"sample: {SAMPLE}", "reference_size: [128, 128]", "fps: 12",
-                 f"description: *l{depth}" if draw(st.booleans()) else "frames: [{}]",
-                 "options:", *("  " + line for line in lines)]
+        lines = [
+            "name: bomb",
+            f"sample: {SAMPLE}",
+            "reference_size: [128, 128]",
+            "fps: 12",
+            f"description: *l{depth}" if draw(st.booleans()) else "frames: [{}]",
+            "options:",
+            *("  " + line for line in lines),
+        ]
     return "\n".join(lines) + "\n"
 
 
-tokens = st.sampled_from(RAW + ["\n", "  ", ": ", ", ", "name", "frames", "x", "u0", "&b ",
-                                "*b", "!!python/object:os.system ", "#", "---\n", "...\n",
-                                "%YAML 1.1\n", "%TAG ! tag:yaml.org,2002:python/\n"])
+tokens = st.sampled_from(
+    RAW
+    + [
+        "\n",
+        "  ",
+        ": ",
+        ", ",
+        "name",
+        "frames",
+        "x",
+        "u0",
+        "&b ",
+        "*b",
+        "!!python/object:os.system ",
+        "#",
+        "---\n",
+        "...\n",
+        "%YAML 1.1\n",
+        "%TAG ! tag:yaml.org,2002:python/\n",
+    ]
+)
 raw_texts = st.lists(st.one_of(tokens, st.text(max_size=6)), max_size=40).map("".join)
 nestings = st.tuples(st.integers(1, 3000), st.sampled_from(["[", "{a: ", "- ", "a:\n "])).map(
-    lambda t: t[1] * t[0] + "1")
+    lambda t: t[1] * t[0] + "1"
+)
 
 
 @pytest.fixture(scope="module")
@@ -261,9 +416,12 @@ def test_bombs_raw_text_and_nesting(preset_file, text):
 
 
 @FUZZ
-@given(data=st.one_of(st.binary(max_size=200),  # and a pattern repeated past the size bound
-                      st.binary(min_size=1, max_size=8).map(
-                          lambda b: b * (MAX_FILE_BYTES // len(b) + 1))))
+@given(
+    data=st.one_of(
+        st.binary(max_size=200),  # and a pattern repeated past the size bound
+        st.binary(min_size=1, max_size=8).map(lambda b: b * (MAX_FILE_BYTES // len(b) + 1)),
+    )
+)
 def test_raw_bytes(preset_file, data):
     _check(preset_file, data)
 
@@ -282,7 +440,8 @@ def test_billion_laughs_is_refused_quickly(preset_file):
 def test_python_tags_are_never_executed(preset_file):
     for tag in ("!!python/object/apply:builtins.open", "!!python/object/new:builtins.open"):
         preset_file.write_text(f"name: {tag} ['{MARKER}', 'w']\n")
-        with pytest.raises(PresetError,
-                           match=r"tag '!!python/object/(apply|new):builtins\.open' refused"):
+        with pytest.raises(
+            PresetError, match=r"tag '!!python/object/(apply|new):builtins\.open' refused"
+        ):
             load_preset(preset_file)
         assert not MARKER.exists()

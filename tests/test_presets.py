@@ -33,21 +33,48 @@ PACKAGE = Path(motionfx.__file__).resolve().parent
 # The paper's printed parameters (Section 4), per keyframe after the input frame:
 # (x triple, y triple), a triple being (u0, u1, fixed point or None when not printed).
 PAPER = {
-    "zoom-in": ((128, 128), [((-2, 0.031, 64), (-2, 0.031, 64)),
-                             ((-4, 0.063, 64), (-4, 0.063, 64))]),
-    "zoom-out": ((128, 128), [((2, -0.03, 64), (2, -0.03, 64)),
-                              ((3, -0.044, 64), (3, -0.044, 64))]),
+    "zoom-in": (
+        (128, 128),
+        [((-2, 0.031, 64), (-2, 0.031, 64)), ((-4, 0.063, 64), (-4, 0.063, 64))],
+    ),
+    "zoom-out": (
+        (128, 128),
+        [((2, -0.03, 64), (2, -0.03, 64)), ((3, -0.044, 64), (3, -0.044, 64))],
+    ),
     "pulsating-heart": ((273, 254), [((-2, 0.015, 137), None), ((2, -0.015, 137), None)]),
-    "deforming-ball": ((113, 101), [((u0, u1, 56), None) for u0, u1 in
-                                    [(-16, 0.286), (-12, 0.215), (-8, 0.214), (-4, 0.071),
-                                     (4, -0.071), (8, -0.214), (12, -0.215), (16, -0.286)]]),
-    "funny-eye": ((184, 156), [((-2, 0.022, 92), (2, -0.026, 78)),
-                               ((-4, 0.043, 92), (4, -0.051, 78)),
-                               ((-6, 0.065, 92), (6, -0.077, 78))]),
+    "deforming-ball": (
+        (113, 101),
+        [
+            ((u0, u1, 56), None)
+            for u0, u1 in [
+                (-16, 0.286),
+                (-12, 0.215),
+                (-8, 0.214),
+                (-4, 0.071),
+                (4, -0.071),
+                (8, -0.214),
+                (12, -0.215),
+                (16, -0.286),
+            ]
+        ],
+    ),
+    "funny-eye": (
+        (184, 156),
+        [
+            ((-2, 0.022, 92), (2, -0.026, 78)),
+            ((-4, 0.043, 92), (4, -0.051, 78)),
+            ((-6, 0.065, 92), (6, -0.077, 78)),
+        ],
+    ),
     "translation-a": ((192, 128), [((u0, u0 / 1000, -1000), None) for u0 in range(1, 8)]),
-    "translation-b": ((192, 128), [((-2, 0.008, None), (-1, 0.004, None)),
-                                   ((-4, 0.016, None), (-2, 0.008, None)),
-                                   ((-8, 0.031, None), (-4, 0.016, None))]),
+    "translation-b": (
+        (192, 128),
+        [
+            ((-2, 0.008, None), (-1, 0.004, None)),
+            ((-4, 0.016, None), (-2, 0.008, None)),
+            ((-8, 0.031, None), (-4, 0.016, None)),
+        ],
+    ),
     "uniform-flow": ((192, 128), [((u0, 0.0, None), None) for u0 in range(1, 9)]),
 }
 # Printed triples that fail the 5 % rule: the preset keeps u0 and the fixed point.
@@ -144,14 +171,17 @@ def test_misprints_are_real_and_documented(tmp_path):
     fixed = {t for t in printed if t[2] is not None}
     assert {t for t in fixed if not triple_agrees(*t)} == MISPRINTS
     for u0, u1, x_u in sorted(MISPRINTS):
-        path = write(tmp_path, f"""
+        path = write(
+            tmp_path,
+            f"""
             name: t
             sample: in.png
             reference_size: [128, 128]
             fps: 10
             frames:
               - x: {{u0: {u0}, u1: {u1}, x_U: {x_u}}}
-            """)
+            """,
+        )
         with pytest.raises(PresetError, match="5 %|5%|agree"):
             load_preset(path)
     # the worst printed triple still accepted is within the rule
@@ -181,8 +211,7 @@ def test_bundled_schedules():
         assert frame.x.fixed_point == pytest.approx(137)  # the pulsation keeps its centre
     ball = resolve_preset("deforming-ball").schedule()
     assert len(ball) == 24  # 13 forward (input, 3, 8 settings, 1), 11 back
-    assert [f.keyframe for f in ball[:13]] == [0, None, None, None, 1, 2, 3, 4, None, 5, 6, 7,
-                                               8]
+    assert [f.keyframe for f in ball[:13]] == [0, None, None, None, 1, 2, 3, 4, None, 5, 6, 7, 8]
     zoom = resolve_preset("zoom-in").schedule()
     assert len(zoom) == 16 and [f.index for f in zoom] == list(range(16))
     assert [f.x.u0 for f in zoom[1:9]] == pytest.approx([-0.5, -1, -1.5, -2, -2.5, -3, -3.5, -4])
@@ -220,9 +249,13 @@ def test_readme_example_loads(tmp_path):
     assert preset.method_options() == {}  # green takes none
     bundled = resolve_preset("zoom-in")
     assert [(k.x, k.y, k.tween) for k in preset.keyframes] == [
-        (k.x, k.y, k.tween) for k in bundled.keyframes]
+        (k.x, k.y, k.tween) for k in bundled.keyframes
+    ]
     assert (preset.reference_size, preset.fps, preset.loop) == (
-        bundled.reference_size, bundled.fps, bundled.loop)
+        bundled.reference_size,
+        bundled.fps,
+        bundled.loop,
+    )
 
 
 def test_preset_is_immutable():
@@ -256,11 +289,13 @@ def test_five_percent_rule_boundary():
     assert not triple_agrees(0, 0.1, 10) and not triple_agrees(1, 0.1, 0)
 
 
-@pytest.mark.parametrize("u0, accepted", [(-0.65625, True), (-0.59375, True),
-                                          (-0.657, False), (-0.593, False)])
+@pytest.mark.parametrize(
+    "u0, accepted", [(-0.65625, True), (-0.59375, True), (-0.657, False), (-0.593, False)]
+)
 def test_five_percent_rule_in_a_file(tmp_path, u0, accepted):
-    path = write(tmp_path, BASE.replace("{u0: -2, u1: 0.04, x_U: 50}",
-                                        f"{{u0: {u0}, u1: 0.625, x_U: 1}}"))
+    path = write(
+        tmp_path, BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", f"{{u0: {u0}, u1: 0.625, x_U: 1}}")
+    )
     if accepted:
         flow = load_preset(path).keyframes[1].x
         assert flow.u0 == u0 and flow.u1 == -u0  # the flow uses u0 and x_U
@@ -278,90 +313,279 @@ ERRORS = [
     ("not a mapping", "- a\n- b\n", 1, None, ("must be a preset: a mapping", "got a list")),
     ("empty file", "", 1, None, ("empty",)),
     ("two documents", BASE + "---\nname: x\n", 10, None, ("malformed YAML", "single document")),
-    ("unknown top key", BASE.replace("fps: 10", "fsp: 10"), 4, "fsp",
-     ("unknown key", "allowed: name, description", "did you mean 'fps'?")),
-    ("unknown flow key", BASE.replace("x_U: 50", "x_u: 50"), 8, "frames[1].x.x_u",
-     ("allowed: u0, u1, x_U", "did you mean 'x_U'?")),
-    ("y keys on x", BASE.replace("u0: -2", "v0: -2"), 8, "frames[1].x.v0",
-     ("allowed: u0, u1, x_U", "v0 belongs under y:")),
-    ("unknown frame key", BASE.replace("  - {}", "  - {twen: 2}"), 7, "frames[0].twen",
-     ("allowed: x, y, tween", "did you mean 'tween'?")),
+    (
+        "unknown top key",
+        BASE.replace("fps: 10", "fsp: 10"),
+        4,
+        "fsp",
+        ("unknown key", "allowed: name, description", "did you mean 'fps'?"),
+    ),
+    (
+        "unknown flow key",
+        BASE.replace("x_U: 50", "x_u: 50"),
+        8,
+        "frames[1].x.x_u",
+        ("allowed: u0, u1, x_U", "did you mean 'x_U'?"),
+    ),
+    (
+        "y keys on x",
+        BASE.replace("u0: -2", "v0: -2"),
+        8,
+        "frames[1].x.v0",
+        ("allowed: u0, u1, x_U", "v0 belongs under y:"),
+    ),
+    (
+        "unknown frame key",
+        BASE.replace("  - {}", "  - {twen: 2}"),
+        7,
+        "frames[0].twen",
+        ("allowed: x, y, tween", "did you mean 'tween'?"),
+    ),
     ("duplicate key", BASE + "fps: 12\n", 10, "fps", ("duplicate key",)),
-    ("missing fps", BASE.replace("fps: 10\n", ""), 1, "fps",
-     ("missing", "required: name, sample, reference_size, fps, frames")),
+    (
+        "missing fps",
+        BASE.replace("fps: 10\n", ""),
+        1,
+        "fps",
+        ("missing", "required: name, sample, reference_size, fps, frames"),
+    ),
     ("missing frames", BASE.split("frames:")[0], 1, "frames", ("missing",)),
-    ("bool is not a number", BASE.replace("fps: 10", "fps: yes"), 4, "fps",
-     ("must be a number, got boolean yes",)),
-    ("bool flow", BASE.replace("u0: -2", "u0: true"), 8, "frames[1].x.u0",
-     ("must be a number", "boolean")),
-    ("quoted number", BASE.replace("v0: 1", "v0: '1'"), 9, "frames[1].y.v0",
-     ("must be a number, got string '1'",)),
+    (
+        "bool is not a number",
+        BASE.replace("fps: 10", "fps: yes"),
+        4,
+        "fps",
+        ("must be a number, got boolean yes",),
+    ),
+    (
+        "bool flow",
+        BASE.replace("u0: -2", "u0: true"),
+        8,
+        "frames[1].x.u0",
+        ("must be a number", "boolean"),
+    ),
+    (
+        "quoted number",
+        BASE.replace("v0: 1", "v0: '1'"),
+        9,
+        "frames[1].y.v0",
+        ("must be a number, got string '1'",),
+    ),
     ("nan", BASE.replace("u1: 0.04", "u1: .nan"), 8, "frames[1].x.u1", ("finite",)),
     ("inf", BASE.replace("fps: 10", "fps: .inf"), 4, "fps", ("finite",)),
-    ("u1 out of range", BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{u0: -2, u1: 2.5}"), 8,
-     "frames[1].x.u1", ("2.5 is outside (2 - 2*sqrt(2), 2) = (-0.8284, 2)", "eq. (9)")),
-    ("v2 out of range", BASE.replace("{v0: 1, v2: -0.025, y_V: 40}", "{v0: 1, v2: -0.9}"), 9,
-     "frames[1].y.v2", ("-0.9 is outside (2 - 2*sqrt(2), 2)", "range of v2")),
-    ("derived u1 out of range", BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{u0: -4, x_U: 1}"),
-     8, "frames[1].x", ("u1 = -u0/x_U = 4 is outside",)),
-    ("inconsistent triple", BASE.replace("u1: 0.04", "u1: 0.05"), 8, "frames[1].x.u1",
-     ("0.05 disagrees with -u0/x_U = 0.04 by 20.0 %", "give only two of u0, u1, x_U")),
-    ("fixed point with u0 = 0", BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{u0: 0, x_U: 50}"),
-     8, "frames[1].x.u0", ("a fixed point needs u0 != 0",)),
-    ("fixed point at 0", BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{u0: 2, x_U: 0}"), 8,
-     "frames[1].x.x_U", ("infinite",)),
-    ("uniform flow with a fixed point", BASE.replace("{u0: -2, u1: 0.04, x_U: 50}",
-                                                     "{u1: 0, x_U: 50}"),
-     8, "frames[1].x.u1", ("has no fixed point",)),
-    ("slope alone", BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{u1: 0.04}"), 8, "frames[1].x",
-     ("give u0 alone (uniform flow) or any two of u0, u1, x_U",)),
-    ("empty flow", BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{}"), 8, "frames[1].x",
-     ("got nothing",)),
-    ("flow not a mapping", BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "[-2, 0.04]"), 8,
-     "frames[1].x", ("must be a flow: a mapping with keys u0, u1, x_U",)),
+    (
+        "u1 out of range",
+        BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{u0: -2, u1: 2.5}"),
+        8,
+        "frames[1].x.u1",
+        ("2.5 is outside (2 - 2*sqrt(2), 2) = (-0.8284, 2)", "eq. (9)"),
+    ),
+    (
+        "v2 out of range",
+        BASE.replace("{v0: 1, v2: -0.025, y_V: 40}", "{v0: 1, v2: -0.9}"),
+        9,
+        "frames[1].y.v2",
+        ("-0.9 is outside (2 - 2*sqrt(2), 2)", "range of v2"),
+    ),
+    (
+        "derived u1 out of range",
+        BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{u0: -4, x_U: 1}"),
+        8,
+        "frames[1].x",
+        ("u1 = -u0/x_U = 4 is outside",),
+    ),
+    (
+        "inconsistent triple",
+        BASE.replace("u1: 0.04", "u1: 0.05"),
+        8,
+        "frames[1].x.u1",
+        ("0.05 disagrees with -u0/x_U = 0.04 by 20.0 %", "give only two of u0, u1, x_U"),
+    ),
+    (
+        "fixed point with u0 = 0",
+        BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{u0: 0, x_U: 50}"),
+        8,
+        "frames[1].x.u0",
+        ("a fixed point needs u0 != 0",),
+    ),
+    (
+        "fixed point at 0",
+        BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{u0: 2, x_U: 0}"),
+        8,
+        "frames[1].x.x_U",
+        ("infinite",),
+    ),
+    (
+        "uniform flow with a fixed point",
+        BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{u1: 0, x_U: 50}"),
+        8,
+        "frames[1].x.u1",
+        ("has no fixed point",),
+    ),
+    (
+        "slope alone",
+        BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{u1: 0.04}"),
+        8,
+        "frames[1].x",
+        ("give u0 alone (uniform flow) or any two of u0, u1, x_U",),
+    ),
+    (
+        "empty flow",
+        BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "{}"),
+        8,
+        "frames[1].x",
+        ("got nothing",),
+    ),
+    (
+        "flow not a mapping",
+        BASE.replace("{u0: -2, u1: 0.04, x_U: 50}", "[-2, 0.04]"),
+        8,
+        "frames[1].x",
+        ("must be a flow: a mapping with keys u0, u1, x_U",),
+    ),
     ("fps zero", BASE.replace("fps: 10", "fps: 0"), 4, "fps", ("must be > 0",)),
     ("fps negative", BASE.replace("fps: 10", "fps: -24"), 4, "fps", ("must be > 0",)),
-    ("empty schedule", BASE.split("frames:")[0] + "frames: []\n", 6, "frames",
-     ("the schedule is empty",)),
-    ("frames not a list", BASE.split("frames:")[0] + "frames: {x: {u0: 1}}\n", 6, "frames",
-     ("must be a list of frames",)),
-    ("negative tween", BASE.replace("  - {}", "  - {tween: -1}"), 7, "frames[0].tween",
-     ("non-negative integer",)),
-    ("fractional tween", BASE.replace("  - {}", "  - {tween: 2.5}"), 7, "frames[0].tween",
-     ("non-negative integer", "got number 2.5")),
-    ("bool tween", BASE.replace("  - {}", "  - {tween: true}"), 7, "frames[0].tween",
-     ("non-negative integer", "boolean")),
-    ("huge tween", BASE.replace("  - {}", "  - {tween: 1000000}"), 7, "frames[0].tween",
-     ("more than 1000",)),
-    ("tween on the last frame", BASE + "    tween: 2\n", 10, "frames[1].tween",
-     ("no next keyframe", "loop: loop")),
-    ("reference_size one value", BASE.replace("[100, 80]", "[100]"), 3, "reference_size",
-     ("must be [W, H], two positive integers",)),
-    ("reference_size zero", BASE.replace("[100, 80]", "[100, 0]"), 3, "reference_size[1]",
-     ("positive integer",)),
-    ("reference_size float", BASE.replace("[100, 80]", "[100.0, 80]"), 3, "reference_size[0]",
-     ("positive integer", "got number 100.0")),
-    ("reference_size string", BASE.replace("[100, 80]", "100x80"), 3, "reference_size",
-     ("two positive integers", "string '100x80'")),
-    ("reference_size bool", BASE.replace("[100, 80]", "[true, 80]"), 3, "reference_size[0]",
-     ("boolean",)),
-    ("loop no", BASE.replace("loop: none", "loop: no"), 5, "loop",
-     ("one of none, loop, pingpong", "booleans")),
-    ("loop typo", BASE.replace("loop: none", "loop: pingpon"), 5, "loop",
-     ("did you mean 'pingpong'?",)),
-    ("method typo", BASE + "method: acha_peleg\n", 10, "method",
-     ("one of green, exact, acha-peleg, martinsen, freeman", "did you mean 'acha-peleg'?")),
-    ("option typo", BASE + "options:\n  acha-peleg: {sigmaa: 5}\n", 11,
-     "options.acha-peleg.sigmaa", ("allowed: sigma", "did you mean 'sigma'?")),
-    ("option negative", BASE + "options:\n  martinsen: {length: 0}\n", 11,
-     "options.martinsen.length", ("positive integer",)),
-    ("option for green", BASE + "options:\n  green: {sigma: 1}\n", 11, "options.green.sigma",
-     ("allowed: none",)),
-    ("name not a string", BASE.replace("name: test", "name: [a]"), 1, "name",
-     ("must be a string, got a list",)),
+    (
+        "empty schedule",
+        BASE.split("frames:")[0] + "frames: []\n",
+        6,
+        "frames",
+        ("the schedule is empty",),
+    ),
+    (
+        "frames not a list",
+        BASE.split("frames:")[0] + "frames: {x: {u0: 1}}\n",
+        6,
+        "frames",
+        ("must be a list of frames",),
+    ),
+    (
+        "negative tween",
+        BASE.replace("  - {}", "  - {tween: -1}"),
+        7,
+        "frames[0].tween",
+        ("non-negative integer",),
+    ),
+    (
+        "fractional tween",
+        BASE.replace("  - {}", "  - {tween: 2.5}"),
+        7,
+        "frames[0].tween",
+        ("non-negative integer", "got number 2.5"),
+    ),
+    (
+        "bool tween",
+        BASE.replace("  - {}", "  - {tween: true}"),
+        7,
+        "frames[0].tween",
+        ("non-negative integer", "boolean"),
+    ),
+    (
+        "huge tween",
+        BASE.replace("  - {}", "  - {tween: 1000000}"),
+        7,
+        "frames[0].tween",
+        ("more than 1000",),
+    ),
+    (
+        "tween on the last frame",
+        BASE + "    tween: 2\n",
+        10,
+        "frames[1].tween",
+        ("no next keyframe", "loop: loop"),
+    ),
+    (
+        "reference_size one value",
+        BASE.replace("[100, 80]", "[100]"),
+        3,
+        "reference_size",
+        ("must be [W, H], two positive integers",),
+    ),
+    (
+        "reference_size zero",
+        BASE.replace("[100, 80]", "[100, 0]"),
+        3,
+        "reference_size[1]",
+        ("positive integer",),
+    ),
+    (
+        "reference_size float",
+        BASE.replace("[100, 80]", "[100.0, 80]"),
+        3,
+        "reference_size[0]",
+        ("positive integer", "got number 100.0"),
+    ),
+    (
+        "reference_size string",
+        BASE.replace("[100, 80]", "100x80"),
+        3,
+        "reference_size",
+        ("two positive integers", "string '100x80'"),
+    ),
+    (
+        "reference_size bool",
+        BASE.replace("[100, 80]", "[true, 80]"),
+        3,
+        "reference_size[0]",
+        ("boolean",),
+    ),
+    (
+        "loop no",
+        BASE.replace("loop: none", "loop: no"),
+        5,
+        "loop",
+        ("one of none, loop, pingpong", "booleans"),
+    ),
+    (
+        "loop typo",
+        BASE.replace("loop: none", "loop: pingpon"),
+        5,
+        "loop",
+        ("did you mean 'pingpong'?",),
+    ),
+    (
+        "method typo",
+        BASE + "method: acha_peleg\n",
+        10,
+        "method",
+        ("one of green, exact, acha-peleg, martinsen, freeman", "did you mean 'acha-peleg'?"),
+    ),
+    (
+        "option typo",
+        BASE + "options:\n  acha-peleg: {sigmaa: 5}\n",
+        11,
+        "options.acha-peleg.sigmaa",
+        ("allowed: sigma", "did you mean 'sigma'?"),
+    ),
+    (
+        "option negative",
+        BASE + "options:\n  martinsen: {length: 0}\n",
+        11,
+        "options.martinsen.length",
+        ("positive integer",),
+    ),
+    (
+        "option for green",
+        BASE + "options:\n  green: {sigma: 1}\n",
+        11,
+        "options.green.sigma",
+        ("allowed: none",),
+    ),
+    (
+        "name not a string",
+        BASE.replace("name: test", "name: [a]"),
+        1,
+        "name",
+        ("must be a string, got a list",),
+    ),
     ("non-string key", BASE + "1: 2\n", 10, None, ("keys must be names",)),
-    ("merge key", BASE.replace("  - {}", "  - {<<: {tween: 1}}"), 7, None,
-     ("merge keys '<<' are not supported",)),
+    (
+        "merge key",
+        BASE.replace("  - {}", "  - {<<: {tween: 1}}"),
+        7,
+        None,
+        ("merge keys '<<' are not supported",),
+    ),
 ]
 
 
@@ -392,13 +616,16 @@ def test_unreadable_files(tmp_path):
         load_preset(big)
 
 
-@pytest.mark.parametrize("tag", [
-    "!!python/object/apply:os.system ['touch {marker}']",
-    "!!python/object/new:os.system ['touch {marker}']",
-    "!!python/name:os.system",
-    "!!binary aGVsbG8=",
-    "!custom 3",
-])
+@pytest.mark.parametrize(
+    "tag",
+    [
+        "!!python/object/apply:os.system ['touch {marker}']",
+        "!!python/object/new:os.system ['touch {marker}']",
+        "!!python/name:os.system",
+        "!!binary aGVsbG8=",
+        "!custom 3",
+    ],
+)
 def test_unsafe_tags_are_refused_never_executed(tmp_path, tag):
     marker = tmp_path / "executed"
     path = write(tmp_path, BASE.replace("fps: 10", "fps: " + tag.format(marker=marker)))
@@ -443,11 +670,14 @@ def schedule_of(tmp_path, frames: str, loop: str = "none", size=None) -> list[Fr
 
 
 def test_tween_in_u0_and_fixed_point(tmp_path):
-    frames = schedule_of(tmp_path, """
+    frames = schedule_of(
+        tmp_path,
+        """
         - x: {u0: -2, x_U: 40}
           tween: 3
         - x: {u0: -6, x_U: 80}
-        """)
+        """,
+    )
     assert len(frames) == 5 and [f.keyframe for f in frames] == [0, None, None, None, 1]
     for k, frame in enumerate(frames):
         t = k / 4
@@ -457,18 +687,23 @@ def test_tween_in_u0_and_fixed_point(tmp_path):
 
 
 def test_tween_through_zero_flow_about_a_fixed_point(tmp_path):
-    frames = schedule_of(tmp_path, """
+    frames = schedule_of(
+        tmp_path,
+        """
         - x: {u0: -2, x_U: 50}
           tween: 1
         - x: {u0: 2, x_U: 50}
-        """)
+        """,
+    )
     assert frames[1].x == Flow1D(0.0, 0.0) and frames[1].is_identity
     assert math.copysign(1, frames[1].x.u1) == 1  # no -0.0
 
 
 def test_tween_mixed_cases_interpolate_u1(tmp_path):
     # input (absent axis) -> fixed point: (u0, u1) linear, so the fixed point stays put
-    frames = schedule_of(tmp_path, """
+    frames = schedule_of(
+        tmp_path,
+        """
         - tween: 3
         - x: {u0: -4, x_U: 64}
         - x: {u0: 3}
@@ -477,7 +712,8 @@ def test_tween_mixed_cases_interpolate_u1(tmp_path):
         - x: {u0: -1, x_U: 100}
           tween: 1
         - x: {u0: -1, x_U: -100}
-        """)
+        """,
+    )
     assert [f.x is None for f in frames[:2]] == [True, False]
     assert [f.x.u0 for f in frames[1:4]] == pytest.approx([-1, -2, -3])
     assert all(f.x.fixed_point == pytest.approx(64) for f in frames[1:5])
@@ -488,12 +724,15 @@ def test_tween_mixed_cases_interpolate_u1(tmp_path):
 
 
 def test_tween_keeps_u1_valid_near_the_limits(tmp_path):
-    frames = schedule_of(tmp_path, """
+    frames = schedule_of(
+        tmp_path,
+        """
         - x: {u0: -19.9, x_U: 10}
           tween: 7
         - x: {u0: 8.2, x_U: 10}
           y: {v0: 1}
-        """)
+        """,
+    )
     slopes = [f.x.u1 for f in frames]
     assert slopes[0] == pytest.approx(1.99) and slopes[-1] == pytest.approx(-0.82)
     assert all(b < a for a, b in zip(slopes, slopes[1:]))  # monotone between the ends

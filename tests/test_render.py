@@ -92,7 +92,9 @@ def test_video_input_repeats_the_schedule_and_keeps_its_rate(tmp_path):
     rng = np.random.default_rng(1)
     with open_writer(clip, 7.0) as writer:
         for _ in range(20):
-            writer.write(cv2.GaussianBlur(rng.integers(0, 256, (64, 96, 3), dtype=np.uint8), (5, 5), 2))
+            writer.write(
+                cv2.GaussianBlur(rng.integers(0, 256, (64, 96, 3), dtype=np.uint8), (5, 5), 2)
+            )
     out = tmp_path / "out.mp4"
     summary = render("zoom-in", clip, out)  # 16-frame schedule over 20 video frames
     assert summary.frames == 20 and summary.size == (96, 64)

@@ -41,7 +41,9 @@ def test_environment_variable(restore_threads, monkeypatch):
     assert threads.set_threads() == 1
     for bad in ("two", "-3", "1.5"):
         monkeypatch.setenv("MOTIONFX_THREADS", bad)
-        with pytest.raises(MotionfxError, match=f"MOTIONFX_THREADS='{bad}': must be a whole number"):
+        with pytest.raises(
+            MotionfxError, match=f"MOTIONFX_THREADS='{bad}': must be a whole number"
+        ):
             threads.set_threads()
     monkeypatch.setenv("MOTIONFX_THREADS", "")
     assert threads.set_threads() == threads.default_threads()
@@ -113,7 +115,9 @@ FUSED_FLOWS = {  # fixed points between samples, on a sample (a copied position)
 def _fused_flows(name, shape):
     has_x, frac, kind = FUSED_FLOWS[name]
     x = Flow1D.from_fixed_point(-6.0, shape[1] // 2 + frac) if has_x else None
-    y = {None: None, "uniform": Flow1D(1.5), "on a sample": Flow1D.from_fixed_point(2.0, 20.0)}[kind]
+    y = {None: None, "uniform": Flow1D(1.5), "on a sample": Flow1D.from_fixed_point(2.0, 20.0)}[
+        kind
+    ]
     return x, y
 
 
@@ -154,8 +158,13 @@ def test_integer_restore_matches_numpy_rounding():
     rng = np.random.default_rng(6)
     for dtype in (np.uint8, np.uint16):
         top = np.iinfo(dtype).max
-        vals = np.concatenate([rng.random(997) * (top + 40) - 20, np.arange(-3, 6) + 0.5,
-                               [top - 0.5, top + 0.5, np.inf, -np.inf, -0.0]])
+        vals = np.concatenate(
+            [
+                rng.random(997) * (top + 40) - 20,
+                np.arange(-3, 6) + 0.5,
+                [top - 0.5, top + 0.5, np.inf, -np.inf, -0.0],
+            ]
+        )
         for src in (vals.astype(np.float32).reshape(1, -1, 1), vals.reshape(-1, 1)):
             want = np.clip(np.rint(src), 0, top).astype(dtype)
             assert np.array_equal(restore_dtype(src, dtype), want)
@@ -180,8 +189,19 @@ def test_cold_cache_compiles_once_with_one_notice(tmp_path):
     silently."""
     cache = tmp_path / "cache"
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
-    cmd = [sys.executable, "-m", "motionfx", "render", "zoom-in", "--size", "8x8", "--frame",
-           "3", "-o", str(tmp_path / "f.png")]
+    cmd = [
+        sys.executable,
+        "-m",
+        "motionfx",
+        "render",
+        "zoom-in",
+        "--size",
+        "8x8",
+        "--frame",
+        "3",
+        "-o",
+        str(tmp_path / "f.png"),
+    ]
     cold = subprocess.run(cmd, env=env, capture_output=True, text=True)
     assert cold.returncode == 0, cold.stderr
     assert cold.stderr.count("motionfx: compiling the filter kernels") == 1

@@ -71,8 +71,17 @@ def one_line(err: Exception, path) -> str:
 # ---------------------------------------------------------------------------- round trips
 
 
-@pytest.mark.parametrize("name, kind", [("a.mp4", "mp4"), ("a.webm", "webm"), ("a.gif", "gif"),
-                                        ("a.webp", "webp"), ("a.apng", "apng"), ("frames", "png")])
+@pytest.mark.parametrize(
+    "name, kind",
+    [
+        ("a.mp4", "mp4"),
+        ("a.webm", "webm"),
+        ("a.gif", "gif"),
+        ("a.webp", "webp"),
+        ("a.apng", "apng"),
+        ("frames", "png"),
+    ],
+)
 def test_round_trip_count_size_and_colours(tmp_path, name, kind):
     target = tmp_path / name
     with open_writer(target, fps=10) as writer:
@@ -172,7 +181,12 @@ def test_video_frames_are_converted_to_8bit_bgr(tmp_path):
         np.dstack([np.full((8, 8, 3), (200, 100, 40), np.uint8), np.full((8, 8), 128, np.uint8)]),
         np.full((8, 8), 77, np.uint8),  # gray → BGR
     ]
-    expected = [(255, 100, 4), (0, 100, 255), (100, 50, 20), (77, 77, 77)]  # BGRA over black: ×128/255
+    expected = [
+        (255, 100, 4),
+        (0, 100, 255),
+        (100, 50, 20),
+        (77, 77, 77),
+    ]  # BGRA over black: ×128/255
     target = tmp_path / "conv.gif"
     with open_writer(target, fps=10) as writer:
         for frame in frames:
@@ -462,7 +476,9 @@ def test_jpeg_named_png_loads_by_content(tmp_path):
     ok, buf = cv2.imencode(".jpg", textured())
     (tmp_path / "really.jpg").write_bytes(buf.tobytes())
     (tmp_path / "fake.png").write_bytes(buf.tobytes())
-    np.testing.assert_array_equal(read_image(tmp_path / "fake.png"), read_image(tmp_path / "really.jpg"))
+    np.testing.assert_array_equal(
+        read_image(tmp_path / "fake.png"), read_image(tmp_path / "really.jpg")
+    )
 
 
 def test_jpeg_exif_orientation_is_applied(tmp_path):
@@ -471,7 +487,9 @@ def test_jpeg_exif_orientation_is_applied(tmp_path):
     ok, buf = cv2.imencode(".jpg", image)
     jpg = buf.tobytes()
     # A minimal EXIF APP1 segment: one IFD entry, Orientation (0x0112) = 6, "rotate 90° CW".
-    tiff = b"II*\x00" + struct.pack("<IH", 8, 1) + struct.pack("<HHII", 0x0112, 3, 1, 6) + b"\x00" * 4
+    tiff = (
+        b"II*\x00" + struct.pack("<IH", 8, 1) + struct.pack("<HHII", 0x0112, 3, 1, 6) + b"\x00" * 4
+    )
     app1 = b"Exif\x00\x00" + tiff
     path = tmp_path / "rot.jpg"
     path.write_bytes(jpg[:2] + b"\xff\xe1" + struct.pack(">H", len(app1) + 2) + app1 + jpg[2:])

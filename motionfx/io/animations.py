@@ -45,8 +45,18 @@ class _Encoder:
     """One animation being encoded into ``file``: frames go in with their start and duration
     on a grid of 1/``unit`` s (the muxers take each frame's delay from its packet)."""
 
-    def __init__(self, file: str, kind: str, codec: str, pix_fmt: str, size, fps: float,
-                 unit: int, container_options, options) -> None:
+    def __init__(
+        self,
+        file: str,
+        kind: str,
+        codec: str,
+        pix_fmt: str,
+        size,
+        fps: float,
+        unit: int,
+        container_options,
+        options,
+    ) -> None:
         self.unit = unit
         self.handle = open(file, "w+b")
         try:
@@ -94,8 +104,16 @@ class _Encoder:
 class _AnimationWriter(FrameWriter):
     """Common to the three: a temporary file, encoded at close or as frames come."""
 
-    def __init__(self, path: Path, kind: str, fps: float, overwrite: bool, *, loop: bool = True,
-                 quality: float | None = None) -> None:
+    def __init__(
+        self,
+        path: Path,
+        kind: str,
+        fps: float,
+        overwrite: bool,
+        *,
+        loop: bool = True,
+        quality: float | None = None,
+    ) -> None:
         self.loop = loop
         self.quality = quality
         self._times: list[Fraction] = []
@@ -114,26 +132,40 @@ class _AnimationWriter(FrameWriter):
             ticks[i] = max(ticks[i], ticks[i - 1] + 1)
         return ticks
 
-    def _open_encoder(self, codec: str, pix_fmt: str, unit: int, container_options,
-                      options=None) -> _Encoder:
+    def _open_encoder(
+        self, codec: str, pix_fmt: str, unit: int, container_options, options=None
+    ) -> _Encoder:
         try:
-            return _Encoder(self._staging.file, self.kind, codec, pix_fmt, self.size, self.fps,
-                            unit, container_options, options)
+            return _Encoder(
+                self._staging.file,
+                self.kind,
+                codec,
+                pix_fmt,
+                self.size,
+                self.fps,
+                unit,
+                container_options,
+                options,
+            )
         except (FFmpegError, OSError) as err:
             raise self._fail(err, "start") from None
 
     def _verify(self, count: int) -> None:
         if count != self.frames_written:
-            raise OutputError(f"{self.path}: the written {self.kind.upper()} decodes to {count} of "
-                              f"its {self.frames_written} frames; disk full?")
+            raise OutputError(
+                f"{self.path}: the written {self.kind.upper()} decodes to {count} of "
+                f"its {self.frames_written} frames; disk full?"
+            )
 
     def _count_with_ffmpeg(self) -> int:
         try:
             with open(self._staging.file, "rb") as handle, av.open(handle, "r") as container:
                 return sum(1 for _ in container.decode(video=0))
         except (FFmpegError, OSError, IndexError) as err:
-            raise OutputError(f"{self.path}: the written {self.kind.upper()} does not read back "
-                              f"({reason(err)}); disk full?") from None
+            raise OutputError(
+                f"{self.path}: the written {self.kind.upper()} does not read back "
+                f"({reason(err)}); disk full?"
+            ) from None
 
 
 class GifWriter(_AnimationWriter):
@@ -141,8 +173,9 @@ class GifWriter(_AnimationWriter):
 
     def _create_temp(self) -> None:
         super()._create_temp()
-        self._staging.folder = tempfile.mkdtemp(prefix=temp_prefix(self._target), suffix="tmp",
-                                                dir=self._target.parent)
+        self._staging.folder = tempfile.mkdtemp(
+            prefix=temp_prefix(self._target), suffix="tmp", dir=self._target.parent
+        )
 
     def _frame_path(self, i: int) -> Path:
         return Path(self._staging.folder) / f"{i:06d}.png"
@@ -154,8 +187,9 @@ class GifWriter(_AnimationWriter):
         try:
             self._frame_path(self.frames_written).write_bytes(buf.tobytes())
         except OSError as err:
-            raise OutputError(f"{self.path}: cannot spool frame {self.frames_written}: "
-                              f"{reason(err)}") from None
+            raise OutputError(
+                f"{self.path}: cannot spool frame {self.frames_written}: {reason(err)}"
+            ) from None
         self._times.append(t)
 
     def _spooled(self):
@@ -270,8 +304,9 @@ class _StreamingAnimation(_AnimationWriter):
     def _encode(self, frame: np.ndarray, t: Fraction) -> None:
         if self._encoder is None:
             self.size = (frame.shape[1], frame.shape[0])
-            self._encoder = self._open_encoder(self.codec, self.pix_fmt, 1000,
-                                               self._container_options(), self._options())
+            self._encoder = self._open_encoder(
+                self.codec, self.pix_fmt, 1000, self._container_options(), self._options()
+            )
         tick = self._tick(t)
         self._flush_pending(tick)
         self._pending = (frame, tick)
@@ -321,8 +356,9 @@ class WebPWriter(_StreamingAnimation):
                     return 0
             return frames
         except (cv2.error, OSError) as err:
-            raise OutputError(f"{self.path}: the written WebP does not read back "
-                              f"({reason(err)}); disk full?") from None
+            raise OutputError(
+                f"{self.path}: the written WebP does not read back ({reason(err)}); disk full?"
+            ) from None
 
 
 def _webp_frames(data: bytes) -> int:
@@ -334,8 +370,8 @@ def _webp_frames(data: bytes) -> int:
         return 0
     pos, frames = 12, 0
     while pos + 8 <= len(data):
-        size = int.from_bytes(data[pos + 4:pos + 8], "little")
-        frames += data[pos:pos + 4] == b"ANMF"
+        size = int.from_bytes(data[pos + 4 : pos + 8], "little")
+        frames += data[pos : pos + 4] == b"ANMF"
         pos += 8 + size + (size & 1)  # chunks are padded to an even size
     return frames if pos == len(data) else 0
 

@@ -45,8 +45,10 @@ _MARK = "motionfx"
 
 def _stale_pattern(name: str) -> re.Pattern[str]:
     # temp_prefix, then mkstemp's random part, then the suffix (tmp[.ext], probe or old)
-    return re.compile(re.escape(f".{name}.{_MARK}-") + r"(?P<host>[A-Za-z0-9]*)-(?P<pid>\d+)-"
-                      r"[0-9a-f]+\.[A-Za-z0-9_]*(tmp|probe|old)(\.[A-Za-z0-9]+)?")
+    return re.compile(
+        re.escape(f".{name}.{_MARK}-") + r"(?P<host>[A-Za-z0-9]*)-(?P<pid>\d+)-"
+        r"[0-9a-f]+\.[A-Za-z0-9_]*(tmp|probe|old)(\.[A-Za-z0-9]+)?"
+    )
 
 
 def temp_prefix(target: Path) -> str:
@@ -125,8 +127,10 @@ def check_not_special(st: os.stat_result | None, shown: Path) -> None:
     """Refuse an existing output that is neither a regular file nor a directory: replacing a
     device, a FIFO or a socket by a rename would destroy it, and writing into it is no file."""
     if st is not None and not (stat.S_ISREG(st.st_mode) or stat.S_ISDIR(st.st_mode)):
-        raise OutputError(f"{shown}: is not a regular file (a device, FIFO or socket); "
-                          "give the path of a file to create or replace")
+        raise OutputError(
+            f"{shown}: is not a regular file (a device, FIFO or socket); "
+            "give the path of a file to create or replace"
+        )
 
 
 def check_not_input(output: str | os.PathLike, inputs: list[str | os.PathLike]) -> None:
@@ -323,31 +327,35 @@ def commit_file(tmp: str, target: Path, shown: Path, overwrite: bool) -> None:
         raise OutputError(f"{shown}: cannot replace the target: {reason(err)}") from None
 
 
-def swap_directory(folder: str, target: Path, shown: Path,
-                   check: Callable[[], None] | None = None) -> None:
+def swap_directory(
+    folder: str, target: Path, shown: Path, check: Callable[[], None] | None = None
+) -> None:
     """Put the finished directory ``folder`` in place of ``target`` (signals held between the
     renames). There is no atomic swap of two directories in the standard library: the old one
     is moved aside, the new one in, then the old deleted (restored if the move fails)."""
     try:
         os.chmod(folder, 0o777 & ~umask())  # mkdtemp made it private
     except OSError as err:
-        raise OutputError(f"{shown}: cannot set the frame directory's permissions: "
-                          f"{reason(err)}") from None
+        raise OutputError(
+            f"{shown}: cannot set the frame directory's permissions: {reason(err)}"
+        ) from None
     with signals_held():
         if not target.exists():
             try:
                 os.replace(folder, target)
             except OSError as err:
-                raise OutputError(f"{shown}: cannot create the frame directory: {reason(err)}") \
-                    from None
+                raise OutputError(
+                    f"{shown}: cannot create the frame directory: {reason(err)}"
+                ) from None
             return
         if check is not None:
             check()
         try:
             old = tempfile.mkdtemp(prefix=temp_prefix(target), suffix="old", dir=target.parent)
         except OSError as err:
-            raise OutputError(f"{shown}: cannot replace the frame directory: {reason(err)}") \
-                from None
+            raise OutputError(
+                f"{shown}: cannot replace the frame directory: {reason(err)}"
+            ) from None
         try:
             os.replace(target, old)
             try:
@@ -358,6 +366,7 @@ def swap_directory(folder: str, target: Path, shown: Path,
         except OSError as err:
             with contextlib.suppress(OSError):
                 os.rmdir(old)  # the empty placeholder, if the old frames are back in place
-            raise OutputError(f"{shown}: cannot replace the frame directory: {reason(err)}") \
-                from None
+            raise OutputError(
+                f"{shown}: cannot replace the frame directory: {reason(err)}"
+            ) from None
         shutil.rmtree(old, ignore_errors=True)

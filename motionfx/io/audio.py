@@ -37,8 +37,9 @@ class AudioPass:
             self._in = self._input.streams[track.index]
         except (FFmpegError, OSError, IndexError) as err:
             self._handle.close()
-            raise OutputError(f"{shown}: cannot read the audio of {track.path}: {reason(err)}") \
-                from None
+            raise OutputError(
+                f"{shown}: cannot read the audio of {track.path}: {reason(err)}"
+            ) from None
         self.copy = track.codec in CONTAINER_AUDIO[kind]
         if self.copy:
             self.out = container.add_stream_from_template(self._in)
@@ -48,8 +49,9 @@ class AudioPass:
             rate = 48000 if name == "opus" else (ctx.sample_rate or 48000)
             self.out = container.add_stream(AUDIO_ENCODERS[name], rate=rate)
             self.out.layout = "stereo" if (ctx.channels or 2) >= 2 else "mono"
-            self._resampler = av.AudioResampler(format=self.out.format, layout=self.out.layout,
-                                                rate=rate)
+            self._resampler = av.AudioResampler(
+                format=self.out.format, layout=self.out.layout, rate=rate
+            )
         self._packets = self._input.demux(self._in)
         self._done = False
         self.kept = Fraction(0)  # seconds of audio written
@@ -104,8 +106,11 @@ class AudioPass:
             if first >= last:
                 continue
             if first or last < samples.shape[-1]:
-                cut = av.AudioFrame.from_ndarray(np.ascontiguousarray(samples[..., first:last]),
-                                                 format=frame.format.name, layout=frame.layout.name)
+                cut = av.AudioFrame.from_ndarray(
+                    np.ascontiguousarray(samples[..., first:last]),
+                    format=frame.format.name,
+                    layout=frame.layout.name,
+                )
                 cut.sample_rate = rate
                 frame = cut
             frame.pts = None

@@ -15,8 +15,13 @@ from .native import reason
 
 #: Output kinds, as returned by :func:`output_kind`; ``'png'`` is a directory of PNG frames.
 SUPPORTED_OUTPUTS = ("mp4", "webm", "gif", "webp", "apng", "png")
-_OUTPUT_EXTENSIONS = {".mp4": "mp4", ".webm": "webm", ".gif": "gif", ".webp": "webp",
-                      ".apng": "apng"}
+_OUTPUT_EXTENSIONS = {
+    ".mp4": "mp4",
+    ".webm": "webm",
+    ".gif": "gif",
+    ".webp": "webp",
+    ".apng": "apng",
+}
 _ALLOWED_OUTPUTS_TEXT = (
     ".mp4, .webm, .gif, .webp, .apng, or a directory (a path with no extension) for PNG frames"
 )
@@ -29,8 +34,20 @@ ANIMATION_KINDS = ("gif", "webp", "apng")
 VIDEO_EXTENSIONS = (".mp4", ".m4v", ".mov", ".avi", ".mkv", ".webm", ".gif", ".apng")
 
 #: Extensions of the frames of an image sequence (a folder input).
-IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".webp", ".exr", ".pnm",
-                    ".ppm", ".pgm", ".jp2")
+IMAGE_EXTENSIONS = (
+    ".png",
+    ".jpg",
+    ".jpeg",
+    ".tif",
+    ".tiff",
+    ".bmp",
+    ".webp",
+    ".exr",
+    ".pnm",
+    ".ppm",
+    ".pgm",
+    ".jp2",
+)
 
 #: Default pixel limit (width × height) of an input image or video frame: 50 megapixels.
 DEFAULT_MAX_PIXELS = 50_000_000
@@ -60,15 +77,25 @@ CODECS = {
     "mp4v": Codec("mp4v", "opencv", 95, (1, 100), True),  # OpenCV's quality: higher is better
 }
 # FFmpeg's encoder names and common spellings of the same codecs.
-_CODEC_ALIASES = {"libx264": "h264", "avc": "h264", "x264": "h264", "libx265": "hevc",
-                  "h265": "hevc", "x265": "hevc", "libvpx-vp9": "vp9", "libsvtav1": "av1",
-                  "mpeg4": "mp4v"}
+_CODEC_ALIASES = {
+    "libx264": "h264",
+    "avc": "h264",
+    "x264": "h264",
+    "libx265": "hevc",
+    "h265": "hevc",
+    "x265": "hevc",
+    "libvpx-vp9": "vp9",
+    "libsvtav1": "av1",
+    "mpeg4": "mp4v",
+}
 #: The codecs each video container takes, default first.
 CONTAINER_CODECS = {"mp4": ("h264", "hevc", "vp9", "av1", "mp4v"), "webm": ("vp9", "av1")}
 #: The audio codecs each container can take as they are (copied); others are re-encoded to
 #: the first.
-CONTAINER_AUDIO = {"mp4": ("aac", "mp3", "ac3", "eac3", "alac", "opus", "flac"),
-                   "webm": ("opus", "vorbis")}
+CONTAINER_AUDIO = {
+    "mp4": ("aac", "mp3", "ac3", "eac3", "alac", "opus", "flac"),
+    "webm": ("opus", "vorbis"),
+}
 AUDIO_ENCODERS = {"aac": "aac", "opus": "libopus"}
 
 #: --quality of WebP (libwebp's 0..100, higher is better) and its default.
@@ -82,15 +109,18 @@ def codec_for(kind: str, name: str | None, shown: Path) -> Codec | None:
     allowed = CONTAINER_CODECS.get(kind)
     if allowed is None:
         if name is not None:
-            raise OutputError(f"{shown}: a .{kind} output has no codec choice (--codec {name}); "
-                              f"codecs are for {', '.join('.' + k for k in CONTAINER_CODECS)}")
+            raise OutputError(
+                f"{shown}: a .{kind} output has no codec choice (--codec {name}); "
+                f"codecs are for {', '.join('.' + k for k in CONTAINER_CODECS)}"
+            )
         return None
     if name is None:
         return CODECS[allowed[0]]
     key = _CODEC_ALIASES.get(name.lower(), name.lower())
     if key not in allowed:
-        raise OutputError(f"{shown}: codec '{name}' cannot go in a .{kind} file; "
-                          f"allowed: {', '.join(allowed)}")
+        raise OutputError(
+            f"{shown}: codec '{name}' cannot go in a .{kind} file; allowed: {', '.join(allowed)}"
+        )
     return CODECS[key]
 
 
@@ -156,8 +186,9 @@ def stat_input(path: Path) -> os.stat_result:
     if stat.S_ISDIR(st.st_mode):
         raise InputError(f"{path}: is a directory, not an image or video file")
     if not stat.S_ISREG(st.st_mode):
-        raise InputError(f"{path}: is not a regular file (a device, FIFO or socket); "
-                         "give an image or video file")
+        raise InputError(
+            f"{path}: is not a regular file (a device, FIFO or socket); give an image or video file"
+        )
     if st.st_size == 0:
         raise InputError(f"{path}: is an empty file")
     return st

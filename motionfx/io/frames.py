@@ -30,15 +30,23 @@ class PngFramesWriter(FrameWriter):
     keeps_depth = True
     directory = True
 
-    def __init__(self, path: Path, kind: str, fps: float, overwrite: bool, *,
-                 compression_level: int | None = None) -> None:
+    def __init__(
+        self,
+        path: Path,
+        kind: str,
+        fps: float,
+        overwrite: bool,
+        *,
+        compression_level: int | None = None,
+    ) -> None:
         level = DEFAULT_COMPRESSION if compression_level is None else compression_level
         self._params = [cv2.IMWRITE_PNG_COMPRESSION, level]
         super().__init__(path, kind, fps, overwrite)
 
     def _create_temp(self) -> None:
-        self._staging.folder = tempfile.mkdtemp(prefix=temp_prefix(self._target), suffix="tmp",
-                                                dir=self._target.parent)
+        self._staging.folder = tempfile.mkdtemp(
+            prefix=temp_prefix(self._target), suffix="tmp", dir=self._target.parent
+        )
 
     def _check_existing(self) -> None:
         """An existing frame directory may only be replaced if it holds nothing but frames."""
@@ -47,9 +55,7 @@ class PngFramesWriter(FrameWriter):
         except OSError as err:
             raise OutputError(f"{self.path}: cannot list the directory: {reason(err)}") from None
         if names and not self.overwrite:
-            raise OutputError(
-                f"{self.path}: already holds files and overwrite is off (no-clobber)"
-            )
+            raise OutputError(f"{self.path}: already holds files and overwrite is off (no-clobber)")
         others = sorted(n for n in names if not FRAME_RE.fullmatch(n))
         if others:
             raise OutputError(

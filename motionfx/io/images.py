@@ -177,8 +177,10 @@ def read_image(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIX
         )
     check_pixels(path, image.shape[1], image.shape[0], max_pixels, "the image")
     if image.dtype.kind == "f" and not np.isfinite(image).all():  # float TIFF, EXR, HDR
-        raise InputError(f"{path}: the image has NaN or infinite pixel values; give finite "
-                         "pixels (an 8- or 16-bit image, or float with finite values)")
+        raise InputError(
+            f"{path}: the image has NaN or infinite pixel values; give finite "
+            "pixels (an 8- or 16-bit image, or float with finite values)"
+        )
     return image
 
 

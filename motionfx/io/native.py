@@ -74,4 +74,3 @@ def reason(err: BaseException) -> str:
     text = getattr(err, "strerror", None) or str(err) or type(err).__name__
     text = " ".join(str(text).split())
     return text[:1].lower() + text[1:]
-

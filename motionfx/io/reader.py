@@ -32,8 +32,13 @@ from .formats import (
 from .images import read_image
 from .native import FFmpegError, av, quiet_native_stderr, reason
 
-_ROTATE = {90: cv2.ROTATE_90_COUNTERCLOCKWISE, -90: cv2.ROTATE_90_CLOCKWISE,
-           270: cv2.ROTATE_90_CLOCKWISE, 180: cv2.ROTATE_180, -180: cv2.ROTATE_180}
+_ROTATE = {
+    90: cv2.ROTATE_90_COUNTERCLOCKWISE,
+    -90: cv2.ROTATE_90_CLOCKWISE,
+    270: cv2.ROTATE_90_CLOCKWISE,
+    180: cv2.ROTATE_180,
+    -180: cv2.ROTATE_180,
+}
 
 
 @dataclass(frozen=True)
@@ -112,13 +117,13 @@ class VideoReader:
         if stream.duration and stream.time_base:
             end = _seconds((stream.start_time or 0) + stream.duration, stream.time_base)
         elif container.duration:
-            end = Fraction(container.duration, 1_000_000) + Fraction(container.start_time or 0,
-                                                                     1_000_000)
+            end = Fraction(container.duration, 1_000_000) + Fraction(
+                container.start_time or 0, 1_000_000
+            )
         self.duration = end - self.start if end is not None and end > self.start else None
         self.audio = None
         for a in container.streams.audio:
-            self.audio = AudioTrack(path, a.index, a.codec_context.name, self.start,
-                                    self.duration)
+            self.audio = AudioTrack(path, a.index, a.codec_context.name, self.start, self.duration)
             break
 
     def _open(self):
@@ -132,8 +137,9 @@ class VideoReader:
             first = next(frames, None)
             if first is None:
                 raise InputError(f"{self.path}: the video has no frame that can be decoded")
-            check_pixels(self.path, first[0].shape[1], first[0].shape[0], self._max_pixels,
-                         "a frame")
+            check_pixels(
+                self.path, first[0].shape[1], first[0].shape[0], self._max_pixels, "a frame"
+            )
         except BaseException:
             container.close()
             handle.close()
@@ -255,8 +261,9 @@ def open_video(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIX
     return VideoReader(path, max_pixels)
 
 
-def resample(timed: Iterator[tuple[np.ndarray, Fraction]], fps: float,
-             duration: Fraction | None) -> Iterator[tuple[np.ndarray, Fraction]]:
+def resample(
+    timed: Iterator[tuple[np.ndarray, Fraction]], fps: float, duration: Fraction | None
+) -> Iterator[tuple[np.ndarray, Fraction]]:
     """Frames at a constant ``fps`` that keep the input's duration, as FFmpeg's ``fps``
     filter (``-r``): output frame k, at t = k/fps, shows the input frame on screen at that
     time (the last one starting at or before it, to the nearest output tick); frames are
@@ -301,10 +308,15 @@ class ImageSequence:
         self._max_pixels = max_pixels
         self.files = self._files()
         if not self.files:
-            what = "is a directory with no image frames" if os.path.isdir(path) else \
-                "matches no image frames"
-            raise InputError(f"{path}: {what} (an image sequence is a folder of .png/.jpg/... "
-                             "files, or a pattern such as frames/img%05d.png)")
+            what = (
+                "is a directory with no image frames"
+                if os.path.isdir(path)
+                else "matches no image frames"
+            )
+            raise InputError(
+                f"{path}: {what} (an image sequence is a folder of .png/.jpg/... "
+                "files, or a pattern such as frames/img%05d.png)"
+            )
         first = read_image(self.files[0], max_pixels)
         self._first = first
         self.size = (first.shape[1], first.shape[0])
@@ -321,22 +333,26 @@ class ImageSequence:
             width = m.group(1)
             files = []
             for start in range(5):
-                name = text[:m.start()] + (f"%{width}d" % start) + text[m.end():]
+                name = text[: m.start()] + (f"%{width}d" % start) + text[m.end() :]
                 if os.path.isfile(name):
                     break
             else:
                 return []
             i = start
-            while os.path.isfile(name := text[:m.start()] + (f"%{width}d" % i) + text[m.end():]):
+            while os.path.isfile(name := text[: m.start()] + (f"%{width}d" % i) + text[m.end() :]):
                 files.append(Path(name))
                 i += 1
                 if len(files) > 10_000_000:
                     break
             return files
         try:
-            entries = [e for e in os.scandir(self.path)
-                       if e.is_file() and Path(e.name).suffix.lower() in IMAGE_EXTENSIONS
-                       and not e.name.startswith(".")]
+            entries = [
+                e
+                for e in os.scandir(self.path)
+                if e.is_file()
+                and Path(e.name).suffix.lower() in IMAGE_EXTENSIONS
+                and not e.name.startswith(".")
+            ]
         except OSError as err:
             raise InputError(f"{self.path}: cannot list the folder: {reason(err)}") from None
         return [Path(e.path) for e in sorted(entries, key=lambda e: _natural(e.name))]
@@ -348,7 +364,8 @@ class ImageSequence:
                 raise InputError(
                     f"{name}: is {image.shape[1]}×{image.shape[0]} {image.dtype} but the sequence "
                     f"started at {self.size[0]}×{self.size[1]} {self._first.dtype}; every frame "
-                    "must match")
+                    "must match"
+                )
             yield image, None
 
     def __iter__(self) -> Iterator[np.ndarray]:
@@ -359,8 +376,9 @@ class ImageSequence:
         pass
 
 
-def open_sequence(path: str | os.PathLike,
-                  max_pixels: int | None = DEFAULT_MAX_PIXELS) -> ImageSequence:
+def open_sequence(
+    path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIXELS
+) -> ImageSequence:
     """Open an image sequence (a folder of frames or a ``%05d`` pattern); see
     :class:`ImageSequence`.
 

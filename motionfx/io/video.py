@@ -29,8 +29,14 @@ from .writer import FrameWriter
 _ENCODER_OPTIONS = {
     "libx264": {"preset": "veryfast", "profile": "high"},
     "libx265": {"preset": "veryfast", "x265-params": "log-level=error"},
-    "libvpx-vp9": {"deadline": "realtime", "cpu-used": "8", "row-mt": "1", "b": "0",
-                   "tile-columns": "2", "lag-in-frames": "0"},
+    "libvpx-vp9": {
+        "deadline": "realtime",
+        "cpu-used": "8",
+        "row-mt": "1",
+        "b": "0",
+        "tile-columns": "2",
+        "lag-in-frames": "0",
+    },
     "libsvtav1": {"preset": "10"},
 }
 
@@ -46,11 +52,14 @@ def _check_complete(writer: FrameWriter, audio: bool = False) -> None:
             n = sum(1 for _ in container.decode(stream))
             has_audio = bool(container.streams.audio)
     except (FFmpegError, OSError, IndexError, ValueError) as err:
-        raise OutputError(f"{writer.path}: the written video does not read back "
-                          f"({reason(err)}); disk full?") from None
+        raise OutputError(
+            f"{writer.path}: the written video does not read back ({reason(err)}); disk full?"
+        ) from None
     if n != writer.frames_written:
-        raise OutputError(f"{writer.path}: the written video decodes to {n} of its "
-                          f"{writer.frames_written} frames; disk full?")
+        raise OutputError(
+            f"{writer.path}: the written video decodes to {n} of its "
+            f"{writer.frames_written} frames; disk full?"
+        )
     if audio and not has_audio:
         raise OutputError(f"{writer.path}: the written video lost its audio stream")
 
@@ -70,11 +79,13 @@ def _yuv420(image: np.ndarray):
     keeps 50 dB against 40 dB with swscale's defaults, measured on the zoom-in frames)."""
     h, w = image.shape[:2]
     if h % 2 == 0 and w % 2 == 0:
-        frame = av.VideoFrame.from_ndarray(cv2.cvtColor(image, cv2.COLOR_BGR2YUV_I420),
-                                           format="yuv420p")
+        frame = av.VideoFrame.from_ndarray(
+            cv2.cvtColor(image, cv2.COLOR_BGR2YUV_I420), format="yuv420p"
+        )
     else:  # odd sizes (VP9, AV1): swscale, with the same matrix
         frame = av.VideoFrame.from_ndarray(image, format="bgr24").reformat(
-            format="yuv420p", dst_colorspace=_SMPTE170M, dst_color_range=_TV_RANGE)
+            format="yuv420p", dst_colorspace=_SMPTE170M, dst_color_range=_TV_RANGE
+        )
     frame.colorspace = _SMPTE170M
     frame.color_range = _TV_RANGE
     return frame
@@ -83,8 +94,18 @@ def _yuv420(image: np.ndarray):
 class VideoWriter(FrameWriter):
     """``.mp4`` / ``.webm`` through PyAV (see the module notes)."""
 
-    def __init__(self, path: Path, kind: str, fps: float, overwrite: bool, *, codec: Codec,
-                 quality: float | None, audio=None, time_base: Fraction | None = None) -> None:
+    def __init__(
+        self,
+        path: Path,
+        kind: str,
+        fps: float,
+        overwrite: bool,
+        *,
+        codec: Codec,
+        quality: float | None,
+        audio=None,
+        time_base: Fraction | None = None,
+    ) -> None:
         self.codec = codec
         self.quality = codec.quality if quality is None else quality
         self.audio_track = audio
@@ -110,8 +131,9 @@ class VideoWriter(FrameWriter):
         except (FFmpegError, ValueError, UnicodeError) as err:
             os.close(fd)
             self._fd = None
-            raise OutputError(f"{self.path}: cannot start a .{self.kind} file: {reason(err)}") \
-                from None
+            raise OutputError(
+                f"{self.path}: cannot start a .{self.kind} file: {reason(err)}"
+            ) from None
         self._staging.release = self._release
 
     def _release(self) -> None:
@@ -133,8 +155,9 @@ class VideoWriter(FrameWriter):
         try:
             stream = self._container.add_stream(self.codec.encoder, rate=rate)
         except (FFmpegError, ValueError) as err:
-            raise OutputError(f"{self.path}: this build of FFmpeg cannot encode "
-                              f"{self.codec.name}: {reason(err)}") from None
+            raise OutputError(
+                f"{self.path}: this build of FFmpeg cannot encode {self.codec.name}: {reason(err)}"
+            ) from None
         stream.width, stream.height = width, height
         stream.pix_fmt = "yuv420p"
         stream.codec_context.time_base = self._time_base or 1 / rate
@@ -156,8 +179,10 @@ class VideoWriter(FrameWriter):
             with quiet_native_stderr():  # x265 and SVT-AV1 print their banner at open
                 stream.codec_context.open()
         except (FFmpegError, ValueError) as err:
-            raise OutputError(f"{self.path}: cannot start the {self.codec.name} encoder at "
-                              f"{width}×{height}: {reason(err)}") from None
+            raise OutputError(
+                f"{self.path}: cannot start the {self.codec.name} encoder at "
+                f"{width}×{height}: {reason(err)}"
+            ) from None
 
     def _encode(self, frame: np.ndarray, t: Fraction) -> None:
         h, w = frame.shape[:2]
@@ -224,8 +249,9 @@ class OpenCVVideoWriter(FrameWriter):
     """``--codec mp4v``: MPEG-4 Part 2 through ``cv2.VideoWriter`` (no audio; browsers do
     not play it)."""
 
-    def __init__(self, path: Path, kind: str, fps: float, overwrite: bool, *,
-                 quality: float | None) -> None:
+    def __init__(
+        self, path: Path, kind: str, fps: float, overwrite: bool, *, quality: float | None
+    ) -> None:
         self.quality = 95.0 if quality is None else quality
         self._video = None
         super().__init__(path, kind, fps, overwrite)
@@ -236,8 +262,10 @@ class OpenCVVideoWriter(FrameWriter):
             self._staging.file.encode("utf-8")
         except UnicodeError:
             # OpenCV takes UTF-8 names only (other bytes crashed it); PyAV's codecs take any.
-            raise OutputError(f"{self.path}: OpenCV's mp4v writer cannot take a path that is not "
-                              "UTF-8; use --codec h264 (the default)") from None
+            raise OutputError(
+                f"{self.path}: OpenCV's mp4v writer cannot take a path that is not "
+                "UTF-8; use --codec h264 (the default)"
+            ) from None
 
     def _encode(self, frame: np.ndarray, t: Fraction) -> None:
         h, w = frame.shape[:2]
@@ -245,13 +273,19 @@ class OpenCVVideoWriter(FrameWriter):
             frame = cv2.copyMakeBorder(frame, 0, h % 2, 0, w % 2, cv2.BORDER_REPLICATE)
         if self._video is None:
             with quiet_native_stderr():
-                video = cv2.VideoWriter(self._staging.file, cv2.CAP_FFMPEG,
-                                        cv2.VideoWriter_fourcc(*"mp4v"), self.fps,
-                                        (frame.shape[1], frame.shape[0]))
+                video = cv2.VideoWriter(
+                    self._staging.file,
+                    cv2.CAP_FFMPEG,
+                    cv2.VideoWriter_fourcc(*"mp4v"),
+                    self.fps,
+                    (frame.shape[1], frame.shape[0]),
+                )
                 video.set(cv2.VIDEOWRITER_PROP_QUALITY, self.quality)
             if not video.isOpened():
-                raise OutputError(f"{self.path}: OpenCV cannot encode mp4v video at "
-                                  f"{frame.shape[1]}×{frame.shape[0]}, {self.fps} fps")
+                raise OutputError(
+                    f"{self.path}: OpenCV cannot encode mp4v video at "
+                    f"{frame.shape[1]}×{frame.shape[0]}, {self.fps} fps"
+                )
             self._video = video
             self._staging.release = video.release
         self._video.write(frame)

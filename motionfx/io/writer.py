@@ -129,9 +129,9 @@ class FrameWriter:
     def _temp_file(self) -> int:
         """Create the temporary output file beside the target (its name keeps the format's
         extension, which FFmpeg and OpenCV go by); return its descriptor."""
-        fd, self._staging.file = tempfile.mkstemp(prefix=temp_prefix(self._target),
-                                                  suffix=f"tmp.{self.kind}",
-                                                  dir=self._target.parent)
+        fd, self._staging.file = tempfile.mkstemp(
+            prefix=temp_prefix(self._target), suffix=f"tmp.{self.kind}", dir=self._target.parent
+        )
         return fd
 
     # -- frames
@@ -171,10 +171,15 @@ class FrameWriter:
             t = Fraction(0) if self._last_time is None else self._last_time + self._step
         else:
             t = Fraction(time)
-            if (not math.isfinite(t) or t < 0
-                    or (self._last_time is not None and t <= self._last_time)):
-                raise ValueError(f"{self.path}: frame times must increase from 0, got {float(t)} "
-                                 f"after {float(self._last_time or 0)}")
+            if (
+                not math.isfinite(t)
+                or t < 0
+                or (self._last_time is not None and t <= self._last_time)
+            ):
+                raise ValueError(
+                    f"{self.path}: frame times must increase from 0, got {float(t)} "
+                    f"after {float(self._last_time or 0)}"
+                )
         self._encode(frame, t)
         self._last_time = t
         self.frames_written += 1
@@ -272,10 +277,18 @@ def check_fps(path: Path, kind: str, fps) -> float:
     return fps
 
 
-def open_writer(path: str | os.PathLike, fps: float, *, overwrite: bool = True,
-                codec: str | None = None, quality: float | None = None, loop: bool = True,
-                audio=None, time_base: Fraction | None = None,
-                compression_level: int | None = None) -> FrameWriter:
+def open_writer(
+    path: str | os.PathLike,
+    fps: float,
+    *,
+    overwrite: bool = True,
+    codec: str | None = None,
+    quality: float | None = None,
+    loop: bool = True,
+    audio=None,
+    time_base: Fraction | None = None,
+    compression_level: int | None = None,
+) -> FrameWriter:
     """Open an output; the format follows the path (:func:`~motionfx.io.output_kind`).
 
     Parameters
@@ -347,21 +360,33 @@ def open_writer(path: str | os.PathLike, fps: float, *, overwrite: bool = True,
         if lo is None:
             raise OutputError(f"{path}: a .{kind} output has no quality setting (--quality)")
         if not (math.isfinite(quality) and lo <= quality <= hi):
-            raise OutputError(f"{path}: quality {quality:g} is outside {lo:g}..{hi:g} for "
-                              f"{chosen.name if chosen else kind}")
+            raise OutputError(
+                f"{path}: quality {quality:g} is outside {lo:g}..{hi:g} for "
+                f"{chosen.name if chosen else kind}"
+            )
     if compression_level is not None and kind != "png":
         raise OutputError(f"{path}: the compression level is for PNG frames only")
-    if compression_level is not None and not (isinstance(compression_level, int)
-                                              and 0 <= compression_level <= 9):
-        raise OutputError(f"{path}: the PNG compression level must be 0..9, "
-                          f"got {compression_level!r}")
+    if compression_level is not None and not (
+        isinstance(compression_level, int) and 0 <= compression_level <= 9
+    ):
+        raise OutputError(
+            f"{path}: the PNG compression level must be 0..9, got {compression_level!r}"
+        )
     if kind in ("mp4", "webm"):
         from .video import OpenCVVideoWriter, VideoWriter
 
         if chosen.encoder == "opencv":
             return OpenCVVideoWriter(path, kind, fps, overwrite, quality=quality)
-        return VideoWriter(path, kind, fps, overwrite, codec=chosen, quality=quality,
-                           audio=audio, time_base=time_base)
+        return VideoWriter(
+            path,
+            kind,
+            fps,
+            overwrite,
+            codec=chosen,
+            quality=quality,
+            audio=audio,
+            time_base=time_base,
+        )
     if kind in ("gif", "webp", "apng"):
         from .animations import ANIMATION_WRITERS
 

@@ -45,20 +45,36 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-VIDEO_TYPES = {".mp4": "video/mp4", ".m4v": "video/mp4", ".mov": "video/quicktime",
-               ".webm": "video/webm", ".mkv": "video/x-matroska"}
-IMAGE_TYPES = {".gif": "image/gif", ".webp": "image/webp", ".apng": "image/apng",
-               ".png": "image/png"}
+VIDEO_TYPES = {
+    ".mp4": "video/mp4",
+    ".m4v": "video/mp4",
+    ".mov": "video/quicktime",
+    ".webm": "video/webm",
+    ".mkv": "video/x-matroska",
+}
+IMAGE_TYPES = {
+    ".gif": "image/gif",
+    ".webp": "image/webp",
+    ".apng": "image/apng",
+    ".png": "image/png",
+}
 MEDIA_TYPES = {**VIDEO_TYPES, **IMAGE_TYPES, ".html": "text/html; charset=utf-8"}
 
 # Debian ships the browser as /usr/bin/chromium-headless-shell or /usr/bin/chromium (a wrapper
 # around /usr/lib/chromium/chromium); other distributions call it chromium-browser.
 BROWSER_NAMES = ("chromium-headless-shell", "chromium", "chromium-browser", "google-chrome")
-BROWSER_GLOBS = ("/usr/lib/chromium*/chromium-headless-shell", "/usr/lib/chromium*/chromium",
-                 "/usr/lib/chromium-browser/chromium-browser")
+BROWSER_GLOBS = (
+    "/usr/lib/chromium*/chromium-headless-shell",
+    "/usr/lib/chromium*/chromium",
+    "/usr/lib/chromium-browser/chromium-browser",
+)
 
-MEDIA_ERRORS = {1: "MEDIA_ERR_ABORTED", 2: "MEDIA_ERR_NETWORK", 3: "MEDIA_ERR_DECODE",
-                4: "MEDIA_ERR_SRC_NOT_SUPPORTED"}
+MEDIA_ERRORS = {
+    1: "MEDIA_ERR_ABORTED",
+    2: "MEDIA_ERR_NETWORK",
+    3: "MEDIA_ERR_DECODE",
+    4: "MEDIA_ERR_SRC_NOT_SUPPORTED",
+}
 
 
 @dataclass
@@ -81,8 +97,10 @@ class Expect:
         elif suffix in IMAGE_TYPES:
             self.kind = "image"
         else:
-            raise ValueError(f"{self.path}: unknown media type {suffix!r}; allowed: "
-                             + ", ".join(sorted(MEDIA_TYPES.keys() - {'.html'})))
+            raise ValueError(
+                f"{self.path}: unknown media type {suffix!r}; allowed: "
+                + ", ".join(sorted(MEDIA_TYPES.keys() - {".html"}))
+            )
 
 
 def parse_spec(spec: str) -> Expect:
@@ -111,6 +129,7 @@ def find_browser(explicit: str | None = None) -> str | None:
 
 
 # --- the local server ---------------------------------------------------------------------
+
 
 class _Handler(http.server.SimpleHTTPRequestHandler):
     """Static files with single-range ``Range`` support, and ``POST /result`` for the page."""
@@ -301,23 +320,41 @@ def _page(items: list[dict], budget_ms: int) -> str:
     elements = []
     for it in items:
         if it["kind"] == "video":
-            elements.append(f'<video id="{it["id"]}" src="{it["src"]}" muted autoplay playsinline '
-                            'preload="auto"></video>')
+            elements.append(
+                f'<video id="{it["id"]}" src="{it["src"]}" muted autoplay playsinline '
+                'preload="auto"></video>'
+            )
         else:
             elements.append(f'<img id="{it["id"]}" src="{it["src"]}" alt="">')
-    return _PAGE % {"elements": "\n".join(elements), "items": json.dumps(items),
-                    "budget_ms": budget_ms}
+    return _PAGE % {
+        "elements": "\n".join(elements),
+        "items": json.dumps(items),
+        "budget_ms": budget_ms,
+    }
 
 
 # --- running the browser --------------------------------------------------------------------
 
+
 def browser_command(browser: str, user_data_dir: str, url: str) -> list[str]:
-    return [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-            "--no-first-run", "--disable-background-networking", "--disable-component-update",
-            "--disable-sync", "--disable-dev-shm-usage", "--mute-audio",
-            "--disable-background-timer-throttling", "--disable-renderer-backgrounding",
-            f"--user-data-dir={user_data_dir}", "--autoplay-policy=no-user-gesture-required",
-            url]
+    return [
+        browser,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--disable-dev-shm-usage",
+        "--mute-audio",
+        "--disable-background-timer-throttling",
+        "--disable-renderer-backgrounding",
+        f"--user-data-dir={user_data_dir}",
+        "--autoplay-policy=no-user-gesture-required",
+        url,
+    ]
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -358,8 +395,14 @@ def run_page(expects: list[Expect], browser: str, timeout: float = 60.0) -> Run:
             # copied under a plain name: no path of the caller's reaches the URL or the page
             name = f"m{i}{e.path.suffix.lower()}"
             shutil.copyfile(e.path, root / name)
-            items.append({"id": f"m{i}", "src": name, "kind": e.kind,
-                          "type": MEDIA_TYPES[e.path.suffix.lower()]})
+            items.append(
+                {
+                    "id": f"m{i}",
+                    "src": name,
+                    "kind": e.kind,
+                    "type": MEDIA_TYPES[e.path.suffix.lower()],
+                }
+            )
         # the page gives up per element 10 s before we give up on the page
         (root / "index.html").write_text(_page(items, int(max(timeout - 10, 5) * 1000)))
         server = _Server(root)
@@ -372,8 +415,11 @@ def run_page(expects: list[Expect], browser: str, timeout: float = 60.0) -> Run:
             with open(log_path, "wb") as log:
                 proc = subprocess.Popen(
                     browser_command(browser, str(Path(tmp) / "profile"), url),
-                    stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                    start_new_session=True)
+                    stdin=subprocess.DEVNULL,
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                    start_new_session=True,
+                )
             try:
                 deadline = start + timeout
                 while not server.result_ready.wait(0.2):
@@ -391,37 +437,48 @@ def run_page(expects: list[Expect], browser: str, timeout: float = 60.0) -> Run:
         result = server.result
         if result is None:
             # a negative status is the signal we stopped it with, or one that crashed it
-            why = (f"no result within {timeout:g} s"
-                   if proc.returncode in (None, -signal.SIGTERM, -signal.SIGKILL)
-                   else f"the browser exited with status {proc.returncode}")
+            why = (
+                f"no result within {timeout:g} s"
+                if proc.returncode in (None, -signal.SIGTERM, -signal.SIGKILL)
+                else f"the browser exited with status {proc.returncode}"
+            )
             tail = browser_log[-3000:].strip()
             raise RuntimeError(f"{browser}: {why}" + (f"; its output:\n{tail}" if tail else ""))
         if "page_error" in result:
             raise RuntimeError(f"the check page failed: {result['page_error']}")
-        return Run(results={r["id"]: r for r in result["results"]},
-                   user_agent=result.get("userAgent", ""), seconds=seconds,
-                   range_requests=sum(1 for _, rng in server.requests if rng),
-                   browser_log=browser_log)
+        return Run(
+            results={r["id"]: r for r in result["results"]},
+            user_agent=result.get("userAgent", ""),
+            seconds=seconds,
+            range_requests=sum(1 for _, rng in server.requests if rng),
+            browser_log=browser_log,
+        )
 
 
 # --- judging --------------------------------------------------------------------------------
 
+
 def _video_problems(e: Expect, r: dict) -> list[str]:
     if r.get("error") is not None:  # the rest (readyState 0, size 0x0) would only follow from it
-        return [f"media error {r['error']} ({MEDIA_ERRORS.get(r['error'], '?')}): "
-                f"{r.get('errorMessage') or ''}".rstrip(": ")]
+        return [
+            f"media error {r['error']} ({MEDIA_ERRORS.get(r['error'], '?')}): "
+            f"{r.get('errorMessage') or ''}".rstrip(": ")
+        ]
     problems = []
     if r["maxReadyState"] < 2:
         problems.append(f"readyState reached only {r['maxReadyState']} (< 2 HAVE_CURRENT_DATA)")
     if e.width is not None and (r["width"], r["height"]) != (e.width, e.height):
-        problems.append(f"videoWidth x videoHeight = {r['width']}x{r['height']}, "
-                        f"expected {e.width}x{e.height}")
+        problems.append(
+            f"videoWidth x videoHeight = {r['width']}x{r['height']}, expected {e.width}x{e.height}"
+        )
     if r["maxReadyState"] >= 2:
         if not r["ended"] and not r["maxTime"] > (r["firstTime"] or 0):
             problems.append(f"currentTime did not advance (stayed at {r['maxTime']:.3f} s)")
         elif not r["ended"]:
-            problems.append(f"did not play to its end within the time limit "
-                            f"(reached {r['maxTime']:.3f} of {r['duration']} s)")
+            problems.append(
+                f"did not play to its end within the time limit "
+                f"(reached {r['maxTime']:.3f} of {r['duration']} s)"
+            )
     if e.frames is not None and r["ended"] and r["decodedFrames"] != e.frames:
         problems.append(f"{r['decodedFrames']} frames decoded in playing it, expected {e.frames}")
     if r.get("playRejected") and not r["playing"]:
@@ -436,8 +493,10 @@ def _image_problems(e: Expect, r: dict) -> list[str]:
     if not r["complete"] or not r["width"]:
         problems.append(f"not decoded (complete={r['complete']}, naturalWidth={r['width']})")
     elif e.width is not None and (r["width"], r["height"]) != (e.width, e.height):
-        problems.append(f"naturalWidth x naturalHeight = {r['width']}x{r['height']}, "
-                        f"expected {e.width}x{e.height}")
+        problems.append(
+            f"naturalWidth x naturalHeight = {r['width']}x{r['height']}, "
+            f"expected {e.width}x{e.height}"
+        )
     if r.get("decoderError") and r["decoderError"] != "no ImageDecoder":
         problems.append(f"ImageDecoder: {r['decoderError']}")
     if r.get("frameCount") is not None:
@@ -458,14 +517,21 @@ def describe(e: Expect, r: dict) -> str:
         return f"page error: {r['pageError']}"
     if e.kind == "video":
         if r.get("error") is not None:
-            return (f"media error {r['error']} ({MEDIA_ERRORS.get(r['error'], '?')}): "
-                    f"{r.get('errorMessage') or ''}")
+            return (
+                f"media error {r['error']} ({MEDIA_ERRORS.get(r['error'], '?')}): "
+                f"{r.get('errorMessage') or ''}"
+            )
         dur = f"{r['duration']:.3f}" if r.get("duration") is not None else "?"
-        return (f"video {r['width']}x{r['height']}, readyState {r['maxReadyState']}, "
-                f"played {r['firstTime'] or 0:.3f} -> {r['maxTime']:.3f} of {dur} s"
-                f"{' (ended)' if r['ended'] else ''}, {r['decodedFrames']} frames decoded")
-    frames = (f"{r['framesDecoded']}/{r['frameCount']} frames decoded, loop {r['repetitionCount']}"
-              if r.get("frameCount") is not None else f"frames: {r.get('decoderError')}")
+        return (
+            f"video {r['width']}x{r['height']}, readyState {r['maxReadyState']}, "
+            f"played {r['firstTime'] or 0:.3f} -> {r['maxTime']:.3f} of {dur} s"
+            f"{' (ended)' if r['ended'] else ''}, {r['decodedFrames']} frames decoded"
+        )
+    frames = (
+        f"{r['framesDecoded']}/{r['frameCount']} frames decoded, loop {r['repetitionCount']}"
+        if r.get("frameCount") is not None
+        else f"frames: {r.get('decoderError')}"
+    )
     return f"image {r['width']}x{r['height']}, complete={r['complete']}, {frames}"
 
 
@@ -482,28 +548,41 @@ def judge(e: Expect, r: dict | None) -> tuple[bool, str]:
             return False, "FAIL  " + "; ".join(problems) + seen
         return True, f"ok    {describe(e, r)}"
     # a negative control: must be refused (a media error, or never displayable)
-    refused = (r.get("error") is not None or r.get("maxReadyState", 0) < 2) if e.kind == "video" \
+    refused = (
+        (r.get("error") is not None or r.get("maxReadyState", 0) < 2)
+        if e.kind == "video"
         else (bool(r.get("error")) or not r.get("width"))
+    )
     if refused:
         return True, f"ok    not playable, as expected: {describe(e, r)}"
     return False, f"FAIL  expected NOT playable (negative control), but it played: {describe(e, r)}"
 
 
-def check(expects: list[Expect], browser: str | None = None, timeout: float = 60.0,
-          out=sys.stdout) -> list[str]:
+def check(
+    expects: list[Expect], browser: str | None = None, timeout: float = 60.0, out=sys.stdout
+) -> list[str]:
     """Run the browser on ``expects``; print one line per file; the labels of those that failed."""
     found = find_browser(browser)
     if found is None and (browser or os.environ.get("CHROMIUM")):
-        raise FileNotFoundError(f"{browser or os.environ['CHROMIUM']!r} (from "
-                                f"{'--browser' if browser else '$CHROMIUM'}) is not an executable")
+        raise FileNotFoundError(
+            f"{browser or os.environ['CHROMIUM']!r} (from "
+            f"{'--browser' if browser else '$CHROMIUM'}) is not an executable"
+        )
     if found is None:
         raise FileNotFoundError(
-            "no Chromium found (looked for $CHROMIUM, " + ", ".join(BROWSER_NAMES) + " on PATH, "
-            + ", ".join(BROWSER_GLOBS) + "); install one, e.g. "
-            "apt-get install chromium-headless-shell")
+            "no Chromium found (looked for $CHROMIUM, "
+            + ", ".join(BROWSER_NAMES)
+            + " on PATH, "
+            + ", ".join(BROWSER_GLOBS)
+            + "); install one, e.g. "
+            "apt-get install chromium-headless-shell"
+        )
     run = run_page(expects, found, timeout)
-    print(f"browser: {found} ({run.user_agent}); {run.seconds:.1f} s, "
-          f"{run.range_requests} Range requests served", file=out)
+    print(
+        f"browser: {found} ({run.user_agent}); {run.seconds:.1f} s, "
+        f"{run.range_requests} Range requests served",
+        file=out,
+    )
     failed = []
     width = max(len(e.label) for e in expects)
     for i, e in enumerate(expects):
@@ -516,12 +595,25 @@ def check(expects: list[Expect], browser: str | None = None, timeout: float = 60
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("files", nargs="*", metavar="FILE=WxH[:FRAMES]",
-                        help="a file that must play, at this size (and frame count, images)")
-    parser.add_argument("--unplayable", action="append", default=[], metavar="FILE",
-                        help="a file that must NOT play (a negative control); repeatable")
-    parser.add_argument("--timeout", type=float, default=60.0,
-                        help="seconds before the browser is stopped (default 60)")
+    parser.add_argument(
+        "files",
+        nargs="*",
+        metavar="FILE=WxH[:FRAMES]",
+        help="a file that must play, at this size (and frame count, images)",
+    )
+    parser.add_argument(
+        "--unplayable",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="a file that must NOT play (a negative control); repeatable",
+    )
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        default=60.0,
+        help="seconds before the browser is stopped (default 60)",
+    )
     parser.add_argument("--browser", help="the Chromium binary (default: $CHROMIUM, then PATH)")
     args = parser.parse_args(argv)
     try:
@@ -539,8 +631,11 @@ def main(argv: list[str] | None = None) -> int:
     except RuntimeError as exc:
         print(f"check_playback: FAIL  {exc}", file=sys.stderr)
         return 1
-    print("check_playback: " + (f"FAILED: {', '.join(failed)}" if failed
-                                else "all files behaved as expected"), file=sys.stderr)
+    print(
+        "check_playback: "
+        + (f"FAILED: {', '.join(failed)}" if failed else "all files behaved as expected"),
+        file=sys.stderr,
+    )
     return 1 if failed else 0
 
 

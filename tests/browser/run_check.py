@@ -52,12 +52,17 @@ def control_frames() -> list[np.ndarray]:
     """Moving BGR gradients: every frame differs, so a player stuck on one frame is not hidden."""
     w, h = CONTROL_SIZE
     y, x = np.mgrid[0:h, 0:w]
-    return [np.stack([(x + 8 * i) % 256, (y + 4 * i) % 256, np.full_like(x, 10 * i % 256)],
-                     axis=-1).astype(np.uint8) for i in range(CONTROL_FRAMES)]
+    return [
+        np.stack(
+            [(x + 8 * i) % 256, (y + 4 * i) % 256, np.full_like(x, 10 * i % 256)], axis=-1
+        ).astype(np.uint8)
+        for i in range(CONTROL_FRAMES)
+    ]
 
 
-def write_pyav(path: Path, codec: str, pix_fmt: str, frames, codec_options=None,
-               container_options=None) -> Path:
+def write_pyav(
+    path: Path, codec: str, pix_fmt: str, frames, codec_options=None, container_options=None
+) -> Path:
     with av.open(str(path), "w", options=container_options or {}) as container:
         stream = container.add_stream(codec, rate=CONTROL_FPS, options=codec_options or {})
         stream.width, stream.height = CONTROL_SIZE
@@ -99,14 +104,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--keep", type=Path, help="write the files here and keep them")
     parser.add_argument("--timeout", type=float, default=60.0, help="browser time limit, s")
     parser.add_argument("--browser", help="the Chromium binary (default: $CHROMIUM, then PATH)")
-    parser.add_argument("--formats", default=",".join(FORMATS),
-                        help="the output extensions to render and check "
-                             f"(default {','.join(FORMATS)})")
+    parser.add_argument(
+        "--formats",
+        default=",".join(FORMATS),
+        help=f"the output extensions to render and check (default {','.join(FORMATS)})",
+    )
     args = parser.parse_args(argv)
     formats = ["." + ext.strip().lstrip(".") for ext in args.formats.split(",") if ext.strip()]
     if check_playback.find_browser(args.browser) is None:
-        print("test-browser: no Chromium found; install one, e.g. "
-              "apt-get install chromium-headless-shell (or set $CHROMIUM)", file=sys.stderr)
+        print(
+            "test-browser: no Chromium found; install one, e.g. "
+            "apt-get install chromium-headless-shell (or set $CHROMIUM)",
+            file=sys.stderr,
+        )
         return 2
     with tempfile.TemporaryDirectory(prefix="motionfx-test-browser-") as tmp:
         out = args.keep or Path(tmp)
@@ -114,39 +124,75 @@ def main(argv: list[str] | None = None) -> int:
         expects = []
         for ext in formats:
             target = out / f"{PRESET}{ext}"
-            cmd = [*motionfx_command(), "render", PRESET, "--size", f"{SIZE[0]}x{SIZE[1]}",
-                   "-o", str(target)]
+            cmd = [
+                *motionfx_command(),
+                "render",
+                PRESET,
+                "--size",
+                f"{SIZE[0]}x{SIZE[1]}",
+                "-o",
+                str(target),
+            ]
             start = time.monotonic()
-            done = subprocess.run(cmd, stdin=subprocess.DEVNULL, capture_output=True, text=True,
-                                  timeout=600)
+            done = subprocess.run(
+                cmd, stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=600
+            )
             if done.returncode != 0:
-                print(f"test-browser: FAIL  {' '.join(cmd)} exited {done.returncode}:\n"
-                      f"{done.stderr.strip()}", file=sys.stderr)
+                print(
+                    f"test-browser: FAIL  {' '.join(cmd)} exited {done.returncode}:\n"
+                    f"{done.stderr.strip()}",
+                    file=sys.stderr,
+                )
                 return 1
             print(f"rendered {target.name} in {time.monotonic() - start:.1f} s")
-            expects.append(check_playback.Expect(target, width=SIZE[0], height=SIZE[1],
-                                                 frames=count_frames(target), label=target.name))
+            expects.append(
+                check_playback.Expect(
+                    target,
+                    width=SIZE[0],
+                    height=SIZE[1],
+                    frames=count_frames(target),
+                    label=target.name,
+                )
+            )
 
         frames = control_frames()
         w, h = CONTROL_SIZE
         controls = [
-            write_pyav(out / "control-h264.mp4", "libx264", "yuv420p", frames, {"crf": "18"},
-                       {"movflags": "+faststart"}),
-            write_pyav(out / "control-vp9.webm", "libvpx-vp9", "yuv420p", frames,
-                       {"deadline": "realtime", "cpu-used": "8"}),
+            write_pyav(
+                out / "control-h264.mp4",
+                "libx264",
+                "yuv420p",
+                frames,
+                {"crf": "18"},
+                {"movflags": "+faststart"},
+            ),
+            write_pyav(
+                out / "control-vp9.webm",
+                "libvpx-vp9",
+                "yuv420p",
+                frames,
+                {"deadline": "realtime", "cpu-used": "8"},
+            ),
             write_pyav(out / "control-anim.webp", "libwebp_anim", "yuv420p", frames),
             write_pyav(out / "control-anim.apng", "apng", "rgb24", frames),
         ]
         for path in controls:
-            expects.append(check_playback.Expect(path, width=w, height=h, frames=count_frames(path),
-                                                 label=path.name))
+            expects.append(
+                check_playback.Expect(
+                    path, width=w, height=h, frames=count_frames(path), label=path.name
+                )
+            )
         mp4v = write_mp4v(out / "control-mp4v.mp4", frames)
         expects.append(check_playback.Expect(mp4v, playable=False, label=mp4v.name))
         # The CLI's own --codec mp4v (OpenCV's MPEG-4 Part 2) is refused the same way.
         cli_mp4v = out / f"{PRESET}-mp4v.mp4"
-        subprocess.run([*motionfx_command(), "render", PRESET, "--codec", "mp4v", "-o",
-                        str(cli_mp4v)], stdin=subprocess.DEVNULL, capture_output=True,
-                       check=True, timeout=600)
+        subprocess.run(
+            [*motionfx_command(), "render", PRESET, "--codec", "mp4v", "-o", str(cli_mp4v)],
+            stdin=subprocess.DEVNULL,
+            capture_output=True,
+            check=True,
+            timeout=600,
+        )
         expects.append(check_playback.Expect(cli_mp4v, playable=False, label=cli_mp4v.name))
         print(f"files in {out}")
         try:
@@ -154,9 +200,15 @@ def main(argv: list[str] | None = None) -> int:
         except RuntimeError as exc:
             print(f"test-browser: FAIL  {exc}", file=sys.stderr)
             return 1
-    print("test-browser: " + (f"FAILED: {', '.join(failed)}" if failed else
-                              "every output plays in Chromium and the mp4v control is refused"),
-          file=sys.stderr)
+    print(
+        "test-browser: "
+        + (
+            f"FAILED: {', '.join(failed)}"
+            if failed
+            else "every output plays in Chromium and the mp4v control is refused"
+        ),
+        file=sys.stderr,
+    )
     return 1 if failed else 0
 
 

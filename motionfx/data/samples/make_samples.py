@@ -75,7 +75,7 @@ def heart(size=(273, 254), seed=3) -> np.ndarray:
     lambert, specular = shade(height)
     noise = smooth_noise(rng, (h, w), scales=(SUPERSAMPLE, 3 * SUPERSAMPLE, 8 * SUPERSAMPLE))
     veins = smooth_noise(rng, (h, w), scales=(6 * SUPERSAMPLE,))
-    vein = np.exp(-(veins / 0.06) ** 2)  # thin dark lines along the zero set of the noise
+    vein = np.exp(-((veins / 0.06) ** 2))  # thin dark lines along the zero set of the noise
     base = np.array([40, 35, 190], np.float32)  # BGR red
     albedo = base * (0.8 + 0.25 * noise[..., None]) * (1.0 - 0.5 * vein[..., None])
     color = albedo * (0.25 + 0.85 * lambert[..., None]) + 90.0 * specular[..., None]
@@ -101,8 +101,17 @@ def ball(size=(113, 101), seed=5) -> np.ndarray:
     longitude = np.arctan2(px, qz)
     latitude = np.arcsin(np.clip(qy, -1.0, 1.0))
     segment = np.floor((longitude + np.pi) / (np.pi / 3)).astype(int) % 6
-    palette = np.array([[40, 40, 220], [240, 240, 240], [40, 200, 240],
-                        [220, 120, 30], [60, 190, 60], [240, 240, 240]], np.float32)
+    palette = np.array(
+        [
+            [40, 40, 220],
+            [240, 240, 240],
+            [40, 200, 240],
+            [220, 120, 30],
+            [60, 190, 60],
+            [240, 240, 240],
+        ],
+        np.float32,
+    )
     albedo = palette[segment]
     albedo[np.abs(latitude) > np.deg2rad(70)] = (235, 235, 235)  # white caps
     grain = smooth_noise(rng, (h, w), scales=(SUPERSAMPLE, 3 * SUPERSAMPLE))
@@ -120,8 +129,12 @@ def ball(size=(113, 101), seed=5) -> np.ndarray:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--skimage-data", type=Path, required=True,
-                        help="scikit-image's data folder (site-packages/skimage/data)")
+    parser.add_argument(
+        "--skimage-data",
+        type=Path,
+        required=True,
+        help="scikit-image's data folder (site-packages/skimage/data)",
+    )
     args = parser.parse_args()
     for name, (source, box, size) in PHOTOS.items():
         cv2.imwrite(str(HERE / name), photo(args.skimage_data, source, box, size), PNG)
