@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import cv2
 import numpy as np
@@ -225,7 +226,8 @@ def estimate_affine(
         while min(height, width) >> levels >= _MIN_LEVEL_SIZE:
             levels += 1
     levels = max(1, int(levels))
-    pyr1, pyr2, pyrm = [g1], [g2], [None if user is None else user.astype(np.float32)]
+    pyr1, pyr2 = [g1], [g2]
+    pyrm: list[np.ndarray | None] = [None if user is None else user.astype(np.float32)]
     for _ in range(levels - 1):
         pyr1.append(cv2.pyrDown(pyr1[-1]))
         pyr2.append(cv2.pyrDown(pyr2[-1]))
@@ -308,7 +310,7 @@ def _gray(image: np.ndarray, name: str) -> np.ndarray:
         elif channels in (3, 4):
             code = cv2.COLOR_BGR2GRAY if channels == 3 else cv2.COLOR_BGRA2GRAY
             # In float32: an integer result would be rounded to whole levels.
-            gray = cv2.cvtColor(image.astype(np.float32), code)
+            gray = np.asarray(cv2.cvtColor(image.astype(np.float32), code), np.float32)
         else:
             raise ValueError(f"{name} must have 1, 3 or 4 channels, got {channels}")
     if image.ndim == 2:
@@ -478,7 +480,7 @@ def _resample(image: np.ndarray, matrix: np.ndarray) -> np.ndarray:
 #: The paper's Tables 1–6 as printed: (u0*, ũ1, ũ2, v0*, ṽ1, ṽ2) estimated by Black's program,
 #: the Green filter's input parameters, and the centre (cx, cy). Use :func:`paper_estimate`
 #: for the estimates in eq. (16)'s convention (v1 = −ṽ1, eq. 24).
-PAPER_TABLES = {
+PAPER_TABLES: dict[str, dict[str, Any]] = {
     "zoom-out": {
         "table": 1,
         "figure": 13,
@@ -583,8 +585,9 @@ def validation_table(estimated: AffineParams, given: dict, paper: dict | None = 
             "paper_error": None,
         }
         if paper is not None and name in paper:
-            row["paper"] = float(paper[name])
-            row["paper_error"] = _error(row["paper"], reference)[0]
+            printed = float(paper[name])
+            row["paper"] = printed
+            row["paper_error"] = _error(printed, reference)[0]
         rows.append(row)
     return rows
 

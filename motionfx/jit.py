@@ -16,9 +16,13 @@ import logging
 import os
 import time
 from pathlib import Path
+from typing import Any
 
 import numba
 from numba.core import event
+
+# numba.config is a module of settings made at import (CACHE_DIR among them), untyped.
+_config: Any = numba.config
 
 
 def cache_dir() -> Path:
@@ -43,14 +47,14 @@ def claim_cache_dir() -> None:
     processes alone.
     """
     global _previous_cache_dir
-    _previous_cache_dir = numba.config.CACHE_DIR
+    _previous_cache_dir = _config.CACHE_DIR
     if not os.environ.get("NUMBA_CACHE_DIR"):
-        numba.config.CACHE_DIR = str(cache_dir())
+        _config.CACHE_DIR = str(cache_dir())
 
 
 def release_cache_dir() -> None:
     """Give ``numba.config.CACHE_DIR`` back its value before :func:`claim_cache_dir`."""
-    numba.config.CACHE_DIR = _previous_cache_dir
+    _config.CACHE_DIR = _previous_cache_dir
 
 
 _notice_shown = False
@@ -105,7 +109,8 @@ def warmup(quiet: bool = False) -> dict:
     from . import green
     from .flow import Flow1D
 
-    kernels = (green._sweep_inner, green._sweep_outer)
+    # Dispatchers' per-signature counters (numba's own, not in its type hints).
+    kernels: tuple[Any, ...] = (green._sweep_inner, green._sweep_outer)
     misses_before = sum(sum(k._cache_misses.values()) for k in kernels)
     t0 = time.perf_counter()
     flow = Flow1D.from_fixed_point(-1.5, 3.5)

@@ -128,7 +128,7 @@ def _gray(image: np.ndarray) -> np.ndarray:
     scale = {np.dtype(np.uint8): 255.0, np.dtype(np.uint16): 65535.0}.get(image.dtype, 1.0)
     gray = image.astype(np.float32) / np.float32(scale)
     if gray.ndim == 3:
-        gray = cv2.cvtColor(np.ascontiguousarray(gray[..., :3]), cv2.COLOR_BGR2GRAY)
+        gray = np.asarray(cv2.cvtColor(np.ascontiguousarray(gray[..., :3]), cv2.COLOR_BGR2GRAY))
     return gray
 
 
@@ -188,7 +188,8 @@ def ecc_affine(
     for level in range(levels - 1, -1, -1):
         if level < levels - 1:
             warp[:, 2] *= 2.0
-        _, warp = cv2.findTransformECC(
+        # OpenCV's stubs want a mask array beside gaussFiltSize; the function takes None.
+        _, warp = cv2.findTransformECC(  # type: ignore[call-overload]
             refs[level], movings[level], warp, cv2.MOTION_AFFINE, criteria, None, 1
         )
     w = np.vstack([warp.astype(np.float64), [0.0, 0.0, 1.0]])
@@ -327,7 +328,7 @@ def validation_report() -> str:
         for c in CASES
     }
     all_above = all(v > 0 for n in names for v in over[n])
-    worst_case = max(spread, key=spread.get)
+    worst_case = max(spread, key=lambda key: spread[key])
 
     lines = [
         "# Motion validation: the paper's Tables 1–6, redone with three estimators",
@@ -429,7 +430,8 @@ def validation_report() -> str:
                 + f" | {_fmt(paper[p])} |"
             )
         body.append("")
-        if case.y is None and case.key in ("ball", "heart"):
+        if case.y is None and case.x is not None and case.key in ("ball", "heart"):
+            flow_x = case.x
             image, frames = case_frames(case)
             body += [
                 "Silhouette edges (10 % of the maximum, 17 rows about the widest row), "
@@ -441,8 +443,8 @@ def validation_report() -> str:
             shifts = {m: edge_shifts(image, f) for m, f in frames.items()}
             s = shifts["green"]
             body.append(
-                f"| U at the edge (input flow) | {case.x(s['x_left']):.2f} at x = "
-                f"{s['x_left']:.1f} | {case.x(s['x_right']):.2f} "
+                f"| U at the edge (input flow) | {flow_x(s['x_left']):.2f} at x = "
+                f"{s['x_left']:.1f} | {flow_x(s['x_right']):.2f} "
                 f"at x = {s['x_right']:.1f} |"
             )
             for m in ("green", "exact"):
@@ -453,10 +455,10 @@ def validation_report() -> str:
                 )
             s = shifts["exact"]
             off = max(
-                abs(s["left_min"] - case.x(s["x_left"])),
-                abs(s["left_max"] - case.x(s["x_left"])),
-                abs(s["right_min"] - case.x(s["x_right"])),
-                abs(s["right_max"] - case.x(s["x_right"])),
+                abs(s["left_min"] - flow_x(s["x_left"])),
+                abs(s["left_max"] - flow_x(s["x_left"])),
+                abs(s["right_min"] - flow_x(s["x_right"])),
+                abs(s["right_max"] - flow_x(s["x_right"])),
             )
             body += [
                 "",

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from av.video.stream import VideoStream
 
 from ..errors import OutputError
 from .atomic import temp_prefix
@@ -61,7 +62,10 @@ class _Encoder:
         self.handle = open(file, "w+b")
         try:
             self.out = av.open(self.handle, "w", format=kind, options=container_options)
-            self.stream = self.out.add_stream(codec, rate=Fraction(fps).limit_denominator(10**6))
+            stream = self.out.add_stream(codec, rate=Fraction(fps).limit_denominator(10**6))
+            if not isinstance(stream, VideoStream):
+                raise ValueError(f"{codec} is not a video encoder")
+            self.stream = stream
             self.stream.width, self.stream.height = size
             self.stream.pix_fmt = pix_fmt
             self.stream.codec_context.time_base = Fraction(1, unit)
@@ -137,7 +141,7 @@ class _AnimationWriter(FrameWriter):
     ) -> _Encoder:
         try:
             return _Encoder(
-                self._staging.file,
+                self._temp,
                 self.kind,
                 codec,
                 pix_fmt,
@@ -159,7 +163,7 @@ class _AnimationWriter(FrameWriter):
 
     def _count_with_ffmpeg(self) -> int:
         try:
-            with open(self._staging.file, "rb") as handle, av.open(handle, "r") as container:
+            with open(self._temp, "rb") as handle, av.open(handle, "r") as container:
                 return sum(1 for _ in container.decode(video=0))
         except (FFmpegError, OSError, IndexError) as err:
             raise OutputError(
@@ -178,7 +182,7 @@ class GifWriter(_AnimationWriter):
         )
 
     def _frame_path(self, i: int) -> Path:
-        return Path(self._staging.folder) / f"{i:06d}.png"
+        return Path(self._temp_folder) / f"{i:06d}.png"
 
     def _encode(self, frame: np.ndarray, t: Fraction) -> None:
         ok, buf = cv2.imencode(".png", frame, [cv2.IMWRITE_PNG_COMPRESSION, 1])
@@ -201,6 +205,8 @@ class GifWriter(_AnimationWriter):
             yield frame
 
     def _graph(self, with_palette: bool):
+        if self.size is None:
+            raise RuntimeError(f"{self.path}: no frame has set the size")
         w, h = self.size
         graph = av.filter.Graph()
         src = graph.add_buffer(width=w, height=h, format="bgr24", time_base=Fraction(1, 100))
@@ -256,7 +262,8 @@ class GifWriter(_AnimationWriter):
             encoder = self._open_encoder("gif", "pal8", 100, {"loop": "0" if self.loop else "-1"})
             for i, frame in enumerate(self._paletted(palette)):
                 encoder.add(frame, ticks[i], ticks[i + 1] - ticks[i])
-            encoder, done = None, encoder
+            done: _Encoder = encoder
+            encoder = None
             done.close()
         except (FFmpegError, OSError, ValueError) as err:
             raise self._fail(err) from None
@@ -296,6 +303,8 @@ class _StreamingAnimation(_AnimationWriter):
             return
         image, tick = self._pending
         self._pending = None
+        if self._encoder is None:
+            raise RuntimeError(f"{self.path}: a frame is pending but no encoder is open")
         try:
             self._encoder.add(image, tick, next_tick - tick)
         except (FFmpegError, OSError) as err:
@@ -312,9 +321,12 @@ class _StreamingAnimation(_AnimationWriter):
         self._pending = (frame, tick)
 
     def _finish(self) -> None:
-        self._flush_pending(max(round(self.duration * 1000), self._pending[1] + 1))
+        last = self._pending[1] if self._pending is not None else -1
+        self._flush_pending(max(round(self.duration * 1000), last + 1))
         encoder, self._encoder = self._encoder, None
         self._staging.release = None
+        if encoder is None:
+            raise OutputError(f"{self.path}: no frames were encoded")
         try:
             encoder.close()
         except (FFmpegError, OSError) as err:
@@ -348,7 +360,7 @@ class WebPWriter(_StreamingAnimation):
         OpenCV's libwebp reader (FFmpeg does not decode animated WebP). Asking for the last
         frame alone decodes them all in turn but keeps one, so memory stays flat."""
         try:
-            data = np.fromfile(self._staging.file, np.uint8)
+            data = np.fromfile(self._temp, np.uint8)
             frames = _webp_frames(data.tobytes())
             if frames:
                 ok, animation = cv2.imdecodeanimation(data, frames - 1, 1)

@@ -15,6 +15,7 @@ from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
+from av.audio.stream import AudioStream
 
 from ..errors import OutputError
 from .formats import AUDIO_ENCODERS, CONTAINER_AUDIO
@@ -34,7 +35,10 @@ class AudioPass:
         self._handle = open(track.path, "rb")
         try:
             self._input = av.open(self._handle, "r")
-            self._in = self._input.streams[track.index]
+            stream = self._input.streams[track.index]
+            if not isinstance(stream, AudioStream):
+                raise IndexError(f"stream {track.index} is not audio")
+            self._in = stream
         except (FFmpegError, OSError, IndexError) as err:
             self._handle.close()
             raise OutputError(

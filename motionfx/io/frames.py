@@ -64,7 +64,7 @@ class PngFramesWriter(FrameWriter):
             )
 
     def _encode(self, frame: np.ndarray, t: Fraction) -> None:
-        target = Path(self._staging.folder) / FRAME_NAME.format(self.frames_written)
+        target = Path(self._temp_folder) / FRAME_NAME.format(self.frames_written)
         ok, buf = cv2.imencode(".png", frame, self._params)
         if not ok:  # only for arrays png_frame lets through by mistake
             raise ValueError(f"cannot encode a {frame.dtype} frame of shape {frame.shape} as PNG")
@@ -76,6 +76,6 @@ class PngFramesWriter(FrameWriter):
             ) from None
 
     def _finish(self) -> None:
-        swap_directory(self._staging.folder, self._target, self.path, self._check_existing)
+        swap_directory(self._temp_folder, self._target, self.path, self._check_existing)
         self._staging.folder = None
         self._staging.created = []

@@ -14,9 +14,11 @@ from __future__ import annotations
 import os
 from fractions import Fraction
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
+from av.video.stream import VideoStream
 
 from ..errors import OutputError
 from .audio import AudioPass
@@ -24,9 +26,12 @@ from .formats import Codec
 from .native import FFmpegError, av, quiet_native_stderr, reason
 from .writer import FrameWriter
 
+if TYPE_CHECKING:
+    from av.container import OutputContainer
+
 # Per-encoder options (FFmpeg's names). The speed settings were measured on 1080p frames of
 # the presets: see benchmarks/README.md.
-_ENCODER_OPTIONS = {
+_ENCODER_OPTIONS: dict[str, dict[str, str]] = {
     "libx264": {"preset": "veryfast", "profile": "high"},
     "libx265": {"preset": "veryfast", "x265-params": "log-level=error"},
     "libvpx-vp9": {
@@ -46,7 +51,7 @@ def _check_complete(writer: FrameWriter, audio: bool = False) -> None:
     through FFmpeg's decoders): OutputError unless all the frames written are there (and the
     audio stream, if one was written)."""
     try:
-        with open(writer._staging.file, "rb") as handle, av.open(handle, "r") as container:
+        with open(writer._temp, "rb") as handle, av.open(handle, "r") as container:
             stream = container.streams.video[0]
             stream.thread_type = "AUTO"
             n = sum(1 for _ in container.decode(stream))
@@ -73,17 +78,17 @@ _LARGE = 2048 * 2048
 _SMPTE170M, _TV_RANGE = 6, 1
 
 
-def _yuv420(image: np.ndarray):
+def _yuv420(image: np.ndarray) -> av.VideoFrame:
     """A BGR frame as an FFmpeg yuv420p frame. OpenCV's conversion (even sizes) is about 4×
     faster than FFmpeg's swscale here and rounds accurately (the BGR → YUV → BGR round trip
     keeps 50 dB against 40 dB with swscale's defaults, measured on the zoom-in frames)."""
     h, w = image.shape[:2]
     if h % 2 == 0 and w % 2 == 0:
-        frame = av.VideoFrame.from_ndarray(
-            cv2.cvtColor(image, cv2.COLOR_BGR2YUV_I420), format="yuv420p"
-        )
+        i420 = np.asarray(cv2.cvtColor(image, cv2.COLOR_BGR2YUV_I420), dtype=np.uint8)
+        frame = av.VideoFrame.from_ndarray(i420, format="yuv420p")
     else:  # odd sizes (VP9, AV1): swscale, with the same matrix
-        frame = av.VideoFrame.from_ndarray(image, format="bgr24").reformat(
+        frame = av.VideoFrame.from_ndarray(image.astype(np.uint8, copy=False), format="bgr24")
+        frame = frame.reformat(
             format="yuv420p", dst_colorspace=_SMPTE170M, dst_color_range=_TV_RANGE
         )
     frame.colorspace = _SMPTE170M
@@ -110,9 +115,9 @@ class VideoWriter(FrameWriter):
         self.quality = codec.quality if quality is None else quality
         self.audio_track = audio
         self._time_base = Fraction(time_base) if time_base else None
-        self._container = None
+        self._container: OutputContainer | None = None
         self._fd: int | None = None
-        self._stream = None
+        self._stream: VideoStream | None = None
         self._audio: AudioPass | None = None
         self._pending: tuple[np.ndarray, int] | None = None
         self._durations: dict[int, int] = {}
@@ -124,7 +129,7 @@ class VideoWriter(FrameWriter):
         # faststart pass: on Linux the descriptor's /proc name serves both, whatever bytes the
         # real path holds.
         self._fd = fd
-        name = f"/proc/self/fd/{fd}" if os.path.isdir("/proc/self/fd") else self._staging.file
+        name = f"/proc/self/fd/{fd}" if os.path.isdir("/proc/self/fd") else self._temp
         options = {"movflags": "+faststart"} if self.kind == "mp4" else {}
         try:
             self._container = av.open(name, "w", format=self.kind, options=options)
@@ -152,18 +157,21 @@ class VideoWriter(FrameWriter):
 
     def _open_stream(self, width: int, height: int) -> None:
         rate = Fraction(self.fps).limit_denominator(1_000_000)
+        assert self._container is not None, "opened by _create_temp"
         try:
             stream = self._container.add_stream(self.codec.encoder, rate=rate)
         except (FFmpegError, ValueError) as err:
             raise OutputError(
                 f"{self.path}: this build of FFmpeg cannot encode {self.codec.name}: {reason(err)}"
             ) from None
+        if not isinstance(stream, VideoStream):
+            raise OutputError(f"{self.path}: {self.codec.encoder} is not a video encoder")
         stream.width, stream.height = width, height
         stream.pix_fmt = "yuv420p"
         stream.codec_context.time_base = self._time_base or 1 / rate
         stream.codec_context.colorspace = _SMPTE170M
         stream.codec_context.color_range = _TV_RANGE
-        options = dict(_ENCODER_OPTIONS.get(self.codec.encoder, {}))
+        options: dict[str, object] = dict(_ENCODER_OPTIONS.get(self.codec.encoder, {}))
         options["crf"] = f"{self.quality:g}"
         if self.codec.encoder == "libx264" and width * height > _LARGE:
             # x264's lookahead and B-frames hold about 20 frames: 540 MB at 4K, against 230 MB
@@ -190,7 +198,7 @@ class VideoWriter(FrameWriter):
             frame = cv2.copyMakeBorder(frame, 0, h % 2, 0, w % 2, cv2.BORDER_REPLICATE)
         if self._stream is None:
             self._open_stream(frame.shape[1], frame.shape[0])
-        pts = round(t / self._stream.codec_context.time_base)
+        pts = round(t / self._time_base_of())
         if self._pending is not None and pts <= self._pending[1]:
             pts = self._pending[1] + 1  # two times within one tick of the time base
         self._flush_pending(pts)
@@ -206,13 +214,25 @@ class VideoWriter(FrameWriter):
         self._pending = None
         frame = _yuv420(image)
         frame.pts = pts
-        frame.time_base = self._stream.codec_context.time_base
+        frame.time_base = self._time_base_of()
         if next_pts is not None:
             frame.duration = next_pts - pts
             self._durations[pts] = next_pts - pts
-        self._mux(self._stream.encode(frame))
+        self._mux(self._opened()[1].encode(frame))
+
+    def _opened(self) -> tuple[OutputContainer, VideoStream]:
+        """The container and the video stream, once the first frame has opened them."""
+        if self._container is None or self._stream is None:
+            raise RuntimeError(f"{self.path}: the video stream is not open")
+        return self._container, self._stream
+
+    def _time_base_of(self) -> Fraction:
+        time_base = self._opened()[1].codec_context.time_base
+        assert time_base is not None, "set by _open_stream"
+        return time_base
 
     def _mux(self, packets) -> None:
+        container = self._opened()[0]
         try:
             for packet in packets:
                 # libx264 does not pass frame durations on; the muxer would guess the last
@@ -220,24 +240,26 @@ class VideoWriter(FrameWriter):
                 duration = self._durations.pop(packet.pts, None)
                 if duration is not None:
                     packet.duration = duration
-                self._container.mux(packet)
+                container.mux(packet)
         except (FFmpegError, OSError) as err:
             raise OutputError(f"{self.path}: cannot write the video: {reason(err)}") from None
 
     def _finish(self) -> None:
         end = self.duration
-        tb = self._stream.codec_context.time_base
+        container, stream = self._opened()
+        tb, last = self._time_base_of(), self._pending[1] if self._pending else -1
         try:
-            self._flush_pending(max(round(end / tb), self._pending[1] + 1))
-            self._mux(self._stream.encode(None))
+            self._flush_pending(max(round(end / tb), last + 1))
+            self._mux(stream.encode(None))
             if self._audio is not None:
                 self._audio.finish(end)
                 self._audio = None
-            self._container.close()
+            container.close()
             self._container = None
-            os.fsync(self._fd)
-            os.close(self._fd)
-            self._fd = None
+            if self._fd is not None:
+                os.fsync(self._fd)
+                os.close(self._fd)
+                self._fd = None
         except (FFmpegError, OSError) as err:
             raise OutputError(f"{self.path}: cannot write the video: {reason(err)}") from None
         self._staging.release = None
@@ -253,13 +275,13 @@ class OpenCVVideoWriter(FrameWriter):
         self, path: Path, kind: str, fps: float, overwrite: bool, *, quality: float | None
     ) -> None:
         self.quality = 95.0 if quality is None else quality
-        self._video = None
+        self._video: cv2.VideoWriter | None = None
         super().__init__(path, kind, fps, overwrite)
 
     def _create_temp(self) -> None:
         os.close(self._temp_file())
         try:
-            self._staging.file.encode("utf-8")
+            self._temp.encode("utf-8")
         except UnicodeError:
             # OpenCV takes UTF-8 names only (other bytes crashed it); PyAV's codecs take any.
             raise OutputError(
@@ -274,9 +296,9 @@ class OpenCVVideoWriter(FrameWriter):
         if self._video is None:
             with quiet_native_stderr():
                 video = cv2.VideoWriter(
-                    self._staging.file,
+                    self._temp,
                     cv2.CAP_FFMPEG,
-                    cv2.VideoWriter_fourcc(*"mp4v"),
+                    cv2.VideoWriter.fourcc(*"mp4v"),
                     self.fps,
                     (frame.shape[1], frame.shape[0]),
                 )
@@ -293,7 +315,8 @@ class OpenCVVideoWriter(FrameWriter):
     def _finish(self) -> None:
         video, self._video = self._video, None
         self._staging.release = None
-        with quiet_native_stderr():
-            video.release()
+        if video is not None:
+            with quiet_native_stderr():
+                video.release()
         _check_complete(self)
         self._commit()

@@ -134,6 +134,22 @@ class FrameWriter:
         )
         return fd
 
+    @property
+    def _temp(self) -> str:
+        """The temporary output's path (set by :meth:`_temp_file`, cleared by the commit)."""
+        name = self._staging.file
+        if name is None:
+            raise RuntimeError(f"{self.path}: the writer has no temporary output (closed)")
+        return name
+
+    @property
+    def _temp_folder(self) -> str:
+        """The temporary folder of a format that stages one (PNG frames, the GIF's spool)."""
+        name = self._staging.folder
+        if name is None:
+            raise RuntimeError(f"{self.path}: the writer has no temporary folder (closed)")
+        return name
+
     # -- frames
 
     def write(self, frame: np.ndarray, time: float | Fraction | None = None) -> None:
@@ -226,7 +242,7 @@ class FrameWriter:
 
     def _commit(self) -> None:
         """Rename the finished temporary file onto the target."""
-        tmp, self._staging.file = self._staging.file, None
+        tmp, self._staging.file = self._temp, None
         try:
             commit_file(tmp, self._target, self.path, self.overwrite)
         except BaseException:
@@ -356,9 +372,10 @@ def open_writer(
     chosen = codec_for(kind, codec, path)
     if quality is not None:
         quality = float(quality)
-        lo, hi = chosen.quality_range if chosen else ((0, 100) if kind == "webp" else (None, None))
-        if lo is None:
+        bounds = chosen.quality_range if chosen else ((0, 100) if kind == "webp" else None)
+        if bounds is None:
             raise OutputError(f"{path}: a .{kind} output has no quality setting (--quality)")
+        lo, hi = bounds
         if not (math.isfinite(quality) and lo <= quality <= hi):
             raise OutputError(
                 f"{path}: quality {quality:g} is outside {lo:g}..{hi:g} for "
@@ -372,7 +389,7 @@ def open_writer(
         raise OutputError(
             f"{path}: the PNG compression level must be 0..9, got {compression_level!r}"
         )
-    if kind in ("mp4", "webm"):
+    if chosen is not None:  # .mp4 and .webm, the kinds with a codec choice
         from .video import OpenCVVideoWriter, VideoWriter
 
         if chosen.encoder == "opencv":

@@ -142,6 +142,8 @@ def main() -> None:
     cv2.imwrite(str(HERE / "ball.png"), ball(), PNG)
     for path in sorted(HERE.glob("*.png")):
         image = cv2.imread(str(path))
+        if image is None:
+            raise SystemExit(f"{path}: cannot be read back")
         print(f"{path.name}: {image.shape[1]}x{image.shape[0]}, {path.stat().st_size} bytes")
 
 
