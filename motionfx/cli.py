@@ -26,6 +26,7 @@ import signal
 import sys
 import threading
 from pathlib import Path
+from typing import Any, NoReturn
 
 from .errors import EstimationError, MotionfxError
 from .presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
@@ -116,7 +117,7 @@ class _Stdout:
         self._stream = stream
         self.failure: _StreamError | None = None
 
-    def _fail(self, exc: OSError):
+    def _fail(self, exc: OSError) -> NoReturn:
         self.failure = _StreamError(exc.errno, exc.strerror or str(exc))
         raise self.failure from None
 
@@ -193,11 +194,8 @@ def _deferring(frame):
     ``except:`` in a library's import does the same silently) or leaves LLVM in a state that
     crashed at exit (SIGSEGV after SIGTERM).
     """
-    roots = tuple(
-        os.path.dirname(module.__file__) + os.sep
-        for module in map(sys.modules.get, ("numba", "llvmlite"))
-        if module is not None and getattr(module, "__file__", None)
-    )
+    files = (getattr(sys.modules.get(name), "__file__", None) for name in ("numba", "llvmlite"))
+    roots = tuple(os.path.dirname(file) + os.sep for file in files if file)
     outermost = None
     while frame is not None:
         code = frame.f_code
@@ -673,7 +671,8 @@ def first_sentence(text: str) -> str:
     """The first whole sentence of ``text``, white space collapsed, with its full stop."""
     text = " ".join(text.split())
     for end in _SENTENCE_END.finditer(text):
-        word = re.search(r"[\w.]*$", text[: end.start()]).group().lower()
+        last = re.search(r"[\w.]*$", text[: end.start()])  # matches always, at worst empty
+        word = last.group().lower() if last else ""
         if end.group() == "." and word in _ABBREVIATIONS:
             continue
         return text[: end.end()]
@@ -686,9 +685,9 @@ def cmd_presets(args) -> int:
     for folder, origin in preset_search_path():
         state = "" if folder.is_dir() else " (no such folder)"
         _log.debug(f"search path: {folder}{state}" + (" (bundled)" if origin == BUNDLED else ""))
-    rows = []
+    rows: list[dict[str, Any]] = []
     for entry in find_presets():
-        row = {
+        row: dict[str, Any] = {
             "name": entry.name,
             "origin": entry.origin,
             "path": str(entry.path),
@@ -712,7 +711,7 @@ def cmd_presets(args) -> int:
         return 0
     # name, where it came from, its first sentence; a name found twice: the later one is
     # marked, 'motionfx render NAME' takes the first
-    rows = [
+    table = [
         (
             row["name"],
             row["origin"] + (" (shadowed)" if row["shadowed_by"] else ""),
@@ -722,9 +721,9 @@ def cmd_presets(args) -> int:
         for row in rows
         if "error" not in row
     ]
-    name_width = max((len(row[0]) for row in rows), default=0)
-    origin_width = max((len(row[1]) for row in rows), default=0)
-    for name, origin, summary, path in rows:
+    name_width = max((len(line[0]) for line in table), default=0)
+    origin_width = max((len(line[1]) for line in table), default=0)
+    for name, origin, summary, path in table:
         print(f"{name:<{name_width}}  {origin:<{origin_width}}  {summary}")
         if args.verbose:
             print(f"{'':<{name_width}}  {path}")
