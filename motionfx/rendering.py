@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import re
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -52,13 +53,12 @@ def as_preset(preset: Preset | str | Path) -> Preset:
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    """``"WxH"`` → (W, H), both positive integers."""
-    try:
-        w, h = (int(part) for part in str(text).lower().split("x"))
-    except ValueError:
-        raise InputError(
-            f"size {text!r} must be WxH with two positive integers, e.g. 640x480"
-        ) from None
+    """``"WxH"`` → (W, H), both positive integers (ASCII digits: ``int()`` alone would also
+    take ``" 1\n"``, ``"1_0"`` and other scripts' digits)."""
+    match = re.fullmatch(r"([0-9]{1,9})[xX]([0-9]{1,9})", str(text))
+    if match is None:
+        raise InputError(f"size {text!r} must be WxH with two positive integers, e.g. 640x480")
+    w, h = int(match[1]), int(match[2])
     if w <= 0 or h <= 0:
         raise InputError(f"size {text!r} must be WxH with two positive integers, e.g. 640x480")
     return w, h

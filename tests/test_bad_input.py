@@ -789,6 +789,10 @@ def test_same_preset_and_input_give_identical_png_frames(files, tmp_path):
 
 USAGE = {
     "bad-size": (["render", "zoom-in", "--size", "0x5"], ["argument --size", "0x5"]),
+    # int() alone took white space, underscores and other scripts' digits
+    "size-with-newline": (["render", "zoom-in", "--size", "64\nx64"], ["argument --size"]),
+    "size-underscore": (["render", "zoom-in", "--size", "6_4x64"], ["argument --size"]),
+    "size-arabic-digits": (["render", "zoom-in", "--size", "\u0663x3"], ["argument --size"]),
     "bad-fps": (["compare", "zoom-in", "--fps", "nan"], ["argument --fps", "positive"]),
     "bad-method": (["render", "zoom-in", "--method", "blur"], ["argument --method", "blur"]),
     "bad-methods": (["compare", "zoom-in", "--methods", "green,blur"], ["unknown method 'blur'"]),
