@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=./schema.json
 # Deforming ball: the paper's Fig. 15 (Section 4, "Deforming ball"; its Table 5).
 name: deforming-ball
 description: >-

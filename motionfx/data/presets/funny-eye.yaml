@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=./schema.json
 # Funny eye: the paper's Fig. 16 (Section 4, "Funny eye"; validated in its Table 3).
 name: funny-eye
 description: >-

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=./schema.json
 # Pulsating heart: the paper's Fig. 12 (Section 4, "Pulsating heart"; its Table 4).
 name: pulsating-heart
 description: >-

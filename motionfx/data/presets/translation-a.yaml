@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=./schema.json
 # 2D translation A: the paper's Fig. 10 (Section 4, "2D translation A").
 name: translation-a
 description: >-

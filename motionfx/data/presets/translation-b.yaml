@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=./schema.json
 # 2D translation B: the paper's Fig. 11 (Section 4, "2D translation B").
 name: translation-b
 description: >-

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=./schema.json
 # Uniform flow (u1 = 0): the paper's Fig. 9 (Section 4), the Green's filter of eq. (4).
 name: uniform-flow
 description: >-

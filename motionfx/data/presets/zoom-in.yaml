@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=./schema.json
 # Zoom-in: the paper's Fig. 14 (Section 4, "Zoom-in"; validated in its Table 2).
 name: zoom-in
 description: >-

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=./schema.json
 # Zoom-out: the paper's Fig. 13 (Section 4, "Zoom-out"; validated in its Table 1).
 name: zoom-out
 description: >-

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schema.json
 # The paper's Fig. 8 comparison case, used by `make compare` (not a bundled animation preset).
 name: fig8
 description: >-
