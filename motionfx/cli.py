@@ -472,6 +472,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--formats", default="mp4,gif", help="comma-separated extensions (default mp4,gif)"
     )
+    p = sub.add_parser(
+        "preview", help="a contact sheet of a preset's frames, numbered, with fixed points"
+    )
+    p.add_argument("preset", help="a preset name or a YAML file")
+    p.add_argument("-i", "--input", help="image (default: the preset's sample)")
+    p.add_argument("-o", "--output", required=True, help="the sheet: an image file (.png)")
+    p.add_argument(
+        "--flow", action="store_true", help="add the input with arrows of each frame's flow"
+    )
+    p.add_argument(
+        "--columns", type=_positive_int, metavar="N", help="tiles per row, 1-12 (default 8)"
+    )
+    p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
+    p.add_argument("--no-clobber", action="store_true", help="refuse to replace an existing output")
+    p.add_argument("--max-pixels", type=_positive_int, default=None)
+
+    p = sub.add_parser("new", help="write a commented starter preset NAME.yaml to edit")
+    p.add_argument("name", help="the new preset's name (also its file name, NAME.yaml)")
+    p.add_argument(
+        "--from",
+        dest="source",
+        default="zoom-in",
+        metavar="PRESET",
+        help="the preset to start from, a name or a file (default zoom-in)",
+    )
+    p.add_argument("-o", "--output", help="file or folder to write (default ./NAME.yaml)")
+    p.add_argument("--force", action="store_true", help="replace an existing file")
+
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
     return parser
@@ -887,6 +915,38 @@ def cmd_validate_all(args) -> int:
     return 0
 
 
+def cmd_preview(args) -> int:
+    from .io import DEFAULT_MAX_PIXELS
+    from .preview import write_preview
+
+    sheet = write_preview(
+        args.preset,
+        args.output,
+        args.input,
+        overwrite=not args.no_clobber,
+        flow=args.flow,
+        columns=args.columns,
+        method=args.method,
+        max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS,
+    )
+    if sheet.sampled:
+        _log.warning(
+            f"{len(sheet.frames)} of {sheet.total} frames shown, sampled evenly (a sheet "
+            "holds at most 48 tiles)"
+        )
+    h, w = sheet.image.shape[:2]
+    _log.info(f"{len(sheet.frames)} frames, {w}x{h} -> {args.output}")
+    return 0
+
+
+def cmd_new(args) -> int:
+    from .starter import write_starter
+
+    path = write_starter(args.name, args.source, args.output, overwrite=args.force)
+    _log.info(f"{args.name}: starter preset from {args.source} -> {path}")
+    return 0
+
+
 _COMMANDS = {
     "render": cmd_render,
     "presets": cmd_presets,
@@ -897,6 +957,8 @@ _COMMANDS = {
     "validate": cmd_validate,
     "validate-all": cmd_validate_all,
     "warmup": cmd_warmup,
+    "preview": cmd_preview,
+    "new": cmd_new,
 }
 
 
