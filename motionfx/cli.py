@@ -918,9 +918,12 @@ def cmd_validate_all(args) -> int:
 def cmd_preview(args) -> int:
     from .io import DEFAULT_MAX_PIXELS
     from .preview import write_preview
+    from .rendering import as_preset
 
+    preset = as_preset(args.preset)
+    _detail_preset(preset, args)
     sheet = write_preview(
-        args.preset,
+        preset,
         args.output,
         args.input,
         overwrite=not args.no_clobber,

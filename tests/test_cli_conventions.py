@@ -247,3 +247,39 @@ def test_a_user_preset_renders_from_the_command_line(library, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr.startswith("motionfx: my-zoom: 2 frames, 128x128,")
     assert count_frames(tmp_path / "m.gif") == (2, (128, 128))
+
+
+# ------------------------------------------- preview and new (issue 12): the same conventions
+
+#: The commands of issue 12, each with arguments that succeed in an empty folder.
+ISSUE_12_COMMANDS = {
+    "preview": ["preview", "zoom-in", "-o", "sheet.png"],
+    "new": ["new", "my-zoom"],
+}
+
+
+@pytest.mark.parametrize("command", sorted(ISSUE_12_COMMANDS))
+def test_help_quiet_and_verbose_of_preview_and_new(command, tmp_path):
+    proc = run(command, "--help", cwd=tmp_path)
+    assert proc.returncode == 0 and proc.stderr == ""
+    assert proc.stdout.startswith(f"usage: motionfx {command}")
+    assert list(tmp_path.iterdir()) == []
+    args = ISSUE_12_COMMANDS[command]
+    proc = run(*args, "-q", cwd=tmp_path)  # -q: nothing but errors
+    assert (proc.returncode, proc.stdout, proc.stderr) == (0, "", ""), proc.stderr
+    written = sorted(p.name for p in tmp_path.iterdir())
+    assert written == [args[-1] if command == "preview" else "my-zoom.yaml"]
+    proc = run(*args, "-q", cwd=tmp_path)  # an existing output: new refuses, preview replaces
+    assert proc.stdout == ""
+    if command == "new":
+        assert proc.returncode == 2 and proc.stderr.startswith("motionfx: error: my-zoom.yaml")
+    else:
+        assert proc.returncode == 0 and proc.stderr == ""
+    proc = run(*args, "-v", "--force" if command == "new" else "--flow", cwd=tmp_path)
+    assert proc.returncode == 0 and proc.stdout == ""
+    if command == "preview":  # -v: where the preset and its input came from
+        preset = resolve_preset("zoom-in")
+        assert proc.stderr.splitlines() == [
+            f"motionfx: zoom-in: preset {preset.path}; input {preset.sample}; method green",
+            "motionfx: 16 frames, 1060x584 -> sheet.png",  # 8 columns by default
+        ]
