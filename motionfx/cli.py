@@ -484,6 +484,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--columns", type=_positive_int, metavar="N", help="tiles per row, 1-12 (default 8)"
     )
+    p.add_argument(
+        "--frames",
+        type=_positive_int,
+        metavar="N",
+        help="show at most N frames, 1-48, sampled evenly (default: all, up to 48)",
+    )
+    p.add_argument(
+        "--thumbnail",
+        type=_positive_int,
+        metavar="PX",
+        default=256,
+        help="longest side of a tile, 16-256 pixels (default 256; never enlarged)",
+    )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
     p.add_argument("--no-clobber", action="store_true", help="refuse to replace an existing output")
     p.add_argument("--max-pixels", type=_positive_int, default=None)
@@ -929,10 +942,12 @@ def cmd_preview(args) -> int:
         overwrite=not args.no_clobber,
         flow=args.flow,
         columns=args.columns,
+        frames=args.frames,
+        thumbnail=args.thumbnail,
         method=args.method,
         max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS,
     )
-    if sheet.sampled:
+    if sheet.sampled and args.frames is None:
         _log.warning(
             f"{len(sheet.frames)} of {sheet.total} frames shown, sampled evenly (a sheet "
             "holds at most 48 tiles)"

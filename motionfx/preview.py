@@ -29,13 +29,15 @@ import numpy as np
 
 from .errors import InputError
 from .imaging import check_image
-from .io import DEFAULT_MAX_PIXELS, check_image_output, read_image, write_image
+from .io import DEFAULT_MAX_PIXELS, check_image_output, read_image, write_file, write_image
 from .io.images import bgr8_frame
 from .presets import FrameFlow, Preset, resolve_preset
 from .rendering import render_frame
 
-#: Longest side of a thumbnail, pixels (frames are rendered at this size).
+#: Longest side of a thumbnail, pixels (frames are rendered at this size): the default and
+#: largest, and the smallest that can be asked for.
 MAX_THUMBNAIL = 256
+MIN_THUMBNAIL = 16
 #: Most columns and rows of a sheet, and most tiles (a longer schedule is sampled evenly).
 MAX_COLUMNS = 12
 MAX_ROWS = 12
@@ -233,12 +235,21 @@ def _label(band: np.ndarray, text: str, scale: float = 0.38) -> None:
     cv2.putText(band, text, (2, band.shape[0] - 4), _FONT, scale, _TEXT, 1, cv2.LINE_AA)
 
 
+def _check_count(name: str, value, low: int, high: int, why: str) -> None:
+    if value is None:
+        return
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise InputError(f"{name} {value!r}: allowed {low} to {high} ({why})")
+
+
 def contact_sheet(
     preset: Preset | str | os.PathLike,
     input: str | os.PathLike | np.ndarray | None = None,
     *,
     flow: bool = False,
     columns: int | None = None,
+    frames: int | None = None,
+    thumbnail: int = MAX_THUMBNAIL,
     method: str | None = None,
     max_pixels: int = DEFAULT_MAX_PIXELS,
 ) -> Sheet:
@@ -254,6 +265,11 @@ def contact_sheet(
         Add under each frame a copy of the input with arrows of its flow field.
     columns : int, optional
         1 to :data:`MAX_COLUMNS` (default: :data:`DEFAULT_COLUMNS`, or fewer frames).
+    frames : int, optional
+        Show at most this many frames, 1 to :data:`MAX_TILES`, sampled evenly.
+    thumbnail : int, optional
+        Longest side of a thumbnail, :data:`MIN_THUMBNAIL` to :data:`MAX_THUMBNAIL` pixels
+        (default the largest; a smaller input is not enlarged).
     method : str, optional
         Overrides the preset's method.
     max_pixels : int, optional
@@ -268,7 +284,7 @@ def contact_sheet(
     Raises
     ------
     InputError
-        Columns out of range, or an input that is not a readable image.
+        Columns, frames or thumbnail out of range, or an input that is not a readable image.
     PresetError
         A preset that cannot be loaded.
 
@@ -281,13 +297,11 @@ def contact_sheet(
     >>> sheet.image.shape, sheet.image.dtype
     ((616, 532, 3), dtype('uint8'))
     """
-    if columns is not None and (
-        isinstance(columns, bool) or not isinstance(columns, int) or not 1 <= columns <= MAX_COLUMNS
-    ):
-        raise InputError(
-            f"columns {columns!r}: allowed 1 to {MAX_COLUMNS} (a sheet is at most "
-            f"{MAX_COLUMNS} x {MAX_ROWS} tiles)"
-        )
+    _check_count("columns", columns, 1, MAX_COLUMNS, f"a sheet is at most {MAX_COLUMNS} columns")
+    _check_count("frames", frames, 1, MAX_TILES, f"a sheet holds at most {MAX_TILES} tiles")
+    _check_count(
+        "thumbnail", thumbnail, MIN_THUMBNAIL, MAX_THUMBNAIL, "the longest side of a tile, pixels"
+    )
     if not isinstance(preset, Preset):
         name = preset if isinstance(preset, str) else Path(preset)
         preset = resolve_preset(name, check_sample=input is None)
@@ -295,12 +309,12 @@ def contact_sheet(
         source = check_image(input, "input")
     else:
         source = read_image(preset.sample if input is None else input, max_pixels=max_pixels)
-    size = thumbnail_size(source.shape[1], source.shape[0])
+    size = thumbnail_size(source.shape[1], source.shape[0], thumbnail)
     if size != (source.shape[1], source.shape[0]):
         source = cv2.resize(source, size, interpolation=cv2.INTER_AREA)
     schedule = preset.schedule(size)
     wanted = columns or DEFAULT_COLUMNS
-    shown = sample_frames(len(schedule), min(MAX_TILES, wanted * MAX_ROWS))
+    shown = sample_frames(len(schedule), min(MAX_TILES, wanted * MAX_ROWS, frames or MAX_TILES))
     cols = min(wanted, len(shown))
     rows = math.ceil(len(shown) / cols)
     frames = [schedule[k] for k in shown]
@@ -347,7 +361,8 @@ def write_preview(
     """Write :func:`contact_sheet`'s sheet to ``output`` (an image file), atomically.
 
     The destination is checked before anything is rendered (:func:`motionfx.io.
-    check_image_output`); ``options`` are :func:`contact_sheet`'s.
+    check_image_output`); ``options`` are :func:`contact_sheet`'s. A ``.png`` is compressed
+    at zlib's level 9.
 
     Raises
     ------
@@ -368,5 +383,12 @@ def write_preview(
     """
     check_image_output(Path(output), overwrite=overwrite)
     sheet = contact_sheet(preset, input, **options)
+    if Path(output).suffix.lower() == ".png":
+        # zlib's level 9: a sheet of photographs is half the size of the default level 1
+        # (funny-eye with arrows: 1.29 MB instead of 2.74 MB), for one image written once
+        ok, data = cv2.imencode(".png", sheet.image, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+        if ok:
+            write_file(output, data.tobytes(), overwrite=overwrite)
+            return sheet
     write_image(output, sheet.image, overwrite=overwrite)
     return sheet

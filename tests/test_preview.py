@@ -203,6 +203,26 @@ def test_a_large_input_is_rendered_at_thumbnail_size():
     assert np.mean(marks[:, 0]) == pytest.approx(76, abs=0.5)
 
 
+def test_fewer_frames_and_smaller_thumbnails():
+    sheet = contact_sheet("zoom-in", frames=5, thumbnail=64)
+    assert sheet.frames == (0, 4, 8, 11, 15) and sheet.sampled
+    assert sheet.size == (64, 64) and (sheet.columns, sheet.rows) == (5, 1)
+    # rendered at 64x64 with the schedule scaled: x_U = 64 of 128 -> 32, y_V -> row 63 - 32
+    marks = np.argwhere(is_mark(tile(sheet, 2)))
+    assert np.mean(marks[:, 1]) == pytest.approx(32, abs=0.5)
+    assert np.mean(marks[:, 0]) == pytest.approx(31, abs=0.5)
+    assert np.array_equal(
+        tile(sheet, 2)[~is_mark(tile(sheet, 2))], _rendered_at_64(8)[~is_mark(tile(sheet, 2))]
+    )
+
+
+def _rendered_at_64(index: int) -> np.ndarray:
+    import cv2
+
+    small = cv2.resize(read_image(SAMPLE), (64, 64), interpolation=cv2.INTER_AREA)
+    return list(render_frames("zoom-in", small))[index]
+
+
 def test_write_preview_writes_the_sheet(tmp_path):
     out = tmp_path / "sheet.png"
     sheet = write_preview("funny-eye", out, flow=True)
@@ -256,6 +276,9 @@ BAD_PREVIEWS = {
     "columns 0": (["zoom-in", "-o", "s.png", "--columns", "0"], "must be a whole number >= 1"),
     "columns 13": (["zoom-in", "-o", "s.png", "--columns", "13"], "columns 13: allowed 1 to 12"),
     "no output": (["zoom-in"], "-o/--output"),
+    "frames 49": (["zoom-in", "-o", "s.png", "--frames", "49"], "frames 49: allowed 1 to 48"),
+    "thumbnail 8": (["zoom-in", "-o", "s.png", "--thumbnail", "8"], "thumbnail 8: allowed 16"),
+    "thumbnail 300": (["zoom-in", "-o", "s.png", "--thumbnail", "300"], "to 256"),
     "not an image output": (["zoom-in", "-o", "s.txt"], "cannot write '.txt' images"),
     "missing input": (["zoom-in", "-i", "nope.png", "-o", "s.png"], "nope.png: no such file"),
     "input not an image": (["zoom-in", "-i", "notes.txt", "-o", "s.png"], "notes.txt"),
@@ -287,7 +310,7 @@ def test_a_bad_preview_exits_2_from_the_shell(tmp_path):
     proc = run("preview", "zoom-in", "-o", "s.png", "--columns", "99", cwd=tmp_path)
     assert proc.returncode == 2 and proc.stdout == "" and "Traceback" not in proc.stderr
     assert proc.stderr == (
-        "motionfx: error: columns 99: allowed 1 to 12 (a sheet is at most 12 x 12 tiles)\n"
+        "motionfx: error: columns 99: allowed 1 to 12 (a sheet is at most 12 columns)\n"
     )
     assert list(tmp_path.iterdir()) == []
 
