@@ -29,7 +29,15 @@ import numpy as np
 
 from .errors import InputError
 from .imaging import check_image
-from .io import DEFAULT_MAX_PIXELS, check_image_output, read_image, write_file, write_image
+from .io import (
+    DEFAULT_MAX_PIXELS,
+    check_image_output,
+    is_sequence,
+    is_video,
+    read_image,
+    write_file,
+    write_image,
+)
 from .io.images import bgr8_frame
 from .presets import FrameFlow, Preset, resolve_preset
 from .rendering import render_frame
@@ -284,7 +292,8 @@ def contact_sheet(
     Raises
     ------
     InputError
-        Columns, frames or thumbnail out of range, or an input that is not a readable image.
+        Columns, frames or thumbnail out of range, or an input that is not a readable still
+        image (a video or an image sequence is refused).
     PresetError
         A preset that cannot be loaded.
 
@@ -308,7 +317,13 @@ def contact_sheet(
     if isinstance(input, np.ndarray):
         source = check_image(input, "input")
     else:
-        source = read_image(preset.sample if input is None else input, max_pixels=max_pixels)
+        path = Path(preset.sample if input is None else input)
+        if is_video(path) or is_sequence(path):
+            raise InputError(
+                f"{path}: is a video or an image sequence; a preview is made from one still "
+                "image (take one out first, e.g. ffmpeg -i clip.mp4 -frames:v 1 still.png)"
+            )
+        source = read_image(path, max_pixels=max_pixels)
     size = thumbnail_size(source.shape[1], source.shape[0], thumbnail)
     if size != (source.shape[1], source.shape[0]):
         source = cv2.resize(source, size, interpolation=cv2.INTER_AREA)

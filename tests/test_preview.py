@@ -283,6 +283,8 @@ BAD_PREVIEWS = {
     "missing input": (["zoom-in", "-i", "nope.png", "-o", "s.png"], "nope.png: no such file"),
     "input not an image": (["zoom-in", "-i", "notes.txt", "-o", "s.png"], "notes.txt"),
     "no such preset": (["zom-in", "-o", "s.png"], "did you mean 'zoom-in'"),
+    "video input": (["zoom-in", "-i", "clip.mp4", "-o", "s.png"], "clip.mp4: is a video"),
+    "sequence input": (["zoom-in", "-i", "frames", "-o", "s.png"], "a preview is made from one"),
     "no clobber": (["zoom-in", "-o", "old.png", "--no-clobber"], "already exists"),
     "output is a folder": (["zoom-in", "-o", "dir.png"], "is a directory"),
 }
@@ -294,6 +296,9 @@ def test_bad_previews_are_one_line_and_write_nothing(case, tmp_path, capsys, mon
     (tmp_path / "notes.txt").write_text("not an image\n")
     (tmp_path / "old.png").write_bytes(b"kept")
     (tmp_path / "dir.png").mkdir()
+    (tmp_path / "clip.mp4").write_bytes(b"not even a video")
+    (tmp_path / "frames").mkdir()
+    (tmp_path / "frames" / "0001.png").write_bytes((tmp_path / "old.png").read_bytes())
     before = sorted(p.name for p in tmp_path.iterdir())
     args, needle = BAD_PREVIEWS[case]
     status = cli("preview", *args)
