@@ -332,8 +332,8 @@ def contact_sheet(
     shown = sample_frames(len(schedule), min(MAX_TILES, wanted * MAX_ROWS, frames or MAX_TILES))
     cols = min(wanted, len(shown))
     rows = math.ceil(len(shown) / cols)
-    frames = [schedule[k] for k in shown]
-    gain = _arrow_gain(frames, size) if flow else None
+    chosen = [schedule[k] for k in shown]
+    gain = _arrow_gain(chosen, size) if flow else None
 
     w, h = size
     panels = 2 if flow else 1
@@ -350,7 +350,7 @@ def contact_sheet(
     options = preset.method_options(method)
     layout = Sheet(sheet, tuple(shown), len(schedule), size, cols, rows, gain)
     base = _display(source) if flow else None
-    for i, frame in enumerate(frames):
+    for i, frame in enumerate(chosen):
         x, y = layout.tile(i)
         rendered = render_frame(source, frame, method, len(schedule), options)
         sheet[y : y + h, x : x + w] = _overlays(_display(rendered), frame)
