@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import sys
 
 import pytest
 import yaml
@@ -83,6 +84,41 @@ def test_the_wheel_ships_the_schema():
 
     pyproject = tomllib.loads((PRESETS_DIR.parents[2] / "pyproject.toml").read_text())
     assert "data/presets/schema.json" in pyproject["tool"]["setuptools"]["package-data"]["motionfx"]
+
+
+def loader_constant(name: str):
+    """A constant of the loader, in ``motionfx.presets`` or, once it is a package, in any of
+    its modules (issue 12 splits it)."""
+    import importlib
+    import pkgutil
+
+    import motionfx.presets as package
+
+    if hasattr(package, name):
+        return getattr(package, name)
+    for info in pkgutil.walk_packages(getattr(package, "__path__", []), package.__name__ + "."):
+        module = importlib.import_module(info.name)
+        if hasattr(module, name):
+            return getattr(module, name)
+    pytest.fail(f"the loader has no {name}: update this test to its new name")
+
+
+#: Fields the schema describes ahead of the loader (issue 12's regions, layers and timing).
+NEW_TOP_KEYS = {"region", "layers"}
+NEW_FRAME_KEYS = {"ease", "at"}
+
+
+def test_the_schema_has_the_loaders_keys():
+    top_keys = set(loader_constant("_TOP_KEYS"))
+    assert top_keys <= set(SCHEMA["properties"])
+    assert set(SCHEMA["properties"]) - top_keys <= NEW_TOP_KEYS
+    required = set(SCHEMA["required"]) | set(SCHEMA["else"]["required"])  # frames: no layers
+    assert required == set(loader_constant("_REQUIRED"))
+    keyframe = SCHEMA["$defs"]["keyframe"]["properties"]
+    frame_keys = set(loader_constant("_FRAME_KEYS"))
+    assert frame_keys <= set(keyframe) and set(keyframe) - frame_keys <= NEW_FRAME_KEYS
+    for axis, keys in loader_constant("_AXIS_KEYS").items():
+        assert set(keyframe[axis]["properties"]) == set(keys), axis
 
 
 def test_the_schema_has_the_loaders_constants():
@@ -213,6 +249,29 @@ def options(draw):
     return result
 
 
+def _loader_knows(keys: set[str], constant: str) -> set[str]:
+    return keys & set(loader_constant(constant))
+
+
+@st.composite
+def regions(draw, size: tuple[int, int]):
+    """A region well inside an image of ``size`` (reference pixels), in each of the shapes
+    but ``mask`` (which needs an image file)."""
+    w, h = size
+    cx, cy = draw(st.floats(0.4 * w, 0.6 * w)), draw(st.floats(0.4 * h, 0.6 * h))
+    rx, ry = draw(st.floats(0.05 * w, 0.3 * w)), draw(st.floats(0.05 * h, 0.3 * h))
+    shape = draw(st.sampled_from(["ellipse", "rect", "polygon"]))
+    if shape == "ellipse":
+        region = {"ellipse": [cx, cy, rx, ry]}
+    elif shape == "rect":
+        region = {"rect": [cx - rx, cy - ry, 2 * rx, 2 * ry]}
+    else:  # a triangle, counter-clockwise: never self-intersecting
+        region = {"polygon": [[cx - rx, cy - ry], [cx + rx, cy - ry], [cx, cy + ry]]}
+    if draw(st.booleans()):
+        region["feather"] = draw(st.floats(0, min(rx, ry) / 2))
+    return region
+
+
 @st.composite
 def valid_presets(draw) -> str:
     """Presets with every field varied; most load, and those that do must validate."""
@@ -237,6 +296,31 @@ def valid_presets(draw) -> str:
         "fps": draw(st.floats(1e-3, 1000)),
         "frames": frames,
     }
+    # The new fields, once the loader takes them: the property then covers them too.
+    frame_keys = _loader_knows(NEW_FRAME_KEYS, "_FRAME_KEYS")
+    if "ease" in frame_keys:
+        for frame in frames[1:]:
+            if isinstance(frame, dict) and draw(st.booleans()):
+                frame["ease"] = draw(st.sampled_from(["linear", "in", "out", "in-out", "sine"]))
+    if "at" in frame_keys and draw(st.booleans()):  # times on every keyframe, no tweens
+        at = 0.0
+        for k, frame in enumerate(frames):
+            if not isinstance(frame, dict):
+                frames[k] = frame = {}
+            frame.pop("tween", None)
+            frame["at"] = at if draw(st.booleans()) else f"{at:g}s"
+            at += draw(st.sampled_from([0.5, 1, 1.5, 2]))
+    top_keys = _loader_knows(NEW_TOP_KEYS, "_TOP_KEYS")
+    if top_keys and draw(st.booleans()):
+        size = (128, 128)  # the sample's own size: a region must lie inside the image
+        doc["reference_size"] = list(size)
+        if "layers" in top_keys and draw(st.booleans()):
+            layers = [{"region": draw(regions(size)), "frames": doc.pop("frames")}]
+            if draw(st.booleans()):
+                layers.append({"name": "second", "frames": [{}, {"x": {"u0": 1}}]})
+            doc["layers"] = layers
+        elif "region" in top_keys and draw(st.booleans()):
+            doc["region"] = draw(regions(size))
     if draw(st.booleans()):
         doc["description"] = draw(descriptions)
     if draw(st.booleans()):
@@ -430,3 +514,34 @@ def test_the_new_fields_validate(case):
 @pytest.mark.parametrize("case", sorted(NEW_INVALID))
 def test_the_new_fields_refuse(case):
     assert errors(NEW_INVALID[case]), case
+
+
+def test_the_generator_of_the_new_fields_makes_schema_valid_presets(monkeypatch, tmp_path):
+    """Once the loader takes region, layers, ease and at, ``valid_presets`` generates them and
+    the property above checks them. Here, ahead of the loader: where the loader accepts a
+    generated preset with the new fields taken out, the schema must accept it with them (so
+    that a later failure points at the loader or the schema, not at the generator)."""
+    monkeypatch.setattr(sys.modules[__name__], "_loader_knows", lambda keys, constant: set(keys))
+    seen: set[str] = set()
+
+    @PROPERTY
+    @given(text=valid_presets())
+    def check(text):
+        doc = read(text)
+        old = json.loads(json.dumps(doc))
+        old.pop("region", None)
+        if "layers" in old:
+            old["frames"] = old.pop("layers")[0]["frames"]
+        for frame in old["frames"]:
+            for key in NEW_FRAME_KEYS:
+                if isinstance(frame, dict):
+                    frame.pop(key, None)
+        if _accepted(tmp_path, yaml.safe_dump(old)) is None:
+            return
+        keyframes = [f for f in doc.get("frames", []) if isinstance(f, dict)]
+        keyframes += [f for layer in doc.get("layers", []) for f in layer["frames"] if f]
+        seen.update(doc, *keyframes)
+        assert errors(doc) == [], text
+
+    check()
+    assert {"region", "layers", "ease", "at"} <= seen, seen
