@@ -13,8 +13,8 @@ The sheet is bounded whatever the preset: frames are rendered at thumbnail size 
 scaled so that its longer side is at most :data:`MAX_THUMBNAIL` pixels, the schedule scaled
 with it as ``--size`` does), at most :data:`MAX_COLUMNS` columns and :data:`MAX_ROWS` rows,
 and at most :data:`MAX_TILES` tiles: a longer schedule is sampled evenly, its first and last
-frames included, and the sheet's header says so (``frames 48 of 10000, sampled``). Overlays are
-drawn by :func:`_overlays`, one function per kind of mark.
+frames included, and the sheet's header says so (``frames 48 of 10000, sampled evenly``).
+Overlays are drawn by :func:`_overlays`, one function per kind of mark.
 """
 
 from __future__ import annotations

@@ -21,7 +21,6 @@ import yaml
 from motionfx import load_preset, read_image, render_frames, resolve_preset
 from motionfx.cli import main
 from motionfx.preview import (
-    ARROW_COLOUR,
     FIXED_COLOUR,
     MAX_COLUMNS,
     MAX_ROWS,
@@ -162,9 +161,10 @@ def test_arrows_are_drawn_on_a_copy_of_the_input():
     # an arrow points the way of the flow: the top-left one (up-left) ends up-left of its start
     c, r, dc, dr = flow_arrows(ZOOM.schedule()[8], (w, h))[0]
     tip = (round(r + arrows.gain * dr * 0.6), round(c + arrows.gain * dc * 0.6))
-    near = moving[tip[0] - 1 : tip[0] + 2, tip[1] - 1 : tip[1] + 2]
-    assert (near[..., 1].astype(int) - near[..., 2]).max() > 100, near
-    assert tuple(ARROW_COLOUR)[1] > 150
+    back = (round(r - arrows.gain * dr * 0.6), round(c - arrows.gain * dc * 0.6))
+    for (row, col), drawn in ((tip, True), (back, False)):  # green ahead, none behind
+        near = green[row - 1 : row + 2, col - 1 : col + 2]
+        assert near.any() == drawn, (row, col, moving[row - 1 : row + 2, col - 1 : col + 2])
 
 
 def test_long_schedules_are_sampled_and_the_sheet_stays_bounded(tmp_path):
