@@ -377,7 +377,7 @@ def write_preview(
 
     The destination is checked before anything is rendered (:func:`motionfx.io.
     check_image_output`); ``options`` are :func:`contact_sheet`'s. A ``.png`` is compressed
-    at zlib's level 9.
+    at zlib's level 6.
 
     Raises
     ------
@@ -399,9 +399,10 @@ def write_preview(
     check_image_output(Path(output), overwrite=overwrite)
     sheet = contact_sheet(preset, input, **options)
     if Path(output).suffix.lower() == ".png":
-        # zlib's level 9: a sheet of photographs is half the size of the default level 1
-        # (funny-eye with arrows: 1.29 MB instead of 2.74 MB), for one image written once
-        ok, data = cv2.imencode(".png", sheet.image, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+        # zlib's level 6 with its default strategy: a sheet of photographs is half the size
+        # write_image makes (funny-eye with arrows: 1.29 MB instead of 2.74 MB, 0.5 s); level
+        # 9 saves 0.4 % more and took 14 s instead of 1.6 s on a 5-megapixel sheet of noise
+        ok, data = cv2.imencode(".png", sheet.image, [cv2.IMWRITE_PNG_COMPRESSION, 6])
         if ok:
             write_file(output, data.tobytes(), overwrite=overwrite)
             return sheet
