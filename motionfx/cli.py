@@ -472,6 +472,49 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--formats", default="mp4,gif", help="comma-separated extensions (default mp4,gif)"
     )
+    p = sub.add_parser(
+        "batch",
+        help="render a preset on many inputs (files, folders, globs), on local or Dask workers",
+    )
+    p.add_argument("preset", help="a preset name (see 'motionfx presets') or a YAML file")
+    p.add_argument(
+        "inputs", nargs="+", metavar="INPUT", help="image or video files, folders, glob patterns"
+    )
+    p.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="the output folder")
+    p.add_argument(
+        "--format",
+        default="mp4",
+        metavar="FMT",
+        help="mp4 (default), webm, gif, webp, or png (a folder of frames per input)",
+    )
+    p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
+    p.add_argument("--fps", type=_positive_float, help="frame rate (as for render)")
+    p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
+    p.add_argument("--max-pixels", type=_positive_int, default=None)
+    p.add_argument("-c", "--codec", help="video codec (as for render)")
+    p.add_argument("-q:v", "--quality", type=float, dest="quality", metavar="Q")
+    _batch_options(p)
+
+    p = sub.add_parser(
+        "dataset",
+        help="synthesised frames, their ground-truth flow (.flo) and a manifest, for training",
+    )
+    p.add_argument("presets", nargs="+", metavar="PRESET", help="preset names or YAML files")
+    p.add_argument(
+        "-i",
+        "--input",
+        nargs="+",
+        required=True,
+        dest="inputs",
+        metavar="IMAGE",
+        help="image files, folders, glob patterns",
+    )
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="the dataset folder")
+    p.add_argument("--method", choices=METHOD_NAMES, help="override the presets' method")
+    p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
+    p.add_argument("--max-pixels", type=_positive_int, default=None)
+    _batch_options(p)
+
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
     return parser
@@ -494,6 +537,25 @@ def _output_options(p: argparse.ArgumentParser, top: bool) -> None:
         default=0 if top else argparse.SUPPRESS,
         help="more detail: which files were used",
     )
+
+
+def _batch_options(p: argparse.ArgumentParser) -> None:
+    """Where a batch runs, and what it redoes: batch and dataset."""
+    p.add_argument(
+        "--workers",
+        type=_non_negative_int,
+        metavar="N",
+        help="local Dask worker processes, one thread each (default: one per core; "
+        "0: in this process, no Dask)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDR",
+        help="a running Dask scheduler, tcp://host:8786 (default: $MOTIONFX_SCHEDULER); its "
+        "workers need motionfx and the same paths",
+    )
+    p.add_argument("--force", action="store_true", help="redo items that are complete")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -643,6 +705,79 @@ def cmd_render(args) -> int:
     else:
         _log.info(f"{preset.name}: {summary}")
     return 0
+
+
+def _batch_client(args):
+    """The Dask client of a batch: none with --workers 0 (in this process), else
+    :func:`motionfx.cluster.open_client`."""
+    import contextlib
+
+    if args.workers == 0 and args.scheduler is None:
+        return contextlib.nullcontext(None)
+    from .cluster import open_client
+
+    return open_client(workers=args.workers, scheduler=args.scheduler)
+
+
+def _batch_report(item) -> None:
+    if item.status == "failed":
+        _log.error(item.line())
+    else:
+        _log.debug(f"{item.input}: {item.status} -> {item.output}")
+
+
+def _batch_done(summary, args, what: str) -> int:
+    if args.json:  # the result asked for: stdout, even with -q
+        print(json.dumps(summary.to_json()))
+    if summary.failed:
+        _log.error(f"{what}: {summary}")
+        return 2
+    _log.info(f"{what}: {summary}")
+    return 0
+
+
+def cmd_batch(args) -> int:
+    from .batch import batch_render
+    from .rendering import DEFAULT_MAX_PIXELS, Encoding, as_preset
+
+    preset = as_preset(args.preset)
+    with _batch_client(args) as client:
+        summary = batch_render(
+            preset,
+            args.inputs,
+            args.output,
+            args.format,
+            client=client,
+            force=args.force,
+            method=args.method,
+            size=args.size,
+            fps=args.fps,
+            encoding=Encoding(codec=args.codec, quality=args.quality),
+            max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS,
+            quiet=args.quiet,
+            on_item=_batch_report,
+        )
+    return _batch_done(summary, args, f"batch {preset.name}")
+
+
+def cmd_dataset(args) -> int:
+    from .dataset import make_dataset
+    from .rendering import DEFAULT_MAX_PIXELS
+
+    with _batch_client(args) as client:
+        summary = make_dataset(
+            args.presets,
+            args.inputs,
+            args.output,
+            client=client,
+            force=args.force,
+            method=args.method,
+            size=args.size,
+            max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS,
+            quiet=args.quiet,
+            on_item=_batch_report,
+        )
+    return _batch_done(summary, args, "dataset")
 
 
 # A sentence ends at . ! or ? before a capital (or the end), unless the word is one of these
@@ -897,6 +1032,8 @@ _COMMANDS = {
     "validate": cmd_validate,
     "validate-all": cmd_validate_all,
     "warmup": cmd_warmup,
+    "batch": cmd_batch,
+    "dataset": cmd_dataset,
 }
 
 
