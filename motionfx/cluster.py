@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import re
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING
@@ -117,17 +118,23 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
         return
     n = local_workers(workers)
     try:
-        cluster = LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            worker_dashboard_address=None,
-            silence_logs=50,  # logging.CRITICAL: Dask's own lines stay off the terminal
-            env={"MOTIONFX_THREADS": "1"},
-            timeout=CONNECT_TIMEOUT,
-        )
+        with warnings.catch_warnings():
+            # Dask's HTTP endpoint (on 127.0.0.1) moves to a free port when 8787 is taken, and
+            # warns on stderr: not the user's concern, and it would break one-line output.
+            warnings.filterwarnings(
+                "ignore", message="Port .* is already in use", category=UserWarning
+            )
+            cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                worker_dashboard_address=None,
+                silence_logs=50,  # logging.CRITICAL: Dask's own lines stay off the terminal
+                env={"MOTIONFX_THREADS": "1"},
+                timeout=CONNECT_TIMEOUT,
+            )
     except (OSError, TimeoutError) as exc:
         raise MotionfxError(
             f"could not start {n} local Dask workers within {CONNECT_TIMEOUT:g} s"
