@@ -36,6 +36,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
 	$(PY) benchmarks/bench_render.py
 	$(PY) benchmarks/bench_formats.py
+	$(PY) benchmarks/bench_batch.py
 
 presets: $(STAMP)
 	$(PY) -m motionfx render-all --out out
