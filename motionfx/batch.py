@@ -143,11 +143,15 @@ def _too_many() -> MotionfxError:
     )
 
 
-def expand_inputs(inputs: Iterable[str | os.PathLike]) -> list[tuple[Path, str | None]]:
+def expand_inputs(
+    inputs: Iterable[str | os.PathLike], exclude: str | os.PathLike | None = None
+) -> list[tuple[Path, str | None]]:
     """The input files named by ``inputs``: files as given, folders as their image and video
     files (:data:`INPUT_EXTENSIONS`, not recursive, hidden files left out, sorted), glob
     patterns (``*``, ``?``, ``[...]``, ``**``) as their matching files, sorted. The same file
-    named twice counts once. An argument that names nothing gives ``(path, reason)``.
+    named twice counts once. An argument that names nothing gives ``(path, reason)``. Files
+    that a folder or a pattern finds under ``exclude`` (the output folder: earlier outputs)
+    are left out.
 
     Raises
     ------
@@ -167,9 +171,13 @@ def expand_inputs(inputs: Iterable[str | os.PathLike]) -> list[tuple[Path, str |
     found: list[tuple[Path, str | None]] = []
     seen: set[str] = set()
 
-    def add(path: Path, error: str | None = None) -> None:
+    skip = None if exclude is None else os.path.join(os.path.realpath(exclude), "")
+
+    def add(path: Path, error: str | None = None, found_by_pattern: bool = False) -> None:
         key = os.path.abspath(path)
         if error is None and key in seen:
+            return
+        if found_by_pattern and skip is not None and os.path.realpath(path).startswith(skip):
             return
         seen.add(key)
         found.append((path, error))
@@ -193,7 +201,7 @@ def expand_inputs(inputs: Iterable[str | os.PathLike]) -> list[tuple[Path, str |
                     and Path(entry.name).suffix.lower() in INPUT_EXTENSIONS
                     and entry.is_file()
                 ):
-                    add(path / entry.name)
+                    add(path / entry.name, found_by_pattern=True)
         elif _GLOB_CHARS & set(text) and not path.exists():
             matches = []
             for match in glob.iglob(text, recursive=True):
@@ -204,7 +212,7 @@ def expand_inputs(inputs: Iterable[str | os.PathLike]) -> list[tuple[Path, str |
             if not files:
                 add(path, "no file matches this pattern")
             for match in files:
-                add(Path(match))
+                add(Path(match), found_by_pattern=True)
         else:
             add(path)  # missing or unreadable: render says why, as one item's failure
     return found
@@ -259,7 +267,7 @@ def plan_batch(
     """
     if fmt not in BATCH_FORMATS:
         raise OutputError(f"format {fmt!r} is not one of {', '.join(BATCH_FORMATS)}")
-    expanded = expand_inputs(inputs)
+    expanded = expand_inputs(inputs, exclude=outdir)
     names = output_names([path for path, _ in expanded])
     folder = Path(outdir)
     return [

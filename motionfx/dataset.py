@@ -293,7 +293,7 @@ def make_dataset(
     root = Path(outdir)
     if root.exists() and not root.is_dir():
         raise OutputError(f"{root}: is not a folder; give the folder the dataset goes in")
-    expanded = _expand(inputs)
+    expanded = _expand(inputs, exclude=root)
     stems = output_names([path for path, _ in expanded])
     options: dict[str, Any] = {
         "kind": "dataset",

@@ -333,6 +333,10 @@ def test_inputs_folders_globs_deduplicated_and_bounded(tmp_path, monkeypatch):
     found = expand_inputs([tmp_path, str(tmp_path / "*.png"), str(tmp_path / "**" / "d.png")])
     assert [p.name for p, _ in found] == ["a.jpg", "b.png", "c.mp4", "e.tif", "d.png"]
     assert all(err is None for _, err in found)
+    # earlier outputs in an output folder under the inputs are not inputs again
+    (tmp_path / "sub" / "old.png").write_bytes(b"x")
+    found = expand_inputs([str(tmp_path / "**" / "*.png")], exclude=tmp_path / "sub")
+    assert [p.name for p, _ in found] == ["b.png"]
     monkeypatch.setattr(batch, "MAX_ITEMS", 3)
     with pytest.raises(MotionfxError, match="more than 3 inputs in one batch"):
         expand_inputs([tmp_path])
