@@ -1,19 +1,19 @@
 """`make bench`, part 4: a batch of 16 photos at 1080p, serial against 2 local Dask workers.
 
-Sixteen 1920×1080 textured PNGs (generated here, seeded) are rendered with an 8-frame zoom to
-MP4 by :func:`motionfx.batch.batch_render`:
+Sixteen 1920×1080 textured PNGs (generated here, seeded) are rendered with an 8-frame zoom by
+:func:`motionfx.batch.batch_render`, as PNG frames (an encoder without threads of its own)
+and as H.264 ``.mp4`` (libx264 and the read-back decoder run their own threads):
 
 - **serial**: in this process, one item after another (``--workers 0``), with motionfx's
-  default threads (one per core: the filter itself uses both cores);
-- **serial, 1 thread**: the same with motionfx's threads set to 1 (what one worker has);
+  default threads (one per core);
 - **2 workers**: ``--workers 2``, a LocalCluster of two processes with one thread each,
-  started fresh for the run (its start-up is timed apart, then the batch).
+  started once per run (its start-up and the first task on each worker, which loads motionfx
+  and its compiled kernels, are timed apart from the batches).
 
-Each run does both, serial first, in the same process; three runs. Figures: the speed-up
-(serial / 2 workers, the batch alone and with the cluster's start-up), the per-item time in a
-worker, and the overhead: Dask's round trip per task (16 no-op tasks submitted and gathered on
-the warm cluster) and the start-up (the cluster, then the first task on each worker, which
-loads motionfx and its compiled kernels).
+Each run does the serial batches, then the cluster's, in the same process; three runs. Figures:
+the speed-up (serial / 2 workers, per format), the per-item time in a worker, Dask's round
+trip per task (16 no-op tasks submitted and gathered on the warm cluster) and the start-up.
+The outputs of the two ways are compared byte for byte.
 """
 
 from __future__ import annotations
@@ -34,6 +34,8 @@ from motionfx.cluster import open_client
 ITEMS = 16
 SIZE = (1920, 1080)
 RUNS = 3
+#: PNG frames (an encoder with no threads of its own) and H.264 (libx264 threads itself).
+FORMATS = ("png", "mp4")
 
 PRESET = """
 name: bench-batch
@@ -75,57 +77,49 @@ def _load_motionfx(_: int) -> float:
 
 
 def one_run(preset: Path, inputs: list[Path], out: Path) -> dict[str, float]:
-    from motionfx.threads import set_threads
-
-    set_threads(1)
-    t0 = time.perf_counter()
-    serial1 = batch_render(preset, inputs, out / "serial1", "mp4", force=True)
-    t_serial1 = time.perf_counter() - t0
-    assert serial1.count("rendered") == ITEMS, serial1
-    set_threads(None)
-    t0 = time.perf_counter()
-    serial = batch_render(preset, inputs, out / "serial", "mp4", force=True)
-    t_serial = time.perf_counter() - t0
-    assert serial.count("rendered") == ITEMS, serial
-
+    """Per format: the serial batch, then the same on the 2-worker cluster (started once for
+    the run: its start-up and the kernels' load timed apart)."""
+    row: dict[str, float] = {}
+    for fmt in FORMATS:
+        t0 = time.perf_counter()
+        serial = batch_render(preset, inputs, out / f"serial-{fmt}", fmt, force=True)
+        row[f"serial_{fmt}"] = time.perf_counter() - t0
+        assert serial.count("rendered") == ITEMS, serial
+        row[f"item_serial_{fmt}"] = statistics.median(i.seconds for i in serial.items)
     t0 = time.perf_counter()
     with open_client(workers=2) as client:
-        t_start = time.perf_counter() - t0
+        row["start"] = time.perf_counter() - t0
         workers = list(client.scheduler_info()["workers"])
         loads = client.gather([client.submit(_load_motionfx, k, workers=[w], pure=False)
                                for k, w in enumerate(workers)])  # fmt: skip
-        t_loaded = time.perf_counter() - t0
-        t1 = time.perf_counter()
-        dask = batch_render(preset, inputs, out / "dask", "mp4", client=client, force=True)
-        t_dask = time.perf_counter() - t1
-        assert dask.count("rendered") == ITEMS, dask
+        row["load"] = max(loads)
+        row["startup"] = time.perf_counter() - t0
+        for fmt in FORMATS:
+            t1 = time.perf_counter()
+            dask = batch_render(preset, inputs, out / f"dask-{fmt}", fmt, client=client, force=True)
+            row[f"dask_{fmt}"] = time.perf_counter() - t1
+            assert dask.count("rendered") == ITEMS, dask
+            row[f"item_worker_{fmt}"] = statistics.median(i.seconds for i in dask.items)
+            row[f"speedup_{fmt}"] = row[f"serial_{fmt}"] / row[f"dask_{fmt}"]
         t1 = time.perf_counter()
         client.gather([client.submit(_noop, k, pure=False) for k in range(ITEMS)])
-        t_noop = time.perf_counter() - t1
-    same = all(
-        (out / "serial" / f"photo{k:02d}.mp4").read_bytes()
-        == (out / "dask" / f"photo{k:02d}.mp4").read_bytes()
-        for k in range(ITEMS)
+        row["noop"] = (time.perf_counter() - t1) / ITEMS
+    row["identical"] = float(
+        all(_tree(out / f"serial-{fmt}") == _tree(out / f"dask-{fmt}") for fmt in FORMATS)
     )
+    return row
+
+
+def _tree(folder: Path) -> dict[str, bytes]:
     return {
-        "serial1": t_serial1,
-        "speedup1": t_serial1 / t_dask,
-        "serial": t_serial,
-        "dask": t_dask,
-        "start": t_start,
-        "load": max(loads),
-        "startup": t_loaded,
-        "item_serial": statistics.median(i.seconds for i in serial.items),
-        "item_worker": statistics.median(i.seconds for i in dask.items),
-        "noop": t_noop / ITEMS,
-        "speedup": t_serial / t_dask,
-        "speedup_cold": t_serial / (t_dask + t_loaded),
-        "identical": float(same),
+        str(p.relative_to(folder)): p.read_bytes()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and ".motionfx-batch" not in p.parts
     }
 
 
 def main() -> None:
-    print(f"bench_batch: {ITEMS} inputs at {SIZE[0]}x{SIZE[1]}, 8-frame zoom to .mp4, "
+    print(f"bench_batch: {ITEMS} inputs at {SIZE[0]}x{SIZE[1]}, 8-frame zoom to png and mp4, "
           f"{RUNS} runs; {os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}")  # fmt: skip
     from motionfx.jit import warmup
 
@@ -139,24 +133,28 @@ def main() -> None:
         for run in range(RUNS):
             row = one_run(preset, inputs, folder / f"run{run}")
             rows.append(row)
+            parts = [
+                f"{fmt}: serial {row[f'serial_{fmt}']:.2f} s, 2 workers "
+                f"{row[f'dask_{fmt}']:.2f} s -> speed-up {row[f'speedup_{fmt}']:.2f} (per item "
+                f"{row[f'item_serial_{fmt}']:.3f} s serial, {row[f'item_worker_{fmt}']:.3f} s "
+                "in a worker)"
+                for fmt in FORMATS
+            ]
             print(
-                f"run {run + 1}: serial {row['serial']:.2f} s (1 thread: {row['serial1']:.2f} s "
-                f"-> speed-up {row['speedup1']:.2f}), 2 workers {row['dask']:.2f} s "
-                f"(+ {row['start']:.2f} s cluster start, {row['load']:.2f} s kernel load) -> "
-                f"speed-up {row['speedup']:.2f} ({row['speedup_cold']:.2f} with start-up); "
-                f"per item {row['item_serial']:.3f} s serial, {row['item_worker']:.3f} s in a "
-                f"worker; Dask round trip {row['noop'] * 1000:.1f} ms/task; outputs "
-                f"{'byte-identical' if row['identical'] else 'DIFFERENT'}",
+                f"run {run + 1}: " + "; ".join(parts) + f"; cluster start {row['start']:.2f} s + "
+                f"kernel load {row['load']:.2f} s; Dask round trip {row['noop'] * 1000:.1f} "
+                f"ms/task; outputs {'byte-identical' if row['identical'] else 'DIFFERENT'}",
                 flush=True,
             )
     med = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
     print(
-        f"median of {RUNS}: speed-up {med['speedup']:.2f} (batch alone; over a 1-thread "
-        f"serial run {med['speedup1']:.2f}), "
-        f"{med['speedup_cold']:.2f} (with cluster start-up {med['startup']:.2f} s); "
-        f"per item {med['item_worker']:.3f} s in a worker; overhead per item "
-        f"{med['noop'] * 1000:.1f} ms (submit/gather) + start-up {med['startup']:.2f} s per "
-        f"cluster"
+        f"median of {RUNS}: speed-up "
+        + ", ".join(f"{fmt} {med[f'speedup_{fmt}']:.2f}" for fmt in FORMATS)
+        + " (the batch alone); per item in a worker "
+        + ", ".join(f"{fmt} {med[f'item_worker_{fmt}']:.3f} s" for fmt in FORMATS)
+        + f"; overhead {med['noop'] * 1000:.1f} ms per item (submit/gather) + start-up "
+        f"{med['startup']:.2f} s per cluster (start {med['start']:.2f} s, kernels "
+        f"{med['load']:.2f} s)"
     )
     if not all(r["identical"] for r in rows):
         sys.exit("bench_batch: the outputs of the two runs differ")
