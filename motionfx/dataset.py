@@ -199,6 +199,7 @@ def dataset_item(
                     "flow": f"{relative}/{k:04d}.flo",
                 }
             )
+        _remove_extra_frames(out, len(records))
         write_file(
             stamp_path(out),
             json.dumps({**stamp, "records": records}, sort_keys=True).encode("utf-8"),
@@ -208,6 +209,15 @@ def dataset_item(
     except (ValueError, OSError) as exc:
         return {"error": f"{type(exc).__name__}: {exc}", "seconds": time.perf_counter() - t0}
     return {"records": records, "frames": len(records), "seconds": time.perf_counter() - t0}
+
+
+def _remove_extra_frames(folder: Path, count: int) -> None:
+    """Remove the NNNN.png/.flo files of an earlier run past ``count`` (the schedule got
+    shorter), so that the folder holds what the manifest lists."""
+    for path in folder.iterdir():
+        stem, suffix = path.stem, path.suffix
+        if suffix in (".png", ".flo") and len(stem) == 4 and stem.isdigit() and int(stem) >= count:
+            path.unlink()
 
 
 def _complete_records(folder: Path, stamp: dict[str, Any] | None) -> list | None:

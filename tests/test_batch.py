@@ -107,6 +107,10 @@ def decoded(path: Path) -> list[np.ndarray]:
 
 def test_local_cluster_png_frames_equal_a_serial_render(client, items, tmp_path):
     preset, inputs = items
+    # a video among the images: the schedule runs over its frames
+    video = tmp_path / "in" / "clip.mp4"
+    render(preset, inputs[0], video, quiet=True)
+    inputs = [*inputs[:3], video]
     summary = batch_render(preset, inputs, tmp_path / "dask", "png", client=client)
     assert [i.status for i in summary.items] == ["rendered"] * 4
     assert all(i.frames == 3 for i in summary.items)

@@ -162,6 +162,13 @@ def test_cluster_run_equals_serial_and_reruns_skip(client, tmp_path):  # noqa: F
     assert (tmp_path / "dask" / MANIFEST).read_bytes() == manifest  # rebuilt from the stamps
     forced = make_dataset([preset], inputs, tmp_path / "dask", client=client, force=True)
     assert forced.count("rendered") == 3
+    # a shorter schedule: the frames past its end go, as they leave the manifest
+    preset.write_text(preset.read_text().rsplit("  - {x: {u0: -2", 1)[0])
+    make_dataset([preset], inputs, tmp_path / "dask", client=client)
+    assert sorted(p.name for p in (tmp_path / "dask" / "a0" / "tiny-zoom").iterdir()) == [
+        "0000.flo", "0000.png", "0001.flo", "0001.png"
+    ]  # fmt: skip
+    assert len((tmp_path / "dask" / MANIFEST).read_text().splitlines()) == 3 * 2
 
 
 def test_cli_dataset_on_a_separate_scheduler(tmp_path):
