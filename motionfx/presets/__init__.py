@@ -1,0 +1,95 @@
+"""Presets: YAML motion schedules for the paper's experiments (Section 4).
+
+A preset names a sample image, the image size its parameters were written for, and a list of
+frames, each with an optional horizontal flow ``x: {u0, u1, x_U}`` (eq. 6) and vertical flow
+``y: {v0, v2, y_V}`` (the y pass of eq. 22, in the paper's y-up frame). Every frame is filtered
+from the input image, never from the previous frame. The schema is documented with a complete
+example in ``motionfx/data/presets/README.md``; this package loads it, validates it and turns
+it into a per-frame schedule (:meth:`Preset.schedule`) with tweening, looping and size scaling
+resolved.
+
+One module per idea (``docs/architecture.md``): :mod:`.loading` reads a file within bounds
+into a YAML node tree and words errors with their line; :mod:`.fields` holds the fields'
+names, bounds and parsers; :mod:`.build` turns a document into a :class:`Preset`;
+:mod:`.model` is the preset model; :mod:`.schedule` expands keyframes into frames;
+:mod:`.discovery` finds presets by name on the search path.
+
+Loading is safe: the YAML is *composed* with :class:`yaml.SafeLoader` into a node tree, the tree
+is bounded (size, depth, alias expansion) before anything is built, and the values are built
+from plain scalar nodes only, so no tag can construct an object. Every problem raises
+:class:`motionfx.errors.PresetError` with a single line ``FILE:LINE: field 'a.b': what is
+wrong (what is allowed)``.
+"""
+
+from __future__ import annotations
+
+from .build import load_preset
+from .discovery import (
+    BUNDLED,
+    DATA_DIR,
+    PRESET_PATH_VAR,
+    PRESETS_DIR,
+    SAMPLES_DIR,
+    FoundPreset,
+    find_presets,
+    list_presets,
+    preset_search_path,
+    resolve_preset,
+)
+from .fields import (
+    CONSISTENCY_TOLERANCE,
+    LOOPS,
+    MARTINSEN_MAX_LENGTH,
+    MARTINSEN_STEP,
+    MAX_FRAMES,
+    MAX_OFFSET,
+    MAX_REFERENCE_SIDE,
+    MAX_TWEEN,
+    METHOD_OPTIONS,
+    METHODS,
+    NAME_RE,
+    NAME_RULE,
+    OptionRange,
+    check_option,
+    martinsen_length,
+    triple_agrees,
+)
+from .loading import MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES, PIPE_SECONDS
+from .model import FrameFlow, Keyframe, Preset
+
+__all__ = [
+    "BUNDLED",
+    "CONSISTENCY_TOLERANCE",
+    "DATA_DIR",
+    "LOOPS",
+    "MARTINSEN_MAX_LENGTH",
+    "MARTINSEN_STEP",
+    "MAX_DEPTH",
+    "MAX_FILE_BYTES",
+    "MAX_FRAMES",
+    "MAX_NODES",
+    "MAX_OFFSET",
+    "MAX_REFERENCE_SIDE",
+    "MAX_TWEEN",
+    "METHODS",
+    "METHOD_OPTIONS",
+    "NAME_RE",
+    "NAME_RULE",
+    "PIPE_SECONDS",
+    "PRESETS_DIR",
+    "PRESET_PATH_VAR",
+    "SAMPLES_DIR",
+    "FoundPreset",
+    "FrameFlow",
+    "Keyframe",
+    "OptionRange",
+    "Preset",
+    "check_option",
+    "find_presets",
+    "list_presets",
+    "load_preset",
+    "martinsen_length",
+    "preset_search_path",
+    "resolve_preset",
+    "triple_agrees",
+]

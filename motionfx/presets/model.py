@@ -1,0 +1,150 @@
+"""The preset model: :class:`Preset` (validated, immutable), its :class:`Keyframe` entries and
+the :class:`FrameFlow` of each output frame."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..flow import Flow1D
+
+
+@dataclass(frozen=True, slots=True)
+class Keyframe:
+    """One entry of a preset's ``frames`` list, validated.
+
+    ``x`` and ``y`` are None when the frame does not move along that axis (``y`` is in the
+    paper's y-up frame: its u0 is v0 and its u1 is v2); ``tween`` is the number of in-between
+    frames interpolated from this frame to the next; ``line`` is its 1-based line in the file.
+    """
+
+    x: Flow1D | None
+    y: Flow1D | None
+    tween: int = 0
+    line: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class FrameFlow:
+    """The flows of one output frame, to be applied to the input image.
+
+    Attributes
+    ----------
+    x : Flow1D or None
+        Horizontal flow U(x) = u0 + u1·x (eq. 6) in pixels of the rendered size; None: no
+        horizontal filtering.
+    y : Flow1D or None
+        Vertical flow V(y) = v0 + v2·y in the paper's frame (origin bottom-left, y up): its
+        ``u0`` is v0 and its ``u1`` is v2. None: no vertical filtering.
+    index : int
+        Position of the frame in the schedule.
+    keyframe : int or None
+        Index in the preset's ``frames`` list when the frame is a keyframe, None for an
+        in-between.
+
+    Examples
+    --------
+    >>> from motionfx import resolve_preset
+    >>> frame = resolve_preset("zoom-in").schedule()[-1]
+    >>> frame.index, frame.x == frame.y, frame.x.fixed_point
+    (15, True, 64.0)
+    """
+
+    x: Flow1D | None
+    y: Flow1D | None
+    index: int
+    keyframe: int | None = None
+
+    @property
+    def is_identity(self) -> bool:
+        """True when neither axis moves: the frame is the input image itself."""
+        return all(flow is None or flow.is_identity for flow in (self.x, self.y))
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A validated preset (see ``motionfx/data/presets/README.md`` for the schema).
+
+    Attributes
+    ----------
+    name, description : str
+    path : Path
+        The preset file, absolute.
+    sample : Path
+        Default input image, absolute (given relative to the preset file).
+    reference_size : (int, int)
+        (W, H) the flow parameters were written for.
+    fps : float
+    loop : {'none', 'loop', 'pingpong'}
+    method : {'green', 'exact', 'acha-peleg', 'martinsen', 'freeman'}
+    options : mapping
+        Read-only ``{method: {option: value}}``; see :meth:`method_options`.
+    keyframes : tuple of Keyframe
+
+    Examples
+    --------
+    >>> from motionfx import resolve_preset
+    >>> preset = resolve_preset("zoom-in")
+    >>> frames = preset.schedule()                   # one FrameFlow per output frame
+    >>> len(frames), frames[-1].x
+    (16, Flow1D(u0=-0.5, u1=0.0078125))
+    >>> preset.schedule(size=(256, 256))[-1].x       # the same motion on an image twice as large
+    Flow1D(u0=-1.0, u1=0.0078125)
+    """
+
+    name: str
+    description: str
+    path: Path
+    sample: Path
+    reference_size: tuple[int, int]
+    fps: float
+    loop: str
+    method: str
+    options: Mapping[str, Mapping[str, float | int]]
+    keyframes: tuple[Keyframe, ...]
+
+    def method_options(self, method: str | None = None) -> dict[str, float | int]:
+        """The options given for ``method`` (default: the preset's own), as a new dict."""
+        return dict(self.options.get(method or self.method, {}))
+
+    def schedule(self, size: tuple[int, int] | None = None) -> list[FrameFlow]:
+        """The per-frame flows, with tweening, looping and scaling resolved.
+
+        Parameters
+        ----------
+        size : (int, int), optional
+            (W, H) of the image to render. The offsets u0, v0 and the fixed points x_U, y_V
+            are scaled by W/W_ref and H/H_ref; the slopes u1, v2 are unchanged (so that
+            u1 = −u0/x_U is invariant). Default: ``reference_size``, no scaling.
+
+        Returns
+        -------
+        list of FrameFlow
+            Tweening: between a keyframe with ``tween: N`` and the next one, N frames at
+            t = k/(N+1), k = 1..N, interpolated per axis (an absent axis counts as
+            U ≡ 0): linearly in u0 and x_U when both ends have fixed points on the same side
+            of the origin, otherwise (uniform flow, absent axis, fixed points on opposite
+            sides) linearly in u0 and u1. Both rules stay inside the valid range of u1
+            (u1(t) is monotone between the ends). With ``loop: loop`` a tween on the last
+            keyframe interpolates back towards the first one.
+            Looping: ``none`` and ``loop`` give the same list (the flag tells the writer or
+            player whether to repeat it); ``pingpong`` appends the frames in reverse without
+            repeating the two end frames: [0, 1, 2, 3] -> [0, 1, 2, 3, 2, 1].
+        """
+        from .schedule import expand
+
+        return expand(self, size)
+
+    def _scales(self, size) -> tuple[float, float]:
+        if size is None:
+            return 1.0, 1.0
+        try:
+            width, height = size
+        except (TypeError, ValueError):
+            raise ValueError(f"size must be (W, H), got {size!r}") from None
+        for value in (width, height):
+            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+                raise ValueError(f"size must be two positive integers (W, H), got {size!r}")
+        ref_w, ref_h = self.reference_size
+        return width / ref_w, height / ref_h
