@@ -741,8 +741,7 @@ def cmd_show(args) -> int:
         f"size {w}x{h} (reference {preset.reference_size[0]}x{preset.reference_size[1]}), "
         f"fps {preset.fps:g}, loop {preset.loop}, method {preset.method}"
     )
-    header = ("frame", "key", "u0", "u1", "x_U", "v0", "v2", "y_V")
-    print("".join(f"{c:>10}" for c in header))
+    header = ("frame", "time", "key", "u0", "u1", "x_U", "v0", "v2", "y_V")
 
     def cells(flow):
         if flow is None or flow.is_identity:
@@ -750,10 +749,16 @@ def cmd_show(args) -> int:
         fp = flow.fixed_point
         return [f"{flow.u0:.4g}", f"{flow.u1:.4g}", "inf" if fp is None else f"{fp:.4g}"]
 
-    for frame in preset.schedule((w, h)):
-        key = "" if frame.keyframe is None else str(frame.keyframe)
-        row = [str(frame.index), key, *cells(frame.x), *cells(frame.y)]
-        print("".join(f"{c:>10}" for c in row))
+    schedules = preset.layer_schedules((w, h))
+    for layer, schedule in zip(preset.layers, schedules):
+        if not preset.is_plain:  # one line per layer: its name and region
+            region = layer.region.describe() if layer.region is not None else "whole frame"
+            print(f"layer {layer.name or '-'}: {region}")
+        print("".join(f"{c:>10}" for c in header))
+        for frame in schedule:
+            key = "" if frame.keyframe is None else str(frame.keyframe)
+            row = [str(frame.index), f"{frame.time:.3f}s", key, *cells(frame.x), *cells(frame.y)]
+            print("".join(f"{c:>10}" for c in row))
     return 0
 
 

@@ -20,10 +20,11 @@ import cv2
 import numpy as np
 
 from . import io as media
+from .composite import composite
 from .errors import InputError, MotionfxError, OutputError
 from .imaging import check_image, full_scale, restore_dtype, to_float
 from .io import DEFAULT_MAX_PIXELS
-from .presets import METHODS, FrameFlow, Preset, resolve_preset
+from .presets import METHODS, FrameFlow, Preset, region_mask, resolve_preset
 
 #: The methods of a comparison, in tile order after the input.
 COMPARE_METHODS = METHODS
@@ -259,8 +260,31 @@ def _frames(
     preset: Preset, source: _Source, method: str, only: int | None = None
 ) -> Iterator[tuple[np.ndarray, Fraction | None]]:
     options = preset.method_options(method)
+    if preset.is_plain:
+        for image, frame, n, t in _scheduled(preset, source, only):
+            yield render_frame(image, frame, method, n, options), t
+        return
+    # Layers and regions: every layer filtered from the input, composited in order over the
+    # result so far through its region's mask (made once per frame size).
+    schedules = preset.layer_schedules(source.size)
+    masks: dict[tuple[int, int], list[np.ndarray | None]] = {}
     for image, frame, n, t in _scheduled(preset, source, only):
-        yield render_frame(image, frame, method, n, options), t
+        size = (image.shape[1], image.shape[0])
+        if size not in masks:
+            masks[size] = [
+                None
+                if layer.region is None
+                else region_mask(layer.region, size, preset.reference_size)
+                for layer in preset.layers
+            ]
+        result = image
+        for schedule, mask in zip(schedules, masks[size]):
+            layer_frame = schedule[frame.index]
+            if layer_frame.is_identity and mask is not None:
+                continue  # the input itself inside the region: nothing to composite
+            filtered = render_frame(image, layer_frame, method, n, options)
+            result = composite(result, filtered, mask)
+        yield result, t
 
 
 def _opaque(image: np.ndarray) -> np.ndarray:

@@ -74,8 +74,9 @@ def test_presets_and_show(capsys):
     rows = [line.split() for line in out[3:]]
     assert len(rows) == 16
     # keyframe 1 at frame 4: (-2, x_U 64) scaled by 2 -> (-4, 0.03125, 128) on both axes
-    assert rows[4] == ["4", "1", "-4", "0.03125", "128", "-4", "0.03125", "128"]
-    assert rows[0][2:] == ["-"] * 6  # the input itself
+    # frame 4 is shown at 4/12 s
+    assert rows[4] == ["4", "0.333s", "1", "-4", "0.03125", "128", "-4", "0.03125", "128"]
+    assert rows[0][3:] == ["-"] * 6  # the input itself
 
 
 def test_compare_still_and_video(tmp_path, capsys):

@@ -11,7 +11,8 @@ resolved.
 One module per idea (``docs/architecture.md``): :mod:`.loading` reads a file within bounds
 into a YAML node tree and words errors with their line; :mod:`.fields` holds the fields'
 names, bounds and parsers; :mod:`.build` turns a document into a :class:`Preset`;
-:mod:`.model` is the preset model; :mod:`.schedule` expands keyframes into frames;
+:mod:`.model` is the preset model; :mod:`.schedule` expands keyframes into frames (tweens,
+easing, ``at`` times, layers); :mod:`.regions` parses regions and rasterises their masks;
 :mod:`.discovery` finds presets by name on the search path.
 
 Loading is safe: the YAML is *composed* with :class:`yaml.SafeLoader` into a node tree, the tree
@@ -42,6 +43,7 @@ from .fields import (
     MARTINSEN_MAX_LENGTH,
     MARTINSEN_STEP,
     MAX_FRAMES,
+    MAX_LAYERS,
     MAX_OFFSET,
     MAX_REFERENCE_SIDE,
     MAX_TWEEN,
@@ -55,7 +57,9 @@ from .fields import (
     triple_agrees,
 )
 from .loading import MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES, PIPE_SECONDS
-from .model import FrameFlow, Keyframe, Preset
+from .model import FrameFlow, Keyframe, Layer, Preset
+from .regions import MAX_POLYGON_POINTS, SHAPES, Region, region_mask
+from .schedule import EASES
 
 __all__ = [
     "BUNDLED",
@@ -64,11 +68,14 @@ __all__ = [
     "LOOPS",
     "MARTINSEN_MAX_LENGTH",
     "MARTINSEN_STEP",
+    "EASES",
     "MAX_DEPTH",
     "MAX_FILE_BYTES",
     "MAX_FRAMES",
     "MAX_NODES",
+    "MAX_LAYERS",
     "MAX_OFFSET",
+    "MAX_POLYGON_POINTS",
     "MAX_REFERENCE_SIDE",
     "MAX_TWEEN",
     "METHODS",
@@ -79,17 +86,21 @@ __all__ = [
     "PRESETS_DIR",
     "PRESET_PATH_VAR",
     "SAMPLES_DIR",
+    "SHAPES",
     "FoundPreset",
     "FrameFlow",
     "Keyframe",
+    "Layer",
     "OptionRange",
     "Preset",
+    "Region",
     "check_option",
     "find_presets",
     "list_presets",
     "load_preset",
     "martinsen_length",
     "preset_search_path",
+    "region_mask",
     "resolve_preset",
     "triple_agrees",
 ]

@@ -11,10 +11,12 @@ from yaml.nodes import Node, SequenceNode
 from .fields import (
     _AXIS_KEYS,
     _FRAME_KEYS,
+    _LAYER_KEYS,
     _REQUIRED,
     _TOP_KEYS,
     LOOPS,
     MAX_FRAMES,
+    MAX_LAYERS,
     MAX_REFERENCE_SIDE,
     MAX_TWEEN,
     METHODS,
@@ -35,7 +37,9 @@ from .fields import (
     _string,
 )
 from .loading import _check_tree, _compose, _Doc
-from .model import Keyframe, Preset
+from .model import Keyframe, Layer, Preset
+from .regions import optional_region
+from .schedule import EASES, parse_at, place_keyframes
 
 
 def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
@@ -84,7 +88,12 @@ def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
 
 
 def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
-    top = _keys(doc, root, None, _TOP_KEYS, _REQUIRED, what="a preset: a mapping")
+    top = _keys(doc, root, None, _TOP_KEYS, what="a preset: a mapping")
+    for key in _REQUIRED:  # frames, unless there are layers (each has its own)
+        if key not in top and not (key == "frames" and "layers" in top):
+            raise doc.error(
+                root, key, f"missing (required: {', '.join(_REQUIRED)}; or layers for frames)"
+            )
     name_node = top["name"][1]
     name = _string(doc, name_node, "name")
     if not NAME_RE.fullmatch(name):
@@ -144,8 +153,28 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
     loop = _choice(doc, top["loop"][1], "loop", LOOPS) if "loop" in top else "loop"
     method = _choice(doc, top["method"][1], "method", METHODS) if "method" in top else "green"
     options = _options(doc, top["options"][1]) if "options" in top else MappingProxyType({})
-    keyframes = _frames(doc, top["frames"][1], loop)
-    _check_martinsen_length(doc, top, options, keyframes)
+    if "layers" in top:
+        for key in ("frames", "region"):
+            if key in top:
+                raise doc.error(
+                    top[key][0],
+                    key,
+                    f"a preset with layers has no top-level {key} (each layer has its own "
+                    f"{key}: move it into a layer)",
+                )
+        layers = _layers(doc, top["layers"][1], loop, fps, (width, height), path.parent)
+    else:
+        region = optional_region(
+            doc,
+            top["region"][1] if "region" in top else None,
+            "region",
+            (width, height),
+            path.parent,
+        )
+        layers = (Layer("", region, _frames(doc, top["frames"][1], loop, fps)),)
+    keyframes = layers[0].keyframes
+    every = tuple(key for layer in layers for key in layer.keyframes)
+    _check_martinsen_length(doc, top, options, every)
     return Preset(
         name=name,
         description=description,
@@ -157,54 +186,86 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
         method=method,
         options=options,
         keyframes=keyframes,
+        layers=layers,
     )
 
 
-def _frames(doc: _Doc, node: Node, loop: str) -> tuple[Keyframe, ...]:
+def _frames(
+    doc: _Doc, node: Node, loop: str, fps: float, field: str = "frames"
+) -> tuple[Keyframe, ...]:
+    """A ``frames`` list (the preset's or a layer's, named ``field``): its keyframes with
+    their tweens resolved from ``tween`` counts and ``at`` times
+    (:func:`motionfx.presets.schedule.place_keyframes`) and their easings."""
     if not isinstance(node, SequenceNode):
-        raise doc.error(node, "frames", f"must be a list of frames, got {_describe(node)}")
+        raise doc.error(node, field, f"must be a list of frames, got {_describe(node)}")
     if not node.value:
         raise doc.error(
             node,
-            "frames",
+            field,
             "the schedule is empty: give at least one frame (an empty frame {} is the input image)",
         )
-    keyframes = []
+    last = len(node.value) - 1
+    entries = []
+    tweens: list[int | None] = []
+    tween_nodes: list[Node | None] = []
+    ats: list[float | None] = []
+    at_nodes: list[Node | None] = []
     for i, frame_node in enumerate(node.value):
-        field = f"frames[{i}]"
+        name = f"{field}[{i}]"
         line = frame_node.start_mark.line + 1
-        if _is_null(frame_node):
-            keyframes.append(Keyframe(None, None, 0, line))
-            continue
-        keys = _keys(doc, frame_node, field, _FRAME_KEYS, what="a frame: a mapping")
+        keys = (
+            {}
+            if _is_null(frame_node)
+            else _keys(doc, frame_node, name, _FRAME_KEYS, what="a frame: a mapping")
+        )
         flows = {
-            axis: _axis(doc, keys[axis][1], f"{field}.{axis}", axis) if axis in keys else None
+            axis: _axis(doc, keys[axis][1], f"{name}.{axis}", axis) if axis in keys else None
             for axis in _AXIS_KEYS
         }
-        tween = 0
+        tween: int | None = None
         if "tween" in keys:
             tween_node = keys["tween"][1]
             tween = _integer(
                 doc,
                 tween_node,
-                f"{field}.tween",
+                f"{name}.tween",
                 minimum=0,
                 what=f"a non-negative integer (in-between frames, at most {MAX_TWEEN})",
             )
             if tween > MAX_TWEEN:
                 raise doc.error(
                     tween_node,
-                    f"{field}.tween",
+                    f"{name}.tween",
                     f"{tween} in-between frames is more than {MAX_TWEEN}",
                 )
-            if i == len(node.value) - 1 and tween and loop != "loop":
+            if i == last and tween and loop != "loop":
                 raise doc.error(
                     tween_node,
-                    f"{field}.tween",
-                    "the last frame has no next keyframe to tween to (allowed "
-                    "only with loop: loop, where it tweens back to frames[0])",
+                    f"{name}.tween",
+                    f"the last frame has no next keyframe to tween to (allowed "
+                    f"only with loop: loop, where it tweens back to {field}[0])",
                 )
-        keyframes.append(Keyframe(flows["x"], flows["y"], tween, line))
+        ease = (
+            _choice(doc, keys["ease"][1], f"{name}.ease", tuple(EASES)) if "ease" in keys else None
+        )
+        tweens.append(tween)
+        tween_nodes.append(keys["tween"][1] if "tween" in keys else None)
+        ats.append(parse_at(doc, keys["at"][1], f"{name}.at") if "at" in keys else None)
+        at_nodes.append(keys["at"][1] if "at" in keys else None)
+        entries.append((flows, line, ease, keys.get("ease")))
+    resolved = place_keyframes(doc, node.value, field, fps, tweens, tween_nodes, ats, at_nodes)
+    first_ease = entries[0][3]
+    if first_ease is not None and not (loop == "loop" and resolved[last] > 0):
+        raise doc.error(
+            first_ease[1],
+            f"{field}[0].ease",
+            f"no tween leads to {field}[0] (ease applies to the tween that leads to a "
+            f"keyframe; {field}[0] has one only with loop: loop and a tween on the last frame)",
+        )
+    keyframes = tuple(
+        Keyframe(flows["x"], flows["y"], tween, line, ease or "linear", at)
+        for (flows, line, ease, _), tween, at in zip(entries, resolved, ats)
+    )
     total = sum(1 + k.tween for k in keyframes)
     if loop == "pingpong":
         total += max(0, total - 2)  # the way back, without the two end frames
@@ -212,8 +273,53 @@ def _frames(doc: _Doc, node: Node, loop: str) -> tuple[Keyframe, ...]:
         how = " with tweens" + (" and pingpong" if loop == "pingpong" else "")
         raise doc.error(
             node,
-            "frames",
+            field,
             f"the schedule has {total} frames{how}, more than "
             f"{MAX_FRAMES} (allowed: at most {MAX_FRAMES} frames)",
         )
-    return tuple(keyframes)
+    return keyframes
+
+
+def _layers(
+    doc: _Doc, node: Node, loop: str, fps: float, reference_size: tuple[int, int], folder: Path
+) -> tuple[Layer, ...]:
+    """The ``layers`` list: each a mapping with an optional ``name`` and ``region`` and a
+    non-empty ``frames``."""
+    if not isinstance(node, SequenceNode) or not node.value:
+        got = "an empty list" if isinstance(node, SequenceNode) else _describe(node)
+        raise doc.error(
+            node, "layers", f"must be a list of layers (each with frames, at least one), got {got}"
+        )
+    if len(node.value) > MAX_LAYERS:
+        raise doc.error(
+            node,
+            "layers",
+            f"{len(node.value)} layers is more than {MAX_LAYERS} (each filters every frame)",
+        )
+    layers = []
+    for i, layer_node in enumerate(node.value):
+        field = f"layers[{i}]"
+        keys = _keys(doc, layer_node, field, _LAYER_KEYS, ("frames",), what="a layer: a mapping")
+        name = field
+        if "name" in keys:
+            name = _string(doc, keys["name"][1], f"{field}.name")
+            _printable(doc, keys["name"][1], f"{field}.name", name)
+        region = optional_region(
+            doc,
+            keys["region"][1] if "region" in keys else None,
+            f"{field}.region",
+            reference_size,
+            folder,
+        )
+        frames = _frames(doc, keys["frames"][1], loop, fps, f"{field}.frames")
+        layers.append(Layer(name, region, frames))
+    longest = max(sum(1 + k.tween for k in layer.keyframes) for layer in layers)
+    total = longest + (max(0, longest - 2) if loop == "pingpong" else 0)
+    if total > MAX_FRAMES:
+        raise doc.error(
+            node,
+            "layers",
+            f"the longest layer has {total} frames, more than {MAX_FRAMES} (allowed: at most "
+            f"{MAX_FRAMES} frames)",
+        )
+    return tuple(layers)

@@ -188,13 +188,18 @@ _TOP_KEYS = (
     "method",
     "options",
     "frames",
+    "region",
+    "layers",
 )
 
 
 _REQUIRED = ("name", "sample", "reference_size", "fps", "frames")
 
 
-_FRAME_KEYS = ("x", "y", "tween")
+_FRAME_KEYS = ("x", "y", "tween", "at", "ease")
+_LAYER_KEYS = ("name", "region", "frames")
+#: Most layers of a preset: each one filters every output frame.
+MAX_LAYERS = 16
 
 
 #: Per axis: (offset, slope, fixed point) key names, as the paper writes them.

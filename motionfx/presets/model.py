@@ -1,5 +1,5 @@
-"""The preset model: :class:`Preset` (validated, immutable), its :class:`Keyframe` entries and
-the :class:`FrameFlow` of each output frame."""
+"""The preset model: :class:`Preset` (validated, immutable), its :class:`Layer` list, their
+:class:`Keyframe` entries and the :class:`FrameFlow` of each output frame."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..flow import Flow1D
+from .regions import Region
 
 
 @dataclass(frozen=True, slots=True)
@@ -16,13 +17,37 @@ class Keyframe:
 
     ``x`` and ``y`` are None when the frame does not move along that axis (``y`` is in the
     paper's y-up frame: its u0 is v0 and its u1 is v2); ``tween`` is the number of in-between
-    frames interpolated from this frame to the next; ``line`` is its 1-based line in the file.
+    frames interpolated from this frame to the next (given, or resolved from the next
+    keyframe's ``at``); ``line`` is its 1-based line in the file; ``ease`` the easing of the
+    tween that leads *to* this keyframe (:data:`motionfx.presets.schedule.EASES`); ``at`` the
+    time in seconds the file gave it, None when placed by the previous keyframe's ``tween``.
     """
 
     x: Flow1D | None
     y: Flow1D | None
     tween: int = 0
     line: int = 0
+    ease: str = "linear"
+    at: float | None = None
+
+
+@dataclass(frozen=True)
+class Layer:
+    """One entry of a preset's ``layers`` (or the preset itself, when it has none).
+
+    Attributes
+    ----------
+    name : str
+        As given, or ``layers[i]``; empty for a preset without ``layers``.
+    region : Region or None
+        Where the layer's effect applies; None: the whole frame.
+    keyframes : tuple of Keyframe
+        The layer's schedule.
+    """
+
+    name: str
+    region: Region | None
+    keyframes: tuple[Keyframe, ...]
 
 
 @dataclass(frozen=True, slots=True)
@@ -41,7 +66,9 @@ class FrameFlow:
         Position of the frame in the schedule.
     keyframe : int or None
         Index in the preset's ``frames`` list when the frame is a keyframe, None for an
-        in-between.
+        in-between (or a layer's last frame held).
+    time : float
+        When the frame is shown, in seconds from the first: ``index / fps``.
 
     Examples
     --------
@@ -55,6 +82,7 @@ class FrameFlow:
     y: Flow1D | None
     index: int
     keyframe: int | None = None
+    time: float = 0.0
 
     @property
     def is_identity(self) -> bool:
@@ -81,6 +109,10 @@ class Preset:
     options : mapping
         Read-only ``{method: {option: value}}``; see :meth:`method_options`.
     keyframes : tuple of Keyframe
+        The first layer's keyframes (the preset's ``frames`` when it has no ``layers``).
+    layers : tuple of Layer
+        Every layer, composited in order; a preset without ``layers`` is one layer holding its
+        ``frames`` and ``region``.
 
     Examples
     --------
@@ -103,6 +135,16 @@ class Preset:
     method: str
     options: Mapping[str, Mapping[str, float | int]]
     keyframes: tuple[Keyframe, ...]
+    layers: tuple[Layer, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.layers:  # built from keyframes alone: one layer over the whole frame
+            object.__setattr__(self, "layers", (Layer("", None, self.keyframes),))
+
+    @property
+    def is_plain(self) -> bool:
+        """One layer over the whole frame: each output frame is the filtered input itself."""
+        return len(self.layers) == 1 and self.layers[0].region is None
 
     def method_options(self, method: str | None = None) -> dict[str, float | int]:
         """The options given for ``method`` (default: the preset's own), as a new dict."""
@@ -131,7 +173,19 @@ class Preset:
             Looping: ``none`` and ``loop`` give the same list (the flag tells the writer or
             player whether to repeat it); ``pingpong`` appends the frames in reverse without
             repeating the two end frames: [0, 1, 2, 3] -> [0, 1, 2, 3, 2, 1].
+            Easing: the tween leading to a keyframe with ``ease`` runs at t' = ease(t)
+            instead of t (:data:`motionfx.presets.schedule.EASES`). Times: frame i is shown
+            at i/fps s; a keyframe's ``at`` places it on frame round(at·fps).
+            Layers: this is the first layer's schedule; every layer's is
+            :meth:`layer_schedules`, all of the same length.
         """
+        return self.layer_schedules(size)[0]
+
+    def layer_schedules(self, size: tuple[int, int] | None = None) -> list[list[FrameFlow]]:
+        """One schedule per layer (as :meth:`schedule`), all as long as the longest: a
+        shorter layer holds its last frame (``keyframe`` None on the held frames). With
+        ``pingpong`` the way back is added after the layers are brought to one length, so
+        that they all return together."""
         from .schedule import expand
 
         return expand(self, size)

@@ -1,12 +1,46 @@
-"""The schedule: keyframes expanded into one flow per output frame (tweening, looping, size
-scaling), as :meth:`motionfx.presets.Preset.schedule` documents."""
+"""The schedule: keyframes expanded into one flow per output frame (tweening, easing, times,
+looping, layers, size scaling), as :meth:`motionfx.presets.Preset.schedule` documents.
+
+Time: frame i of a schedule is shown at i/fps seconds. A keyframe is placed either by the
+previous keyframe's ``tween`` count (it comes ``tween + 1`` frames after it) or by its own
+``at`` (seconds from the first frame, ``1.5s`` or ``1.5``): on frame round(at·fps), halves
+rounding up, the previous keyframe's tween then being the frames in between. Both may be
+given when they agree; a contradiction, a time that is not after the previous keyframe's
+frame, and an ``at`` on ``frames[0]`` other than 0 are refused (:func:`place_keyframes`).
+"""
 
 from __future__ import annotations
 
 import math
+import re
+from collections.abc import Callable, Mapping
+from types import MappingProxyType
+
+from yaml.nodes import Node, ScalarNode
 
 from ..flow import Flow1D
-from .model import FrameFlow, Preset
+from .fields import _TAG, MAX_FRAMES, _describe, _number, _shown
+from .loading import _Doc
+from .model import FrameFlow, Keyframe, Preset
+
+
+def _in_out(t: float) -> float:
+    return 2.0 * t * t if t < 0.5 else 1.0 - 2.0 * (1.0 - t) ** 2
+
+
+#: The easings of a tween, t in [0, 1] -> [0, 1], each monotone with ease(0) = 0 and
+#: ease(1) = 1 (so a tween stays between its keyframes): quadratic in, out and in-out, and
+#: the half cosine.
+EASES: Mapping[str, Callable[[float], float]] = MappingProxyType(
+    {
+        "linear": lambda t: t,
+        "in": lambda t: t * t,
+        "out": lambda t: 1.0 - (1.0 - t) ** 2,
+        "in-out": _in_out,
+        "sine": lambda t: 0.5 - 0.5 * math.cos(math.pi * t),
+    }
+)
+_SECONDS_RE = re.compile(r"\s*([-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?)\s*s\s*$")
 
 
 def _tween_flow(a: Flow1D | None, b: Flow1D | None, t: float) -> Flow1D | None:
@@ -35,22 +69,123 @@ def _scaled(flow: Flow1D | None, scale: float) -> Flow1D | None:
     return Flow1D(flow.u0 * scale, flow.u1)
 
 
-def expand(preset: Preset, size: tuple[int, int] | None = None) -> list[FrameFlow]:
-    """The per-frame flows of ``preset`` at ``size`` (:meth:`Preset.schedule` documents the
-    rules)."""
+def parse_at(doc: _Doc, node: Node, field: str) -> float:
+    """An ``at`` time: ``1.5s`` (a string with an ``s`` suffix) or a plain number of seconds,
+    finite and >= 0."""
+    if isinstance(node, ScalarNode) and node.tag == _TAG + "str":
+        match = _SECONDS_RE.fullmatch(node.value)
+        if match is None:
+            raise doc.error(
+                node,
+                field,
+                f"{_shown(node.value)!r} is not a time (allowed: seconds, as 1.5s or 1.5)",
+            )
+        value = float(match.group(1))
+        if not math.isfinite(value):
+            raise doc.error(node, field, f"must be a finite time, got {_shown(node.value)}")
+    elif isinstance(node, ScalarNode) and node.tag in (_TAG + "int", _TAG + "float"):
+        value = _number(doc, node, field)
+    else:
+        raise doc.error(
+            node, field, f"must be a time in seconds (1.5s or 1.5), got {_describe(node)}"
+        )
+    if value < 0.0:
+        raise doc.error(node, field, f"{value:g} s is before the start (allowed: >= 0)")
+    return value + 0.0
+
+
+def place_keyframes(
+    doc: _Doc,
+    nodes: list[Node],
+    field: str,
+    fps: float,
+    tweens: list[int | None],
+    tween_nodes: list[Node | None],
+    ats: list[float | None],
+    at_nodes: list[Node | None],
+) -> list[int]:
+    """The tween of every keyframe, from the given ``tween`` counts and ``at`` times (the
+    module docstring gives the rule); a keyframe without either follows the previous one
+    directly (tween 0)."""
+    resolved = [t or 0 for t in tweens]
+    position = 0  # frame of the current keyframe
+    for i, at in enumerate(ats):
+        if at is None:
+            if i:
+                position += resolved[i - 1] + 1
+            continue
+        node = at_nodes[i]
+        frames = at * fps
+        if not frames <= MAX_FRAMES:
+            raise doc.error(
+                node,
+                f"{field}[{i}].at",
+                f"{at:g} s is frame {frames:.6g} at {fps:g} fps, beyond {MAX_FRAMES} frames "
+                f"(allowed: at most {MAX_FRAMES / fps:.6g} s)",
+            )
+        frame = math.floor(frames + 0.5)
+        if i == 0:
+            if frame != 0:
+                raise doc.error(
+                    node,
+                    f"{field}[0].at",
+                    f"{at:g} s is frame {frame}: the first keyframe is frame 0 (allowed: at 0)",
+                )
+            continue
+        if frame <= position:
+            raise doc.error(
+                node,
+                f"{field}[{i}].at",
+                f"{at:g} s (frame {frame} at {fps:g} fps) is not after {field}[{i - 1}] at "
+                f"frame {position} ({position / fps:.6g} s): times must increase by at least "
+                f"one frame, 1/fps = {1 / fps:.6g} s",
+            )
+        need = frame - position - 1
+        given = tweens[i - 1]
+        if given is not None and given != need:
+            raise doc.error(
+                tween_nodes[i - 1],
+                f"{field}[{i - 1}].tween",
+                f"tween: {given} contradicts {field}[{i}].at: {at:g} s (frame {frame}), which "
+                f"needs tween: {need}; give one of them",
+            )
+        resolved[i - 1] = need
+        position = frame
+    return resolved
+
+
+def expand(preset: Preset, size: tuple[int, int] | None = None) -> list[list[FrameFlow]]:
+    """The per-frame flows of every layer of ``preset`` at ``size``, all of one length
+    (:meth:`Preset.schedule` and :meth:`Preset.layer_schedules` document the rules)."""
     scale_x, scale_y = preset._scales(size)
+    layers = [_frames(layer.keyframes) for layer in preset.layers]
+    length = max(len(frames) for frames in layers)
+    schedules = []
+    for frames in layers:
+        held = frames + [(frames[-1][0], frames[-1][1], None)] * (length - len(frames))
+        if preset.loop == "pingpong":
+            held = held + held[-2:0:-1]
+        schedules.append(
+            [
+                FrameFlow(_scaled(x, scale_x), _scaled(y, scale_y), i, k, i / preset.fps)
+                for i, (x, y, k) in enumerate(held)
+            ]
+        )
+    return schedules
+
+
+def _frames(
+    keyframes: tuple[Keyframe, ...],
+) -> list[tuple[Flow1D | None, Flow1D | None, int | None]]:
+    """One layer's (x, y, keyframe index) per frame, tweens eased, before scaling."""
     frames: list[tuple[Flow1D | None, Flow1D | None, int | None]] = []
-    count = len(preset.keyframes)
-    for k, key in enumerate(preset.keyframes):
+    count = len(keyframes)
+    for k, key in enumerate(keyframes):
         frames.append((key.x, key.y, k))
         if key.tween:
-            nxt = preset.keyframes[(k + 1) % count]
+            nxt = keyframes[(k + 1) % count]
+            ease = EASES[nxt.ease]
             for j in range(1, key.tween + 1):
-                t = j / (key.tween + 1)
+                t = ease(j / (key.tween + 1))
                 frames.append((_tween_flow(key.x, nxt.x, t), _tween_flow(key.y, nxt.y, t), None))
-    if preset.loop == "pingpong":
-        frames = frames + frames[-2:0:-1]
-    return [
-        FrameFlow(_scaled(x, scale_x), _scaled(y, scale_y), i, k)
-        for i, (x, y, k) in enumerate(frames)
-    ]
+    return frames
