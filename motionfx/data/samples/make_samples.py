@@ -27,6 +27,10 @@ PHOTOS = {
     "eye.png": ("chelsea.png", (57, 20, 287, 215), (184, 156)),  # the cat's left eye, Fig. 16
     "coffee.png": ("coffee.png", (0, 0, 600, 400), (192, 128)),  # cup on a table, Fig. 9
     "rocket.png": ("rocket.jpg", (120, 100, 520, 367), (192, 128)),  # launch pad, Figs 10-11
+    # whole photographs (or a portrait) for the region and layer presets of issue 12
+    "astronaut.png": ("astronaut.png", (0, 0, 512, 512), (256, 256)),  # beating-heart
+    "portrait.png": ("astronaut.png", (150, 40, 300, 190), (240, 240)),  # both-eyes, 1.6x
+    "launch.png": ("rocket.jpg", (0, 0, 640, 427), (320, 213)),  # rocket-rises
 }
 
 
