@@ -280,9 +280,13 @@ def _frames(
         result = image
         for schedule, mask in zip(schedules, masks[size]):
             layer_frame = schedule[frame.index]
-            if layer_frame.is_identity and mask is not None:
-                continue  # the input itself inside the region: nothing to composite
-            filtered = render_frame(image, layer_frame, method, n, options)
+            # an identity frame is the input itself: composited too (it covers the layers
+            # below), without filtering
+            filtered = (
+                image
+                if layer_frame.is_identity
+                else render_frame(image, layer_frame, method, n, options)
+            )
             result = composite(result, filtered, mask)
         yield result, t
 

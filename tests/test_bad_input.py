@@ -823,3 +823,125 @@ def test_closed_stdout_ends_quietly(files, tmp_path):
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=60) == 141, err  # 128 + SIGPIPE, as a shell reports it
     assert err == ""
+
+
+# ------------------------------------------------------------- regions, layers, ease and at
+
+_HEAD = "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\nloop: none\n"
+REGION_PRESETS = {
+    # id: (preset text after the head, needles); the head is 5 lines, so line 6 is the next
+    "region-partly-outside": (
+        "region: {{ellipse: [20, 8, 6, 3]}}\nframes: [{{x: {{u0: 1}}}}]\n",
+        [":6:", "field 'region.ellipse'", "partly outside the 24x16 reference image"],
+    ),
+    "region-wholly-outside": (
+        "region: {{rect: [30, 0, 4, 4]}}\nframes: [{{x: {{u0: 1}}}}]\n",
+        [":6:", "field 'region.rect'", "wholly outside"],
+    ),
+    "region-two-shapes": (
+        "region: {{ellipse: [8, 8, 2, 2], rect: [0, 0, 4, 4]}}\nframes: [{{}}]\n",
+        [":6:", "field 'region'", "exactly one shape"],
+    ),
+    "polygon-too-few-points": (
+        "region: {{polygon: [[1, 1], [5, 5]]}}\nframes: [{{}}]\n",
+        [":6:", "field 'region.polygon'", "at least 3 points", "got 2 points"],
+    ),
+    "polygon-empty": (
+        "region: {{polygon: [[1, 1], [2, 2], [3, 3]]}}\nframes: [{{}}]\n",
+        [":6:", "field 'region.polygon'", "the polygon is empty"],
+    ),
+    "polygon-self-intersecting": (
+        "region:\n  polygon: [[2, 2], [12, 10], [12, 2], [2, 12]]\nframes: [{{}}]\n",
+        [":7:", "field 'region.polygon'", "intersects itself", "edge 0-1 crosses edge 2-3"],
+    ),
+    "feather-negative": (
+        "region: {{rect: [0, 0, 4, 4], feather: -1}}\nframes: [{{}}]\n",
+        [":6:", "field 'region.feather'", "-1 is not a width"],
+    ),
+    "mask-other-size": (
+        "region: {{mask: small.png}}\nframes: [{{}}]\n",
+        [":6:", "field 'region.mask'", "small.png is 12x8", "reference_size 24x16", "resized"],
+    ),
+    "mask-not-an-image": (
+        "region: {{mask: notes.png}}\nframes: [{{}}]\n",
+        [":6:", "field 'region.mask'", "not a usable mask image"],
+    ),
+    "mask-a-folder": (
+        "region: {{mask: folder.png}}\nframes: [{{}}]\n",
+        [":6:", "field 'region.mask'", "not a regular file"],
+    ),
+    "mask-missing": (
+        "region: {{mask: nowhere.png}}\nframes: [{{}}]\n",
+        [":6:", "field 'region.mask'", "no such image file"],
+    ),
+    "mask-black": (
+        "region: {{mask: black.png}}\nframes: [{{}}]\n",
+        [":6:", "field 'region.mask'", "black everywhere"],
+    ),
+    "ease-unknown": (
+        "frames:\n  - {{}}\n  - x: {{u0: 1}}\n    ease: bounce\n",
+        [":9:", "field 'frames[1].ease'", "'bounce' is not one of linear, in, out, in-out, sine"],
+    ),
+    "ease-on-the-first-frame": (
+        "frames:\n  - ease: in\n  - x: {{u0: 1}}\n",
+        [":7:", "field 'frames[0].ease'", "no tween leads to frames[0]"],
+    ),
+    "at-backwards": (
+        "frames:\n  - {{}}\n  - {{at: 1s, x: {{u0: 1}}}}\n  - {{at: 0.5s, x: {{u0: 2}}}}\n",
+        [":9:", "field 'frames[2].at'", "0.5 s (frame 5 at 10 fps) is not after frames[1]"],
+    ),
+    "at-contradicts-tween": (
+        "frames:\n  - tween: 3\n  - {{at: 1s, x: {{u0: 1}}}}\n",
+        [":7:", "field 'frames[0].tween'", "tween: 3 contradicts frames[1].at", "tween: 9"],
+    ),
+    "at-not-a-time": (
+        "frames:\n  - {{}}\n  - {{at: soon, x: {{u0: 1}}}}\n",
+        [":8:", "field 'frames[1].at'", "'soon' is not a time"],
+    ),
+    "at-negative": (
+        "frames:\n  - {{}}\n  - {{at: -1s, x: {{u0: 1}}}}\n",
+        [":8:", "field 'frames[1].at'", "before the start"],
+    ),
+    "at-first-frame-not-zero": (
+        "frames:\n  - {{at: 2s}}\n  - {{at: 3s, x: {{u0: 1}}}}\n",
+        [":7:", "field 'frames[0].at'", "the first keyframe is frame 0"],
+    ),
+    "layers-without-frames": (
+        "layers:\n  - name: left\n",
+        [":7:", "field 'layers[0].frames': missing"],
+    ),
+    "layers-with-empty-frames": (
+        "layers:\n  - {{name: left, frames: []}}\n",
+        [":7:", "field 'layers[0].frames'", "schedule is empty"],
+    ),
+    "layers-empty": ("layers: []\n", [":6:", "field 'layers'", "an empty list"]),
+    "layers-and-top-level-frames": (
+        "frames: [{{}}]\nlayers:\n  - {{frames: [{{}}]}}\n",
+        [":6:", "field 'frames'", "a preset with layers has no top-level frames"],
+    ),
+    "layers-and-top-level-region": (
+        "region: {{rect: [0, 0, 4, 4]}}\nlayers:\n  - {{frames: [{{}}]}}\n",
+        [":6:", "field 'region'", "has no top-level region"],
+    ),
+    "layer-region-outside": (
+        "layers:\n  - frames: [{{x: {{u0: 1}}}}]\n    region: {{ellipse: [4, 4, 8, 2]}}\n",
+        [":8:", "field 'layers[0].region.ellipse'", "partly outside"],
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(REGION_PRESETS))
+def test_bad_region_layer_ease_or_time(files, tmp_path, case):
+    # one line naming file, line and field; exit 2; nothing written beside the inputs
+    text, needles = REGION_PRESETS[case]
+    preset = tmp_path / "bad.yaml"
+    preset.write_text((_HEAD + text).format(s=files.tiny))
+    assert cv2.imwrite(str(tmp_path / "small.png"), np.full((8, 12), 255, np.uint8))
+    assert cv2.imwrite(str(tmp_path / "black.png"), np.zeros((H, W), np.uint8))
+    (tmp_path / "notes.png").write_text("not an image\n")
+    (tmp_path / "folder.png").mkdir()
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    user_error(run("render", preset, "-o", "out.mp4", cwd=tmp_path), str(preset), *needles)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*before, "folder.png"])
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
+    assert list((tmp_path / "folder.png").iterdir()) == []

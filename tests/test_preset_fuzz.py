@@ -17,6 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -24,7 +25,7 @@ from hypothesis import strategies as st
 
 from motionfx.errors import PresetError
 from motionfx.flow import U1_MAX, U1_MIN
-from motionfx.presets import MAX_FILE_BYTES, Preset, load_preset, resolve_preset
+from motionfx.presets import MAX_FILE_BYTES, Preset, load_preset, region_mask, resolve_preset
 
 SAMPLE = resolve_preset("zoom-in").sample
 # Would be created if any tag were executed (checked after every example).
@@ -150,6 +151,15 @@ TOP_KEYS = [
     "length",
     "step",
     "amplitude",
+    "region",
+    "layers",
+    "ellipse",
+    "rect",
+    "polygon",
+    "mask",
+    "feather",
+    "at",
+    "ease",
 ]
 
 keys = st.one_of(st.sampled_from(TOP_KEYS), st.text(max_size=8))
@@ -190,10 +200,15 @@ def _valid_preset() -> dict:
         "loop": "pingpong",
         "method": "green",
         "options": {"acha-peleg": {"sigma": 5}, "martinsen": {"length": 7}},
+        "region": {"ellipse": [64, 64, 20, 10], "feather": 3},
         "frames": [
             {"tween": 2},
-            {"x": {"u0": -2, "u1": 0.031, "x_U": 64}, "y": {"v0": -2, "y_V": 64}},
-            {"x": {"u0": 1.5}, "tween": 1},
+            {
+                "x": {"u0": -2, "u1": 0.031, "x_U": 64},
+                "y": {"v0": -2, "y_V": 64},
+                "ease": "in-out",
+            },
+            {"x": {"u0": 1.5}, "at": "0.34s", "ease": "sine"},  # frame 4 at 12 fps
         ],
     }
 
@@ -303,6 +318,93 @@ def flow_presets(draw) -> str:
     return yaml.safe_dump(doc, sort_keys=False)
 
 
+EASE_NAMES = ["linear", "in", "out", "in-out", "sine", "In", "bounce", "", "ease-in"]
+
+
+@st.composite
+def regions(draw, size):
+    """A region of random shape and values, often inside the image, sometimes not."""
+    w, h = size
+    coord = st.one_of(st.floats(-5, max(w, h) + 5), extreme)
+    shape = draw(
+        st.sampled_from(["ellipse", "ellipse", "rect", "rect", "polygon", "mask", "two", "none"])
+    )
+    if draw(st.integers(0, 2)) != 2:  # mostly plausible: inside the image
+        coord = st.floats(0.5, min(w, h) / 4)
+    region = {}
+    if shape in ("ellipse", "two"):
+        region["ellipse"] = [
+            draw(st.floats(0, w)),
+            draw(st.floats(0, h)),
+            draw(st.one_of(st.floats(0.5, w / 2), coord)),
+            draw(st.one_of(st.floats(0.5, h / 2), coord)),
+        ]
+    if shape in ("rect", "two"):
+        region["rect"] = [draw(st.floats(0, w / 2)), draw(st.floats(0, h / 2)), draw(coord), 3]
+    if shape == "polygon":
+        n = draw(st.integers(0, 8))
+        region["polygon"] = [
+            [draw(st.one_of(st.floats(0, w - 1), coord)), draw(st.floats(0, h - 1))]
+            for _ in range(n)
+        ]
+    if shape == "mask":
+        region["mask"] = draw(st.sampled_from(["nowhere.png", str(SAMPLE), "", "."]))
+    if draw(st.booleans()):
+        region["feather"] = draw(st.one_of(st.floats(0, 10), st.integers(0, 6), extreme))
+    return region
+
+
+@st.composite
+def timed_frames(draw, count_max=4):
+    """Frames with random at (seconds, strings with s, backwards, negative), tween and ease."""
+    frames = []
+    for i in range(draw(st.integers(1, count_max))):
+        frame = {}
+        if i and draw(st.booleans()):
+            frame["x"] = {"u0": draw(st.floats(-5, 5))}
+        if draw(st.integers(0, 3)) == 3:
+            t = draw(st.one_of(st.floats(0, 3), extreme, st.integers(-1, 5)))
+            frame["at"] = draw(st.sampled_from([t, f"{t}s", f"{t} s", f"{t}ms"]))
+        if draw(st.booleans()):
+            frame["tween"] = draw(st.integers(0, 6))
+        if i and draw(st.booleans()):
+            frame["ease"] = draw(st.sampled_from(EASE_NAMES))
+        frames.append(frame)
+    return frames
+
+
+@st.composite
+def region_presets(draw) -> str:
+    """Well-formed presets with regions, layers, easing and at: times, random values."""
+    size = (draw(st.integers(8, 160)), draw(st.integers(8, 160)))
+    doc = {
+        "name": "regions",
+        "sample": str(SAMPLE),
+        "reference_size": list(size),
+        "fps": draw(st.one_of(st.floats(1, 60), st.sampled_from([12, 0.5]))),
+        "loop": draw(st.sampled_from(["none", "loop", "pingpong"])),
+    }
+    if draw(st.booleans()):
+        if draw(st.booleans()):
+            doc["region"] = draw(regions(size))
+        doc["frames"] = draw(timed_frames())
+    else:
+        layers = []
+        for _ in range(draw(st.integers(1, 3)) if draw(st.integers(0, 9)) != 9 else 0):
+            layer = {}
+            if draw(st.booleans()):
+                layer["name"] = draw(st.sampled_from(["left", "right-eye", "left", "", "\x1b[31m"]))
+            if draw(st.booleans()):
+                layer["region"] = draw(regions(size))
+            if draw(st.integers(0, 5)) != 5:
+                layer["frames"] = draw(timed_frames(3))
+            layers.append(layer)
+        doc["layers"] = layers
+        if draw(st.integers(0, 5)) == 5:
+            doc["frames"] = [{}]
+    return yaml.safe_dump(doc, sort_keys=False)
+
+
 @st.composite
 def alias_bombs(draw) -> str:
     """Billion-laughs documents of random width and depth, sometimes inside a preset."""
@@ -385,10 +487,21 @@ def _check(path: Path, data: bytes) -> None:
     assert preset.keyframes
     frames = sum(1 + k.tween for k in preset.keyframes)
     if frames <= 5000:  # the schedule itself is bounded by MAX_TWEEN, not by this test
-        for frame in preset.schedule((64, 48)):
+        schedules = preset.layer_schedules((64, 48))
+        assert len({len(schedule) for schedule in schedules}) == 1  # one length for all
+        assert [frame.time for frame in schedules[0]] == [
+            i / preset.fps for i in range(len(schedules[0]))
+        ]
+        for frame in (frame for schedule in schedules for frame in schedule):
             for flow in (frame.x, frame.y):
                 if flow is not None:
                     assert math.isfinite(flow.u0) and U1_MIN < flow.u1 < U1_MAX
+    for layer in preset.layers:
+        assert layer.keyframes
+        if layer.region is not None:
+            mask = region_mask(layer.region, (64, 48), preset.reference_size)
+            assert mask.shape == (48, 64) and mask.dtype == np.float32
+            assert 0.0 <= mask.min() and mask.max() <= 1.0
 
 
 @FUZZ
@@ -407,6 +520,34 @@ def test_mutated_presets(preset_file, text):
 @given(text=flow_presets())
 def test_random_flows(preset_file, text):
     _check(preset_file, text.encode())
+
+
+@FUZZ
+@given(text=region_presets())
+def test_random_regions_layers_easing_and_times(preset_file, text):
+    _check(preset_file, text.encode())
+
+
+def test_the_region_strategy_reaches_both_outcomes(preset_file):
+    # not vacuous: the new fields' strategy gives loadable presets (72 of 150 when written,
+    # 23 with a region) and refused ones (78)
+    loaded, with_region, refused = 0, 0, 0
+
+    @settings(max_examples=150, deadline=None, database=None, derandomize=True)
+    @given(text=region_presets())
+    def tally(text):
+        nonlocal loaded, with_region, refused
+        preset_file.write_text(text)
+        preset, error, _ = _load(preset_file)
+        loaded += preset is not None
+        with_region += preset is not None and any(layer.region for layer in preset.layers)
+        refused += error is not None
+        if error is not None:
+            reasons.append(str(error).split(": ", 2)[-1][:50])
+
+    reasons: list[str] = []
+    tally()
+    assert loaded > 10 and with_region > 2 and refused > 10, (loaded, with_region, reasons[:20])
 
 
 @FUZZ

@@ -121,8 +121,9 @@ def region_mask(
         mask = inside.astype(np.float32)
     elif region.shape == "rect":
         rx0, ry0, rw, rh = region.values
-        inside_x = (x >= (rx0 - 0.5) * sx) & (x < (rx0 + rw - 0.5) * sx)
-        inside_y = (y >= (ry0 - 0.5) * sy) & (y < (ry0 + rh - 0.5) * sy)
+        # the pixel centres x..x+w (excluded), y..y+h: integers give w x h pixels
+        inside_x = (x >= rx0 * sx) & (x < (rx0 + rw) * sx)
+        inside_y = (y >= ry0 * sy) & (y < (ry0 + rh) * sy)
         mask = (inside_x & inside_y).astype(np.float32)
     elif region.shape == "polygon":
         shift = 8  # sub-pixel corners: 1/256 px
