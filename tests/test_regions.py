@@ -254,3 +254,21 @@ def test_show_prints_every_frames_time(tmp_path, capsys):
     rows = [line.split() for line in capsys.readouterr().out.splitlines()[3:]]
     assert [row[1] for row in rows] == ["0.000s", "0.250s", "0.500s"]
     assert rows[2][2] == "1"  # keyframe 1 at 0.5 s
+
+
+@pytest.mark.parametrize("name", ["beating-heart", "both-eyes", "rocket-rises"])
+def test_the_bundled_region_presets_keep_the_rest_of_the_photograph(name):
+    # measured when written: 0 over 827 k, 668 k and 1.1 M pixels (13, 12, 19 frames)
+    from motionfx import read_image, resolve_preset
+
+    preset = resolve_preset(name)
+    image = read_image(preset.sample)
+    size = (image.shape[1], image.shape[0])
+    masks = [region_mask(layer.region, size, preset.reference_size) for layer in preset.layers]
+    outside = np.all([mask == 0 for mask in masks], axis=0)
+    assert outside.mean() > 0.8  # most of the photograph is outside
+    moved = 0
+    for frame in render_frames(preset):
+        assert np.array_equal(frame[outside], image[outside])
+        moved = max(moved, int(np.abs(frame.astype(int) - image)[~outside].max()))
+    assert moved > 50  # and the region does move
