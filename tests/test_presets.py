@@ -118,9 +118,13 @@ def expect_error(path: Path, line: int, field: str | None, *fragments: str) -> s
 # Bundled presets
 
 
-def test_bundled_presets_are_the_eight_of_the_paper():
+# Bundled presets that confine a paper's motion to regions of a whole photograph (issue 12)
+REGION_PRESETS = {"beating-heart": (256, 256), "both-eyes": (240, 240), "rocket-rises": (320, 213)}
+
+
+def test_bundled_presets_are_the_eight_of_the_paper_and_the_region_ones():
     names = [preset.name for preset in list_presets()]
-    assert names == sorted(PAPER)
+    assert names == sorted([*PAPER, *REGION_PRESETS])
     # package data, so that a wheel installed anywhere carries them
     assert PRESETS_DIR == PACKAGE / "data" / "presets"
     assert SAMPLES_DIR == PACKAGE / "data" / "samples"
@@ -129,6 +133,15 @@ def test_bundled_presets_are_the_eight_of_the_paper():
         assert preset.method == "green"
         assert preset.fps > 0
         assert re.search(r"Fig\. \d+", preset.description), preset.name
+
+
+@pytest.mark.parametrize("name", sorted(REGION_PRESETS))
+def test_bundled_region_presets_use_regions_on_small_whole_photographs(name):
+    preset = resolve_preset(name)
+    image = cv2.imread(str(preset.sample), cv2.IMREAD_UNCHANGED)
+    assert (image.shape[1], image.shape[0]) == preset.reference_size == REGION_PRESETS[name]
+    assert preset.sample.stat().st_size < 120_000  # a few hundred px: make presets stays fast
+    assert not preset.is_plain and all(layer.region is not None for layer in preset.layers)
 
 
 @pytest.mark.parametrize("name", sorted(PAPER))

@@ -1,8 +1,9 @@
 # Rocket rises: only the rocket moves; the launch towers, sky and lights stay still.
 name: rocket-rises
 description: >-
-  The Falcon 9 of scikit-image's launch photograph rises while its background stays still:
-  a rect region around the rocket and the sky above it (feathered over 6 px) gets an upward
+  The rocket of the paper's translations (Fig. 10) rises while its launch pad stays still:
+  on scikit-image's whole launch photograph, a rect region around the Falcon 9 and the sky
+  above it (feathered over 6 px) gets an upward
   translation v0 growing from 0 to 8 px per frame (y up), eased in as a launch accelerates,
   its keyframe placed at 1.5 s. Outside the region the frames are the input exactly.
 sample: ../samples/launch.png
