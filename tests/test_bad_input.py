@@ -838,6 +838,10 @@ REGION_PRESETS = {
         "region: {{rect: [30, 0, 4, 4]}}\nframes: [{{x: {{u0: 1}}}}]\n",
         [":6:", "field 'region.rect'", "wholly outside"],
     ),
+    "region-covers-no-pixel": (
+        "region: {{ellipse: [3.5, 4.5, 0.3, 0.3]}}\nframes: [{{x: {{u0: 1}}}}]\n",
+        [":6:", "field 'region.ellipse'", "covers no pixel"],
+    ),
     "region-two-shapes": (
         "region: {{ellipse: [8, 8, 2, 2], rect: [0, 0, 4, 4]}}\nframes: [{{}}]\n",
         [":6:", "field 'region'", "exactly one shape"],

@@ -272,3 +272,13 @@ def test_the_bundled_region_presets_keep_the_rest_of_the_photograph(name):
         assert np.array_equal(frame[outside], image[outside])
         moved = max(moved, int(np.abs(frame.astype(int) - image)[~outside].max()))
     assert moved > 50  # and the region does move
+
+
+def test_a_region_around_a_single_pixel_centre_is_accepted(tmp_path):
+    # the one pixel (3, 4) of y-up coordinates; 0.2 px off its centre the same ellipse is empty
+    body = "region: {ellipse: [3, 4, 0.3, 0.3]}\nframes: [{x: {u0: 1}}]\n"
+    region = load_preset(write_preset(tmp_path, body, size=(8, 8))).layers[0].region
+    mask = region_mask(region, (8, 8), (8, 8))
+    assert mask.sum() == 1 and mask[8 - 1 - 4, 3] == 1
+    with pytest.raises(PresetError, match="covers no pixel"):
+        load_preset(write_preset(tmp_path, body.replace("[3, 4,", "[3.5, 4,"), size=(8, 8)))

@@ -213,7 +213,41 @@ def parse_region(
             f"(allowed: x -0.5 to {width - 0.5:g}, y -0.5 to {height - 0.5:g}, the pixels' "
             "edges, y up from the bottom row)",
         )
-    return Region(shape, values, feather, None, None, line)
+    region = Region(shape, values, feather, None, None, line)
+    if not _covers_a_pixel(region, box, reference_size):
+        raise doc.error(
+            shape_node,
+            shape_field,
+            f"the {shape} covers no pixel of the {width}x{height} reference image (a pixel is "
+            "inside when its centre, at integer x and y, is; allowed: a shape around at least "
+            "one pixel centre)",
+        )
+    return region
+
+
+#: Largest window rasterised at load time to check that a shape covers a pixel; a larger shape
+#: (its bounding box over 4096 x 4096 pixels) is taken to cover one.
+_CHECKED_PIXELS = 4096 * 4096
+
+
+def _covers_a_pixel(
+    region: Region, box: tuple[float, float, float, float], reference_size: tuple[int, int]
+) -> bool:
+    """Whether the shape holds at least one pixel centre at the reference size, rasterised
+    over its bounding box only."""
+    low_x, low_y, high_x, high_y = box
+    width, height = reference_size
+    x0, y0 = max(0, math.floor(low_x)), max(0, math.floor(low_y))
+    x1, y1 = min(width - 1, math.ceil(high_x)), min(height - 1, math.ceil(high_y))
+    w, h = x1 - x0 + 1, y1 - y0 + 1
+    if w <= 0 or h <= 0:
+        return False
+    if w * h > _CHECKED_PIXELS:
+        return True
+    shift = [-x0, -y0, 0.0, 0.0] if region.shape in ("ellipse", "rect") else [-x0, -y0]
+    values = tuple(v + shift[i % len(shift)] for i, v in enumerate(region.values))
+    window = Region(region.shape, values)
+    return bool(region_mask(window, (w, h), (w, h)).any())
 
 
 def _bounds(shape: str, values: tuple[float, ...]) -> tuple[float, float, float, float]:
@@ -279,6 +313,13 @@ def _self_intersection(points: list[tuple[float, ...]]) -> tuple[int, int] | Non
                 # folding back: the two edges are collinear and overlap beyond the corner
                 if _cross(shared, p, q) == 0.0 and _dot(shared, p, q) > 0.0:
                     return i, j
+                continue
+            if (  # bounding boxes apart: they cannot touch (most pairs, checked fast)
+                max(a[0], b[0]) < min(c[0], d[0])
+                or max(c[0], d[0]) < min(a[0], b[0])
+                or max(a[1], b[1]) < min(c[1], d[1])
+                or max(c[1], d[1]) < min(a[1], b[1])
+            ):
                 continue
             if _segments_touch(a, b, c, d):
                 return i, j
