@@ -225,9 +225,10 @@ def parse_region(
     return region
 
 
-#: Largest window rasterised at load time to check that a shape covers a pixel; a larger shape
-#: (its bounding box over 4096 x 4096 pixels) is taken to cover one.
-_CHECKED_PIXELS = 4096 * 4096
+#: Largest window rasterised at load time to check that a shape covers a pixel (about 20 ms;
+#: 16 layers stay well within the loader's second); a larger shape (its bounding box over a
+#: megapixel, so at least 16 px on its shorter side) is taken to cover one.
+_CHECKED_PIXELS = 1024 * 1024
 
 
 def _covers_a_pixel(
