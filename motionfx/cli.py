@@ -26,6 +26,7 @@ import signal
 import sys
 import threading
 from pathlib import Path
+from typing import Any, NoReturn
 
 from .errors import EstimationError, MotionfxError
 from .presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
@@ -116,7 +117,7 @@ class _Stdout:
         self._stream = stream
         self.failure: _StreamError | None = None
 
-    def _fail(self, exc: OSError):
+    def _fail(self, exc: OSError) -> NoReturn:
         self.failure = _StreamError(exc.errno, exc.strerror or str(exc))
         raise self.failure from None
 
@@ -193,11 +194,8 @@ def _deferring(frame):
     ``except:`` in a library's import does the same silently) or leaves LLVM in a state that
     crashed at exit (SIGSEGV after SIGTERM).
     """
-    roots = tuple(
-        os.path.dirname(module.__file__) + os.sep
-        for module in map(sys.modules.get, ("numba", "llvmlite"))
-        if module is not None and getattr(module, "__file__", None)
-    )
+    files = (getattr(sys.modules.get(name), "__file__", None) for name in ("numba", "llvmlite"))
+    roots = tuple(os.path.dirname(file) + os.sep for file in files if file)
     outermost = None
     while frame is not None:
         code = frame.f_code
@@ -472,6 +470,47 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--formats", default="mp4,gif", help="comma-separated extensions (default mp4,gif)"
     )
+    p = sub.add_parser(
+        "preview", help="a contact sheet of a preset's frames, numbered, with fixed points"
+    )
+    p.add_argument("preset", help="a preset name or a YAML file")
+    p.add_argument("-i", "--input", help="image (default: the preset's sample)")
+    p.add_argument("-o", "--output", required=True, help="the sheet: an image file (.png)")
+    p.add_argument(
+        "--flow", action="store_true", help="add the input with arrows of each frame's flow"
+    )
+    p.add_argument(
+        "--columns", type=_positive_int, metavar="N", help="tiles per row, 1-12 (default 8)"
+    )
+    p.add_argument(
+        "--frames",
+        type=_positive_int,
+        metavar="N",
+        help="show at most N frames, 1-48, sampled evenly (default: all, up to 48)",
+    )
+    p.add_argument(
+        "--thumbnail",
+        type=_positive_int,
+        metavar="PX",
+        default=256,
+        help="longest side of a tile, 16-256 pixels (default 256; never enlarged)",
+    )
+    p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
+    p.add_argument("--no-clobber", action="store_true", help="refuse to replace an existing output")
+    p.add_argument("--max-pixels", type=_positive_int, default=None)
+
+    p = sub.add_parser("new", help="write a commented starter preset NAME.yaml to edit")
+    p.add_argument("name", help="the new preset's name (also its file name, NAME.yaml)")
+    p.add_argument(
+        "--from",
+        dest="source",
+        default="zoom-in",
+        metavar="PRESET",
+        help="the preset to start from, a name or a file (default zoom-in)",
+    )
+    p.add_argument("-o", "--output", help="file or folder to write (default ./NAME.yaml)")
+    p.add_argument("--force", action="store_true", help="replace an existing file")
+
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
     return parser
@@ -673,7 +712,8 @@ def first_sentence(text: str) -> str:
     """The first whole sentence of ``text``, white space collapsed, with its full stop."""
     text = " ".join(text.split())
     for end in _SENTENCE_END.finditer(text):
-        word = re.search(r"[\w.]*$", text[: end.start()]).group().lower()
+        last = re.search(r"[\w.]*$", text[: end.start()])  # matches always, at worst empty
+        word = last.group().lower() if last else ""
         if end.group() == "." and word in _ABBREVIATIONS:
             continue
         return text[: end.end()]
@@ -686,9 +726,9 @@ def cmd_presets(args) -> int:
     for folder, origin in preset_search_path():
         state = "" if folder.is_dir() else " (no such folder)"
         _log.debug(f"search path: {folder}{state}" + (" (bundled)" if origin == BUNDLED else ""))
-    rows = []
+    rows: list[dict[str, Any]] = []
     for entry in find_presets():
-        row = {
+        row: dict[str, Any] = {
             "name": entry.name,
             "origin": entry.origin,
             "path": str(entry.path),
@@ -712,7 +752,7 @@ def cmd_presets(args) -> int:
         return 0
     # name, where it came from, its first sentence; a name found twice: the later one is
     # marked, 'motionfx render NAME' takes the first
-    rows = [
+    table = [
         (
             row["name"],
             row["origin"] + (" (shadowed)" if row["shadowed_by"] else ""),
@@ -722,9 +762,9 @@ def cmd_presets(args) -> int:
         for row in rows
         if "error" not in row
     ]
-    name_width = max((len(row[0]) for row in rows), default=0)
-    origin_width = max((len(row[1]) for row in rows), default=0)
-    for name, origin, summary, path in rows:
+    name_width = max((len(line[0]) for line in table), default=0)
+    origin_width = max((len(line[1]) for line in table), default=0)
+    for name, origin, summary, path in table:
         print(f"{name:<{name_width}}  {origin:<{origin_width}}  {summary}")
         if args.verbose:
             print(f"{'':<{name_width}}  {path}")
@@ -892,6 +932,43 @@ def cmd_validate_all(args) -> int:
     return 0
 
 
+def cmd_preview(args) -> int:
+    from .io import DEFAULT_MAX_PIXELS
+    from .preview import write_preview
+    from .rendering import as_preset
+
+    preset = as_preset(args.preset)
+    _detail_preset(preset, args)
+    sheet = write_preview(
+        preset,
+        args.output,
+        args.input,
+        overwrite=not args.no_clobber,
+        flow=args.flow,
+        columns=args.columns,
+        frames=args.frames,
+        thumbnail=args.thumbnail,
+        method=args.method,
+        max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS,
+    )
+    if sheet.sampled and args.frames is None:
+        _log.warning(
+            f"{len(sheet.frames)} of {sheet.total} frames shown, sampled evenly (a sheet "
+            "holds at most 48 tiles)"
+        )
+    h, w = sheet.image.shape[:2]
+    _log.info(f"{len(sheet.frames)} frames, {w}x{h} -> {args.output}")
+    return 0
+
+
+def cmd_new(args) -> int:
+    from .starter import write_starter
+
+    path = write_starter(args.name, args.source, args.output, overwrite=args.force)
+    _log.info(f"{args.name}: starter preset from {args.source} -> {path}")
+    return 0
+
+
 _COMMANDS = {
     "render": cmd_render,
     "presets": cmd_presets,
@@ -902,6 +979,8 @@ _COMMANDS = {
     "validate": cmd_validate,
     "validate-all": cmd_validate_all,
     "warmup": cmd_warmup,
+    "preview": cmd_preview,
+    "new": cmd_new,
 }
 
 

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=./schema.json
 # Beating heart: a heart-shaped region of a full photograph pulses, the rest stays still.
 name: beating-heart
 description: >-

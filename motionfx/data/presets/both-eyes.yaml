@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=./schema.json
 # Both eyes: two layers, mirrored funny-eye motions in the two eyes of a portrait.
 name: both-eyes
 description: >-

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=./schema.json
 # Rocket rises: only the rocket moves; the launch towers, sky and lights stay still.
 name: rocket-rises
 description: >-
