@@ -37,7 +37,7 @@ def test_render_all_is_make_presets(tmp_path, capsys):
     # even sizes)
     assert main(["render-all", "--out", str(tmp_path)]) == 0
     presets = list_presets()
-    assert len(presets) == 8
+    assert len(presets) == 11  # the paper's 8, and 3 with regions or layers (issue 12)
     for preset in presets:
         h, w = cv2.imread(str(preset.sample)).shape[:2]
         n = len(preset.schedule())
@@ -50,7 +50,7 @@ def test_render_all_is_make_presets(tmp_path, capsys):
     )
     out, err = capsys.readouterr()  # one message per preset, on stderr
     lines = err.splitlines()
-    assert out == "" and len(lines) == 8 and all(" frames, " in line for line in lines)
+    assert out == "" and len(lines) == 11 and all(" frames, " in line for line in lines)
 
 
 def test_render_subprocess_summary_and_default_output(tmp_path):
@@ -74,8 +74,9 @@ def test_presets_and_show(capsys):
     rows = [line.split() for line in out[3:]]
     assert len(rows) == 16
     # keyframe 1 at frame 4: (-2, x_U 64) scaled by 2 -> (-4, 0.03125, 128) on both axes
-    assert rows[4] == ["4", "1", "-4", "0.03125", "128", "-4", "0.03125", "128"]
-    assert rows[0][2:] == ["-"] * 6  # the input itself
+    # frame 4 is shown at 4/12 s
+    assert rows[4] == ["4", "0.333s", "1", "-4", "0.03125", "128", "-4", "0.03125", "128"]
+    assert rows[0][3:] == ["-"] * 6  # the input itself
 
 
 def test_compare_still_and_video(tmp_path, capsys):

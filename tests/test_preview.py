@@ -9,6 +9,7 @@ schema accepts.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import subprocess
 import sys
@@ -329,10 +330,10 @@ def test_a_starter_from_every_bundled_preset_loads_and_validates(source, tmp_pat
     assert path == tmp_path / "mine.yaml"
     preset, original = load_preset(path), load_preset(source)
     assert preset.name == "mine" and preset.sample == original.sample
+    shift = preset.keyframes[0].line - original.keyframes[0].line  # the starter's header
     assert preset.keyframes == tuple(
-        type(k)(k.x, k.y, k.tween, k.line + (preset.keyframes[0].line - original.keyframes[0].line))
-        for k in original.keyframes
-    )
+        dataclasses.replace(k, line=k.line + shift) for k in original.keyframes
+    )  # every field kept (ease and at included), only the lines moved
     assert (preset.fps, preset.loop, preset.method) == (
         original.fps,
         original.loop,
