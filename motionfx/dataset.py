@@ -33,10 +33,20 @@ The ``.flo`` format (Middlebury): the float32 tag 202021.25 (the bytes ``PIEH``)
 width, int32 height, then H×W pairs (dx, dy) of float32, row by row, all little-endian; read by
 ``cv2.readOpticalFlow`` and :func:`read_flo` as an H×W×2 float32 array.
 
+Regions and layers
+    A preset with ``region`` or ``layers`` moves parts of the image: each layer's flow holds
+    where its mask is 1 and the layers below show where it is 0, composited in order as the
+    frames are (zero flow outside every region: the input itself). In a feather
+    (0 < mask < 1) the frame is a blend of two images, which no flow describes: those pixels
+    carry Middlebury's *unknown* value, :data:`UNKNOWN_FLOW` (> 1e9) in both components, as
+    the format's readers and evaluation tools expect.
+
 A manifest line: ``input`` (absolute path), ``preset`` (name), ``preset_file``, ``frame``
 (schedule index), ``size`` ([W, H] rendered), ``method``, ``parameters`` (u0, u1, x_U, v0,
 v2, y_V scaled to the rendered size, as ``motionfx show --size`` prints them; x_U, y_V null
-without a fixed point), ``image`` and ``flow`` (paths relative to DIR).
+without a fixed point; the first layer's), ``layers`` (with regions or layers: one
+``{"name", "parameters"}`` per layer, in compositing order), ``image`` and ``flow`` (paths
+relative to DIR).
 """
 
 from __future__ import annotations
@@ -63,13 +73,15 @@ from .batch import (
 from .batch import expand_inputs as _expand
 from .errors import InputError, MotionfxError, OutputError
 from .io import DEFAULT_MAX_PIXELS, is_sequence, is_video, write_file, write_image
-from .presets import FrameFlow, Preset
+from .presets import FrameFlow, Preset, region_mask
 from .rendering import as_preset, render_frames
 
 #: The manifest's file name in the dataset folder.
 MANIFEST = "manifest.jsonl"
 #: The .flo tag: the float 202021.25, whose little-endian bytes read "PIEH".
 FLO_TAG = 202021.25
+#: Middlebury's value for a pixel whose flow is unknown (its readers test > 1e9).
+UNKNOWN_FLOW = np.float32(1e10)
 
 
 def flow_field(frame: FrameFlow, size: tuple[int, int]) -> np.ndarray:
@@ -97,6 +109,35 @@ def flow_field(frame: FrameFlow, size: tuple[int, int]) -> np.ndarray:
     flow = np.empty((height, width, 2), np.float32)
     flow[..., 0] = dx[None, :]
     flow[..., 1] = dy[:, None]
+    return flow
+
+
+def layered_flow_field(
+    frames: Sequence[FrameFlow], masks: Sequence[np.ndarray | None], size: tuple[int, int]
+) -> np.ndarray:
+    """The backward flow of a layered frame: each layer's :func:`flow_field` composited in
+    order through its mask (None: the whole frame), zero where no layer covers, and
+    :data:`UNKNOWN_FLOW` where a mask is strictly between 0 and 1 (a blend, not a motion).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from motionfx import Flow1D
+    >>> from motionfx.presets import FrameFlow
+    >>> mask = np.array([[0.0, 0.5, 1.0]], np.float32)
+    >>> flow = layered_flow_field([FrameFlow(Flow1D(2.0), None, 0)], [mask], (3, 1))
+    >>> flow[0, :, 0].tolist()   # still, feather (unknown), moving
+    [0.0, 10000000000.0, -2.0]
+    """
+    width, height = size
+    flow = np.zeros((height, width, 2), np.float32)
+    for frame, mask in zip(frames, masks):
+        own = flow_field(frame, size)
+        if mask is None:
+            flow = own
+            continue
+        flow[mask >= 1.0] = own[mask >= 1.0]
+        flow[(mask > 0.0) & (mask < 1.0)] = UNKNOWN_FLOW
     return flow
 
 
@@ -176,29 +217,44 @@ def dataset_item(
         preset = as_preset(preset_file)
         chosen = method or preset.method
         records = []
-        schedule: list[FrameFlow] = []
+        schedules: list[list[FrameFlow]] = []
+        masks: list[np.ndarray | None] = []
         out = Path(folder)
         frames = render_frames(preset, input, method=chosen, size=size, max_pixels=max_pixels)
         for k, image in enumerate(frames):
             w, h = image.shape[1], image.shape[0]
-            if not schedule:
-                schedule = preset.schedule((w, h))
-            frame = schedule[k]
+            if not schedules:  # the rendered size is known with the first frame
+                schedules = preset.layer_schedules((w, h))
+                masks = [
+                    None
+                    if layer.region is None
+                    else region_mask(layer.region, (w, h), preset.reference_size)
+                    for layer in preset.layers
+                ]
+            layer_frames = [schedule[k] for schedule in schedules]
+            if preset.is_plain:
+                flow = flow_field(layer_frames[0], (w, h))
+            else:
+                flow = layered_flow_field(layer_frames, masks, (w, h))
             write_image(out / f"{k:04d}.png", image)
-            write_file(out / f"{k:04d}.flo", flo_bytes(flow_field(frame, (w, h))))
-            records.append(
-                {
-                    "input": os.path.abspath(input),
-                    "preset": preset.name,
-                    "preset_file": str(preset.path),
-                    "frame": k,
-                    "size": [w, h],
-                    "method": chosen,
-                    "parameters": frame_parameters(frame),
-                    "image": f"{relative}/{k:04d}.png",
-                    "flow": f"{relative}/{k:04d}.flo",
-                }
-            )
+            write_file(out / f"{k:04d}.flo", flo_bytes(flow))
+            record = {
+                "input": os.path.abspath(input),
+                "preset": preset.name,
+                "preset_file": str(preset.path),
+                "frame": k,
+                "size": [w, h],
+                "method": chosen,
+                "parameters": frame_parameters(layer_frames[0]),
+                "image": f"{relative}/{k:04d}.png",
+                "flow": f"{relative}/{k:04d}.flo",
+            }
+            if not preset.is_plain:
+                record["layers"] = [
+                    {"name": layer.name, "parameters": frame_parameters(frame)}
+                    for layer, frame in zip(preset.layers, layer_frames)
+                ]
+            records.append(record)
         _remove_extra_frames(out, len(records))
         write_file(
             stamp_path(out),

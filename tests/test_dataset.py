@@ -20,7 +20,7 @@ from motionfx import Flow1D, exact_warp, resolve_preset
 from motionfx.batch import STAMP_DIR
 from motionfx.cli import main
 from motionfx.dataset import MANIFEST, flo_bytes, flow_field, make_dataset, read_flo
-from motionfx.presets import FrameFlow
+from motionfx.presets import FrameFlow, region_mask
 
 from .test_batch import client, dask_processes, run_cli, small_preset, textured  # noqa: F401
 
@@ -204,3 +204,52 @@ def test_cli_dataset_bad_items_and_videos(tmp_path, capsys):
     ]
     records = (tmp_path / "ds" / MANIFEST).read_text().splitlines()
     assert len(records) == 3 and all(str(good) in line for line in records)
+
+
+def test_layers_and_regions_give_each_region_its_flow(tmp_path):
+    """Two layers in feathered rects: inside each, its own flow (the remap check holds there);
+    outside both, zero flow and the input itself; in the feathers, Middlebury's unknown."""
+    frames = (
+        "layers:\n"
+        "  - name: left\n"
+        "    region: {rect: [8, 8, 60, 50], feather: 4}\n"
+        "    frames:\n"
+        "      - {}\n"
+        "      - {x: {u0: -3, x_U: 38}, y: {v0: 2, y_V: 33}}\n"
+        "  - name: right\n"
+        "    region: {rect: [110, 60, 60, 80], feather: 3}\n"
+        "    frames:\n"
+        "      - {}\n"
+        "      - {x: {u0: 2.5, u1: 0}}\n"
+    )
+    preset = small_preset(tmp_path, "two-rects", "exact", "  - {}\n")
+    text = preset.read_text().replace("reference_size: [64, 48]", "reference_size: [192, 160]")
+    preset.write_text(text.split("frames:\n")[0] + frames)
+    image = textured(tmp_path / "tex.png", 7, (192, 160))
+    out = tmp_path / "ds"
+    assert make_dataset([preset], [image], out).count("rendered") == 1
+    records = [json.loads(line) for line in (out / MANIFEST).read_text().splitlines()]
+    assert [r["frame"] for r in records] == [0, 1]
+    assert [layer["name"] for layer in records[1]["layers"]] == ["left", "right"]
+    src = cv2.imread(str(image))
+    loaded = resolve_preset(str(preset))
+    masks = [
+        region_mask(layer.region, (192, 160), loaded.reference_size) for layer in loaded.layers
+    ]
+    inside = [m >= 1.0 for m in masks]
+    feather = (masks[0] > 0) & (masks[0] < 1) | (masks[1] > 0) & (masks[1] < 1)
+    outside = (masks[0] == 0) & (masks[1] == 0)
+    assert inside[0].sum() > 2000 and inside[1].sum() > 3000 and feather.sum() > 500
+    flow = cv2.readOpticalFlow(str(out / records[1]["flow"]))
+    frame = cv2.imread(str(out / records[1]["image"]))
+    assert (flow[outside] == 0).all() and np.array_equal(frame[outside], src[outside])
+    assert (flow[feather] > 1e9).all()  # unknown, as Middlebury's readers test it
+    for k, layer in enumerate(records[1]["layers"]):
+        p = layer["parameters"]
+        own = flow_field(
+            FrameFlow(Flow1D(p["u0"], p["u1"]), Flow1D(p["v0"], p["v2"]), 1), (192, 160)
+        )
+        assert np.array_equal(flow[inside[k]], own[inside[k]])
+        warped = cv2.remap(src, *grid(own), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        # as in the whole-frame test: remap against warpAffine, at most 1 level
+        assert np.abs(warped[inside[k]].astype(int) - frame[inside[k]].astype(int)).max() <= 1
