@@ -1,13 +1,14 @@
 """Previews: a contact sheet of a preset's frames, seen at a glance instead of rendered.
 
 Each tile is one frame of the schedule, rendered from the input (:func:`motionfx.rendering.
-render_frame`, the renderer's own per-frame step), labelled with its index, its time and, for a
-keyframe, its index in ``frames``, and marked with its fixed points: the point (x_U, y_V) when
+render_layers`, the renderer's own per-frame step: every layer composited through its region),
+labelled with its index, its time and, for a keyframe, its index in ``frames``, and marked,
+layer by layer, with its region's outline and its fixed points: the point (x_U, y_V) when
 both axes have one, the fixed line x = x_U or y = y_V when one axis has. With ``flow=True``
-each tile also shows a copy of the input with arrows of that frame's flow field: at a grid of
-points, the displacement (U(x), V(y)) of eq. (6), U(x) = u0 + u1·x (so U(x) = u1·(x − x_U)),
-drawn in the image's rows with the paper's y-up convention (:func:`motionfx.imaging.row_flow`:
-V > 0 points up).
+each tile also shows a copy of the input with arrows of that frame's flow field (inside each
+layer's region only): at a grid of points, the displacement (U(x), V(y)) of eq. (6),
+U(x) = u0 + u1·x (so U(x) = u1·(x − x_U)), drawn in the image's rows with the paper's y-up
+convention (:func:`motionfx.imaging.row_flow`: V > 0 points up).
 
 The sheet is bounded whatever the preset: frames are rendered at thumbnail size (the input
 scaled so that its longer side is at most :data:`MAX_THUMBNAIL` pixels, the schedule scaled
@@ -40,7 +41,7 @@ from .io import (
 )
 from .io.images import bgr8_frame
 from .presets import FrameFlow, Preset, resolve_preset
-from .rendering import render_frame
+from .rendering import layer_masks, render_layers
 
 #: Longest side of a thumbnail, pixels (frames are rendered at this size): the default and
 #: largest, and the smallest that can be asked for.
@@ -54,6 +55,8 @@ MAX_TILES = 48
 DEFAULT_COLUMNS = 8
 #: Arrows per side of a tile's flow grid.
 ARROW_GRID = 8
+#: Arrows per side over a region's bounding box.
+REGION_ARROW_GRID = 4
 
 _BACKGROUND = (40, 40, 40)
 _TEXT = (235, 235, 235)
@@ -61,6 +64,8 @@ _TEXT = (235, 235, 235)
 FIXED_COLOUR = (255, 0, 255)
 #: Flow arrows: green, outlined in black to stand out on any picture.
 ARROW_COLOUR = (0, 220, 0)
+#: A region's outline (where its mask crosses one half): cyan.
+REGION_COLOUR = (255, 255, 0)
 _FONT = cv2.FONT_HERSHEY_SIMPLEX
 _LABEL = 16  # height of a tile's label band, pixels
 _HEADER = 20  # height of the sheet's header band
@@ -157,10 +162,14 @@ def fixed_point_pixel(frame: FrameFlow, size: tuple[int, int]) -> tuple[float | 
 
 
 def flow_arrows(
-    frame: FrameFlow, size: tuple[int, int], grid: int = ARROW_GRID
+    frame: FrameFlow,
+    size: tuple[int, int],
+    grid: int = ARROW_GRID,
+    box: tuple[int, int, int, int] | None = None,
 ) -> list[tuple[float, float, float, float]]:
     """The flow field of ``frame`` at a ``grid`` x ``grid`` lattice of cell centres of an
-    image of ``size``: (column, row, d_column, d_row) each, d_column = U(x) with x the column,
+    image of ``size`` (or of its ``box``, (column, row, width, height): a region's bounding
+    box): (column, row, d_column, d_row) each, d_column = U(x) with x the column,
     d_row = −V(y) with y = H − 1 − row (y up). Flows scaled to ``size``.
 
     Examples
@@ -172,11 +181,12 @@ def flow_arrows(
     (31.5, 31.5, -2.03125, -1.96875)
     """
     width, height = size
+    left, top, box_w, box_h = box or (0, 0, width, height)
     arrows = []
     for j in range(grid):
-        row = (j + 0.5) * height / grid - 0.5
+        row = top + (j + 0.5) * box_h / grid - 0.5
         for i in range(grid):
-            column = (i + 0.5) * width / grid - 0.5
+            column = left + (i + 0.5) * box_w / grid - 0.5
             d_col = frame.x(column) if frame.x is not None else 0.0
             d_row = -frame.y(height - 1 - row) if frame.y is not None else 0.0
             arrows.append((column, row, d_col + 0.0, d_row + 0.0))
@@ -208,9 +218,12 @@ def _draw_fixed_points(tile: np.ndarray, frame: FrameFlow) -> None:
         tile[round(row), :] = FIXED_COLOUR
 
 
-def _draw_flow(tile: np.ndarray, frame: FrameFlow, gain: float) -> None:
+def _draw_flow(
+    tile: np.ndarray, frame: FrameFlow, gain: float, mask: np.ndarray | None = None
+) -> None:
     h, w = tile.shape[:2]
-    for column, row, d_col, d_row in flow_arrows(frame, (w, h)):
+    arrows, _ = _layer_arrows(frame, mask, (w, h))
+    for column, row, d_col, d_row in arrows:
         if math.hypot(d_col, d_row) * gain < 2.0:
             continue  # at (or next to) a fixed point: no direction to show
         start = (round(column), round(row))
@@ -220,23 +233,57 @@ def _draw_flow(tile: np.ndarray, frame: FrameFlow, gain: float) -> None:
         cv2.arrowedLine(tile, start, end, ARROW_COLOUR, 1, cv2.LINE_AA, tipLength=tip)
 
 
-def _overlays(tile: np.ndarray, frame: FrameFlow, gain: float | None = None) -> np.ndarray:
-    """Every mark of one panel, drawn in place: the flow arrows (with ``gain``), then the
-    fixed points on top. One function per kind of mark; a region outline goes here."""
-    if gain is not None:
-        _draw_flow(tile, frame, gain)
-    _draw_fixed_points(tile, frame)
+def _draw_region(tile: np.ndarray, mask: np.ndarray | None) -> None:
+    """The outline of a region: where its mask crosses one half (nothing for a layer over
+    the whole frame)."""
+    if mask is None:
+        return
+    inside = (mask >= 0.5).astype(np.uint8)
+    contours, _ = cv2.findContours(inside, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    cv2.drawContours(tile, contours, -1, REGION_COLOUR, 1, cv2.LINE_8)
+
+
+def _overlays(
+    tile: np.ndarray,
+    layers: list[tuple[FrameFlow, np.ndarray | None]],
+    gain: float | None = None,
+) -> np.ndarray:
+    """Every mark of one panel, drawn in place, layer by layer: its region's outline, its
+    flow arrows (with ``gain``; only where its region covers), then its fixed points on top.
+    One function per kind of mark."""
+    for frame, mask in layers:
+        _draw_region(tile, mask)
+        if gain is not None:
+            _draw_flow(tile, frame, gain, mask)
+        _draw_fixed_points(tile, frame)
     return tile
 
 
-def _arrow_gain(frames: list[FrameFlow], size: tuple[int, int]) -> float:
-    """One gain for the sheet: the longest displacement drawn spans 0.9 of a grid step."""
-    longest = max(
-        (math.hypot(dc, dr) for f in frames for _, _, dc, dr in flow_arrows(f, size)),
-        default=0.0,
-    )
-    step = min(size) / ARROW_GRID
-    return 0.9 * step / longest if longest > 0 else 1.0
+def _layer_arrows(
+    frame: FrameFlow, mask: np.ndarray | None, size: tuple[int, int]
+) -> tuple[list[tuple[float, float, float, float]], float]:
+    """The arrows of one layer and their lattice's step (pixels): over the whole frame, or
+    over its region's bounding box, keeping the points inside the region (a small region
+    would fall between the whole frame's points; outside it nothing moves)."""
+    if mask is None:
+        return flow_arrows(frame, size), min(size) / ARROW_GRID
+    left, top, box_w, box_h = cv2.boundingRect((mask > 0).astype(np.uint8))
+    box = (left, top, box_w, box_h)
+    arrows = [
+        arrow
+        for arrow in flow_arrows(frame, size, REGION_ARROW_GRID, box)
+        if mask[round(arrow[1]), round(arrow[0])] > 0.0
+    ]
+    return arrows, max(1.0, min(box_w, box_h) / REGION_ARROW_GRID)
+
+
+def _arrow_gain(layers: list[tuple[FrameFlow, np.ndarray | None]], size: tuple[int, int]) -> float:
+    """One gain for the sheet: no arrow drawn is longer than 0.9 of its lattice's step."""
+    gains = []
+    for frame, mask in layers:
+        arrows, step = _layer_arrows(frame, mask, size)
+        gains += [0.9 * step / math.hypot(dc, dr) for *_, dc, dr in arrows if dc or dr]
+    return min(gains, default=1.0)
 
 
 def _label(band: np.ndarray, text: str, scale: float = 0.38) -> None:
@@ -327,13 +374,16 @@ def contact_sheet(
     size = thumbnail_size(source.shape[1], source.shape[0], thumbnail)
     if size != (source.shape[1], source.shape[0]):
         source = cv2.resize(source, size, interpolation=cv2.INTER_AREA)
-    schedule = preset.schedule(size)
+    schedules = preset.layer_schedules(size)
+    schedule = schedules[0]
+    masks = layer_masks(preset, size)
     wanted = columns or DEFAULT_COLUMNS
     shown = sample_frames(len(schedule), min(MAX_TILES, wanted * MAX_ROWS, frames or MAX_TILES))
     cols = min(wanted, len(shown))
     rows = math.ceil(len(shown) / cols)
     chosen = [schedule[k] for k in shown]
-    gain = _arrow_gain(chosen, size) if flow else None
+    pairs = [(s[k], mask) for s, mask in zip(schedules, masks) for k in shown]
+    gain = _arrow_gain(pairs, size) if flow else None
 
     w, h = size
     panels = 2 if flow else 1
@@ -352,11 +402,13 @@ def contact_sheet(
     base = _display(source) if flow else None
     for i, frame in enumerate(chosen):
         x, y = layout.tile(i)
-        rendered = render_frame(source, frame, method, len(schedule), options)
-        sheet[y : y + h, x : x + w] = _overlays(_display(rendered), frame)
+        frames_now = [s[frame.index] for s in schedules]
+        layers = list(zip(frames_now, masks))
+        rendered = render_layers(source, frames_now, masks, method, len(schedule), options)
+        sheet[y : y + h, x : x + w] = _overlays(_display(rendered), layers)
         if base is not None:
             below = y + h + _GAP
-            sheet[below : below + h, x : x + w] = _overlays(base.copy(), frame, gain)
+            sheet[below : below + h, x : x + w] = _overlays(base.copy(), layers, gain)
         key = "" if frame.keyframe is None else f" k{frame.keyframe}"
         _label(
             sheet[y - _LABEL : y, x : x + w],

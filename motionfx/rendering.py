@@ -264,31 +264,49 @@ def _frames(
         for image, frame, n, t in _scheduled(preset, source, only):
             yield render_frame(image, frame, method, n, options), t
         return
-    # Layers and regions: every layer filtered from the input, composited in order over the
-    # result so far through its region's mask (made once per frame size).
+    # Layers and regions: masks made once per frame size.
     schedules = preset.layer_schedules(source.size)
     masks: dict[tuple[int, int], list[np.ndarray | None]] = {}
     for image, frame, n, t in _scheduled(preset, source, only):
         size = (image.shape[1], image.shape[0])
         if size not in masks:
-            masks[size] = [
-                None
-                if layer.region is None
-                else region_mask(layer.region, size, preset.reference_size)
-                for layer in preset.layers
-            ]
-        result = image
-        for schedule, mask in zip(schedules, masks[size]):
-            layer_frame = schedule[frame.index]
-            # an identity frame is the input itself: composited too (it covers the layers
-            # below), without filtering
-            filtered = (
-                image
-                if layer_frame.is_identity
-                else render_frame(image, layer_frame, method, n, options)
-            )
-            result = composite(result, filtered, mask)
-        yield result, t
+            masks[size] = layer_masks(preset, size)
+        layers = [schedule[frame.index] for schedule in schedules]
+        yield render_layers(image, layers, masks[size], method, n, options), t
+
+
+def layer_masks(preset: Preset, size: tuple[int, int]) -> list[np.ndarray | None]:
+    """Each layer's region mask on an image of ``size`` (W, H); None for a layer without a
+    region (the whole frame). See :func:`motionfx.presets.region_mask`."""
+    return [
+        None if layer.region is None else region_mask(layer.region, size, preset.reference_size)
+        for layer in preset.layers
+    ]
+
+
+def render_layers(
+    image: np.ndarray,
+    frames: Sequence[FrameFlow],
+    masks: Sequence[np.ndarray | None],
+    method: str,
+    n_frames: int,
+    options: dict | None = None,
+) -> np.ndarray:
+    """One output frame of a preset with layers or regions: every layer's frame filtered from
+    ``image`` and composited in order over the result so far through its mask
+    (:func:`motionfx.composite.composite`: the input, exactly, where no region covers).
+
+    ``frames`` holds each layer's schedule entry for this output frame
+    (:meth:`Preset.layer_schedules`), ``masks`` each layer's mask (:func:`layer_masks`).
+    """
+    result = image
+    for frame, mask in zip(frames, masks):
+        # an identity frame is the input itself: composited too (it covers the layers below)
+        filtered = (
+            image if frame.is_identity else render_frame(image, frame, method, n_frames, options)
+        )
+        result = composite(result, filtered, mask)
+    return result
 
 
 def _opaque(image: np.ndarray) -> np.ndarray:

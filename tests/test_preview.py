@@ -15,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 import yaml
@@ -22,16 +23,19 @@ import yaml
 from motionfx import load_preset, read_image, render_frames, resolve_preset
 from motionfx.cli import main
 from motionfx.preview import (
+    ARROW_COLOUR,
     FIXED_COLOUR,
     MAX_COLUMNS,
     MAX_ROWS,
     MAX_THUMBNAIL,
     MAX_TILES,
+    REGION_COLOUR,
     contact_sheet,
     flow_arrows,
     sample_frames,
     write_preview,
 )
+from motionfx.rendering import layer_masks
 from motionfx.starter import SCHEMA_PATH, starter_text, write_starter
 
 from .test_schema import BUNDLED, errors
@@ -86,6 +90,29 @@ def test_sheet_shape_and_tiles_are_the_rendered_frames():
         marked = is_mark(got)
         assert np.array_equal(got[~marked], frame[~marked]), i
         assert marked.any() == (i != 0), i  # frame 0 is the input: no motion, no fixed point
+
+
+def test_layers_are_composited_and_their_regions_outlined():
+    """both-eyes (two layers in ellipses): each tile is the composited frame the renderer
+    writes, not the first layer's motion over the whole image; every tile outlines both
+    regions, and the flow arrows stay inside them."""
+    preset = resolve_preset("both-eyes")
+    sheet = contact_sheet(preset, flow=True, columns=6)
+    frames = list(render_frames(preset))
+    assert sheet.size == (frames[0].shape[1], frames[0].shape[0])  # no thumbnail resize
+    masks = layer_masks(preset, sheet.size)
+    near = np.zeros(masks[0].shape, bool)
+    for mask in masks:  # a region and the few pixels its arrows and marks reach past it
+        near |= cv2.dilate((mask > 0).astype(np.uint8), np.ones((25, 25), np.uint8)) > 0
+    for i, k in enumerate(sheet.frames):
+        got = tile(sheet, i)
+        outline = (got == REGION_COLOUR).all(axis=-1)
+        marked = is_mark(got) | outline
+        assert np.array_equal(got[~marked], frames[k][~marked]), k
+        assert outline.sum() > 100, k  # two ellipse outlines, 17x10 px each at least
+        arrows = (tile(sheet, i, panel=1) == ARROW_COLOUR).all(axis=-1)
+        assert not arrows[~near].any(), k
+    assert any((tile(sheet, i, panel=1) == ARROW_COLOUR).all(axis=-1).any() for i in range(6))
 
 
 def test_every_tile_is_numbered():
