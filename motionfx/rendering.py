@@ -579,13 +579,30 @@ def comparison_frames(
     from .compare import compare_grid, method_tiles
 
     options = {m: preset.method_options(m) for m in methods}
+    schedules = preset.layer_schedules(source.size)
     for image, frame, n, t in _scheduled(preset, source):
-        yield (
-            compare_grid(
-                method_tiles(_opaque(image), methods, frame.x, frame.y, frame.index, n, options)
-            ),
-            t,
-        )
+        if preset.is_plain:
+            tiles = method_tiles(_opaque(image), methods, frame.x, frame.y, frame.index, n, options)
+        else:
+            tiles = _layered_tiles(preset, _opaque(image), schedules, frame.index, methods, n)
+        yield compare_grid(tiles), t
+
+
+def _layered_tiles(
+    preset: Preset,
+    image: np.ndarray,
+    schedules: list[list[FrameFlow]],
+    index: int,
+    methods: Sequence[str],
+    n: int,
+) -> list[tuple[str, np.ndarray]]:
+    """A comparison's tiles for a preset with layers or regions: the input, then each method
+    composited through the regions as the renderer does (:func:`render_layers`)."""
+    masks = layer_masks(preset, (image.shape[1], image.shape[0]))
+    frames = [schedule[index] for schedule in schedules]
+    return [("input", image)] + [
+        (m, render_layers(image, frames, masks, m, n, preset.method_options(m))) for m in methods
+    ]
 
 
 def comparison_still(
@@ -617,5 +634,9 @@ def comparison_still(
     image = _opaque(image)
     flows = schedule[frame]
     options = {m: preset.method_options(m) for m in methods}
-    tiles = method_tiles(image, methods, flows.x, flows.y, flows.index, len(schedule), options)
+    if preset.is_plain:
+        tiles = method_tiles(image, methods, flows.x, flows.y, flows.index, len(schedule), options)
+    else:
+        schedules = preset.layer_schedules(source.size)
+        tiles = _layered_tiles(preset, image, schedules, frame, methods, len(schedule))
     return still_figure(tiles, crop_fraction=0.5, zoom=2)  # crops as wide as the tiles

@@ -164,3 +164,19 @@ def test_method_tiles_puts_the_input_first():
     assert all(t.shape == img.shape and t.dtype == img.dtype for _, t in tiles)
     grid = compare_grid(tiles)
     assert grid.shape == (24, 3 * 32 + 2 * 2, 3)
+
+
+def test_a_layered_preset_is_compared_through_its_regions():
+    """both-eyes: every method's tile is composited through the eye regions as the renderer
+    does: the face below the eyes is the input in every column, the eyes are not."""
+    from motionfx.rendering import COMPARE_METHODS, comparison_still
+
+    figure = comparison_still("both-eyes", 6)
+    w, sep = 240, 2  # the 240x240 sample: columns of max(240, 2 x 120), 2 px separators
+    assert figure.shape[1] == (1 + len(COMPARE_METHODS)) * (w + sep) - sep
+    face, eye = (slice(160, 240), slice(0, w)), (slice(88, 110), slice(66, 102))
+    for k in range(1, 1 + len(COMPARE_METHODS)):
+        column = slice(k * (w + sep), k * (w + sep) + w)
+        tile = figure[:240, column]
+        assert np.array_equal(tile[face], figure[:240, :w][face]), COMPARE_METHODS[k - 1]
+        assert not np.array_equal(tile[eye], figure[:240, :w][eye]), COMPARE_METHODS[k - 1]
