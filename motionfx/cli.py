@@ -1013,6 +1013,12 @@ def cmd_validate(args) -> int:
     from .validation import validate_frame
 
     preset = as_preset(args.preset)
+    if not preset.is_plain:
+        raise MotionfxError(
+            f"{preset.path}: validate estimates one affine motion of the whole frame, and "
+            f"{preset.name!r} moves parts of it (region or layers); render it and check the "
+            "region, or use 'motionfx dataset' for its per-pixel ground truth"
+        )
     _detail_preset(preset, args)
     source = args.input or preset.sample
     image = read_image(source, max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS)

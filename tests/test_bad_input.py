@@ -797,6 +797,7 @@ USAGE = {
     "bad-method": (["render", "zoom-in", "--method", "blur"], ["argument --method", "blur"]),
     "bad-methods": (["compare", "zoom-in", "--methods", "green,blur"], ["unknown method 'blur'"]),
     "unknown-command": (["rendr"], ["invalid choice: 'rendr'"]),
+    "validate-regions": (["validate", "both-eyes"], ["both-eyes.yaml", "region or layers"]),
     "no-command": ([], ["required: command"]),
     "frame-outside": (["validate", "zoom-in", "--frame", "99"], ["--frame 99", "0 to 15"]),
     "still-outside": (
