@@ -50,6 +50,14 @@ HEADER = """\
 #                       u1 in (2 - 2*sqrt(2), 2) = (-0.8284, 2)
 #     y: {{v0, v2, y_V}}  vertical flow, the same in the paper's frame (origin bottom-left, y up)
 #     tween: N          N in-between frames interpolated to the next keyframe (at most 1000)
+#     at: 1.5s          or place the keyframe in time (seconds; frame round(at * fps))
+#     ease: in-out      the tween leading here: linear (default) | in | out | in-out | sine
+#   region          where the motion applies, the rest is the input exactly:
+#                   {{ellipse: [cx, cy, rx, ry]}} | {{rect: [x, y, w, h]}} |
+#                   {{polygon: [[x, y], ...]}} | {{mask: file.png}}, plus feather: PX
+#                   (reference coordinates, y up)
+#   layers          instead of frames and region: a list of {{name, region, frames}}, each
+#                   filtered from the input and composited in order
 #
 """
 
