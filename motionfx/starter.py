@@ -115,6 +115,13 @@ def starter_text(name: str, source: str | os.PathLike = DEFAULT_SOURCE) -> str:
         shown = ascii(name) if isinstance(name, str) else repr(name)
         raise InputError(f"preset name {shown} is not {NAME_RULE}")
     preset = resolve_preset(source if isinstance(source, str) else Path(source))
+    for layer in preset.layers:
+        if layer.region is not None and layer.region.path is not None:
+            # a mask is named relative to its preset: the copy, elsewhere, would not find it
+            raise InputError(
+                f"{preset.path}: uses a mask image ({layer.region.path.name}); a starter is "
+                "made from presets without masks: copy the preset and its mask instead"
+            )
     text = preset.path.read_text(encoding="utf-8")
     text = _MODELINE.sub("", text, count=1) if _MODELINE.match(text) else text
     text = _replace(text, "sample", json.dumps(str(preset.sample)))

@@ -282,3 +282,16 @@ def test_a_region_around_a_single_pixel_centre_is_accepted(tmp_path):
     assert mask.sum() == 1 and mask[8 - 1 - 4, 3] == 1
     with pytest.raises(PresetError, match="covers no pixel"):
         load_preset(write_preset(tmp_path, body.replace("[3, 4,", "[3.5, 4,"), size=(8, 8)))
+
+
+def test_a_starter_is_not_made_from_a_preset_with_a_mask(tmp_path):
+    """The mask is named relative to its preset; a starter written elsewhere would lose it."""
+    from motionfx.errors import InputError
+    from motionfx.starter import starter_text
+
+    picture = np.zeros((64, 64), np.uint8)
+    picture[5:20, 30:40] = 255
+    cv2.imwrite(str(tmp_path / "m.png"), picture)
+    path = write_preset(tmp_path, "region: {mask: m.png}\nframes: [{x: {u0: 2}}]\n", size=(64, 64))
+    with pytest.raises(InputError, match=r"p.yaml: uses a mask image \(m.png\)"):
+        starter_text("copy", path)
