@@ -404,6 +404,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="write only output frame N, as a still image (-o still.png)",
     )
     p.add_argument(
+        "--workers",
+        type=_positive_int,
+        metavar="N",
+        help="a video input: render it in time ranges on N local Dask worker processes, "
+        "joined into the .mp4/.webm output",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDR",
+        help="a video input: render its time ranges on the Dask cluster at ADDR "
+        "(tcp://host:8786; default $MOTIONFX_SCHEDULER)",
+    )
+    p.add_argument(
         "--json",
         action="store_true",
         help="print the summary (frames, size, seconds, output) as JSON on stdout",
@@ -614,6 +627,7 @@ def _detail_preset(preset, args) -> None:
 
 
 def cmd_render(args) -> int:
+    from .cluster import scheduler_address
     from .rendering import as_preset, render
 
     preset = as_preset(args.preset)
@@ -624,6 +638,8 @@ def cmd_render(args) -> int:
         args.output,
         method=args.method,
         frame=args.frame,
+        workers=args.workers,
+        scheduler=scheduler_address(args.scheduler),
         **_render_kwargs(args),
     )
     _notes(summary)

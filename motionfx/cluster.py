@@ -124,6 +124,9 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             host="127.0.0.1",
             dashboard_address=None,
             worker_dashboard_address=None,
+            # The scheduler's HTTP routes (health, metrics) listen even without a dashboard, by
+            # default on port 8787 with a warning on stderr when another cluster holds it.
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
             silence_logs=50,  # logging.CRITICAL: Dask's own lines stay off the terminal
             env={"MOTIONFX_THREADS": "1"},
             timeout=CONNECT_TIMEOUT,

@@ -371,6 +371,8 @@ def render(
     max_pixels: int = DEFAULT_MAX_PIXELS,
     encoding: Encoding = Encoding(),
     frame: int | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
 ) -> RenderSummary:
     """Render ``preset`` to ``output`` (format from its extension) and return a summary.
 
@@ -381,7 +383,9 @@ def render(
     variable frame rate included). A video's audio goes into .mp4 and .webm outputs (see
     ``encoding``). ``frame``: write only output frame ``frame`` as a still image
     (``output`` a .png, .jpg, .tif, ... file). A progress bar is shown on a terminal unless
-    ``quiet``.
+    ``quiet``. ``workers`` (local Dask worker processes) or ``scheduler`` (a Dask scheduler's
+    address): a video input is rendered in time ranges on those workers and joined into the
+    .mp4 or .webm output (:func:`motionfx.chunked.render_chunked`); other inputs ignore them.
 
     Examples
     --------
@@ -397,6 +401,23 @@ def render(
     method = method or preset.method
     if frame is not None:
         return _render_still(preset, input, output, frame, method, size, overwrite, max_pixels)
+    if (workers is not None or scheduler is not None) and _is_video_file(input):
+        assert isinstance(input, (str, Path))
+        from .chunked import render_chunked
+
+        return render_chunked(
+            preset,
+            input,
+            default_output(preset) if output is None else output,
+            workers=workers,
+            scheduler=scheduler,
+            method=method,
+            size=size,
+            overwrite=overwrite,
+            max_pixels=max_pixels,
+            encoding=encoding,
+            fps=fps,
+        )
     return _render_stream(
         preset,
         input,
@@ -409,6 +430,11 @@ def render(
         lambda source: _frames(preset, source, method),
         encoding,
     )
+
+
+def _is_video_file(input) -> bool:
+    """Whether ``input`` names a video file (not an array, an image or an image sequence)."""
+    return isinstance(input, (str, Path)) and not media.is_sequence(input) and media.is_video(input)
 
 
 def _render_still(preset, input, output, frame, method, size, overwrite, max_pixels):

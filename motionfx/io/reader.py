@@ -190,6 +190,32 @@ class VideoReader:
             container.close()
             handle.close()
 
+    def timed_range(self, start: int, stop: int | None) -> Iterator[tuple[np.ndarray, Fraction]]:
+        """(frame, time in s since the first frame) for the frames whose timestamp, in
+        :attr:`time_base` units, is in [``start``, ``stop``) (``stop`` None: to the end).
+
+        The file is opened on its own and sought to the key frame at or before ``start``
+        (frames before ``start`` are decoded and dropped), so that workers can each render one
+        time range of a video (:mod:`motionfx.chunked`); times are those :meth:`timed` gives.
+        """
+        container, handle = _open_container(self.path)
+        try:
+            stream = container.streams.video[0]
+            stream.thread_type = "AUTO"
+            first = Fraction(start) * self.time_base
+            last = None if stop is None else Fraction(stop) * self.time_base
+            if first > self.start:
+                container.seek(start, stream=stream, backward=True, any_frame=False)
+            for image, t in self._decode(container, stream):
+                if t < first:
+                    continue
+                if last is not None and t >= last:
+                    break
+                yield image, t - self.start
+        finally:
+            container.close()
+            handle.close()
+
     def __iter__(self) -> Iterator[np.ndarray]:
         for image, _ in self.timed():
             yield image
