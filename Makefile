@@ -3,6 +3,11 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# The augment extra (motionfx.augment, tests/test_augment.py) without the opencv-python-headless
+# it names, which would replace opencv-contrib-python-headless's cv2: albumentations and albucore
+# with --no-deps, then the rest of what they require (albumentations 2.0.8's metadata).
+ALBUMENTATIONS      := 'albumentations==2.0.8' 'albucore==0.0.24'
+ALBUMENTATIONS_DEPS := 'pydantic>=2.9.2' 'stringzilla>=3.10.4' 'simsimd>=5.9.2'
 
 .PHONY: venv test bench presets compare validate gallery figures clean install uninstall
 
@@ -12,6 +17,8 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet --no-deps $(ALBUMENTATIONS)
+	$(PY) -m pip install --quiet $(ALBUMENTATIONS_DEPS)
 	$(PY) -m motionfx warmup
 	touch $(STAMP)
 
