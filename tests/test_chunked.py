@@ -134,7 +134,9 @@ def decoded(path):
             duration=v.duration * v.time_base if v.duration else None,
         )
     with av.open(os.fspath(path)) as c:
-        info["keys"] = [p.pts for p in c.demux(video=0) if p.is_keyframe and p.pts is not None]
+        packets = [p for p in c.demux(video=0) if p.pts is not None]
+        info["keys"] = [p.pts for p in packets if p.is_keyframe]
+        info["packets"] = sorted((p.pts, p.duration) for p in packets)  # display order
     with av.open(os.fspath(path)) as c:
         a = c.streams.audio[0]
         samples = sum(f.samples for f in c.decode(a))
@@ -213,6 +215,11 @@ def test_chunked_mp4_equals_the_one_process_render(clip, tmp_path):
     assert len(b["frames"]) == len(a["frames"]) == round(SECONDS * FPS)
     assert [t for t, _ in b["frames"]] == [t for t, _ in a["frames"]]  # every timestamp
     assert b["duration"] == a["duration"] == Fraction(3)
+    # Continuous across the joins: each frame lasts up to the next, the last to the end.
+    assert b["packets"] == a["packets"]
+    ends = [pts + d for pts, d in b["packets"]]
+    assert ends[:-1] == [pts for pts, _ in b["packets"][1:]]
+    assert ends[-1] * a["time_base"] == 3
     # It was cut: a segment starts with a key frame at each range's first frame (4 ranges
     # for 2 workers, at frames 15, 45 and 60); the one-process encode has its own.
     cuts = [round(Fraction(k, FPS) / a["time_base"]) for k in (15, 45, 60)]
@@ -237,6 +244,7 @@ def test_chunked_webm_reencodes_the_audio_once(clip, tmp_path):
     assert proc.stderr == ""
     a, b = decoded(single), decoded(chunked)
     assert [t for t, _ in b["frames"]] == [t for t, _ in a["frames"]]
+    assert b["packets"] == a["packets"]  # the durations of the WebM track's default, too
     psnr = [cv2.PSNR(x, y) for (_, x), (_, y) in zip(a["frames"], b["frames"])]
     assert min(psnr) > 28.0  # VP9 realtime: measured 31.7 dB worst, 89 dB mean
     assert b["audio"]["codec"] == a["audio"]["codec"] == "opus"  # AAC cannot go in WebM

@@ -264,6 +264,8 @@ def _mux(segments, fd: int, file: str, kind: str, shown: Path, audio, end: Fract
                 if stream is None:
                     stream = out.add_stream_from_template(source)
                     stream.time_base = source.time_base
+                    if source.average_rate:  # a WebM track's default frame duration
+                        stream.codec_context.framerate = source.average_rate
                     extradata = source.codec_context.extradata
                     if audio is not None:
                         passing = AudioPass(audio, out, kind, shown)
