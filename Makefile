@@ -43,6 +43,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
 	$(PY) benchmarks/bench_render.py
 	$(PY) benchmarks/bench_formats.py
+	$(PY) benchmarks/bench_chunked.py
 
 presets: $(STAMP)
 	$(PY) -m motionfx render-all --out out

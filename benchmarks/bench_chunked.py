@@ -1,11 +1,15 @@
 """`make bench`, chunked render: one long 1080p video in one process against ``--workers 2``.
 
-The input is made here: 240 frames (8 s at 30 fps) of a panning 1920×1080 texture, H.264 with
-a key frame every second (as cameras and encoders commonly write), and an AAC tone. Both
+The input is made here: 600 frames (20 s at 30 fps) of a panning 1920×1080 texture, H.264
+with a key frame every second (as cameras and encoders commonly write), and an AAC tone. Both
 renders run as the command a user types (``python -m motionfx render zoom-in -i long.mp4``),
 so the chunked time includes starting the local Dask cluster, cutting, the segments' own
 read-back and the join; each pair runs back to back, three times, and the ratio is taken
 within each pair. Both outputs are checked to have the same frame count and timestamps.
+
+The fixed cost of a chunked render (starting the workers, importing motionfx and loading the
+compiled kernels in each, stopping them) is measured the same way on a 1-second clip: the
+chunked time less the one-process time.
 """
 
 from __future__ import annotations
@@ -21,13 +25,13 @@ import av
 import cv2
 import numpy as np
 
-W, H, FPS, FRAMES, GOP = 1920, 1080, 30, 240, 30
+W, H, FPS, FRAMES, GOP = 1920, 1080, 30, 600, 30
 REPEATS = 3
 
 
-def make_input(path: Path) -> None:
+def make_input(path: Path, frames: int = FRAMES) -> None:
     rng = np.random.default_rng(0)
-    base = cv2.GaussianBlur(rng.integers(0, 256, (H, W + FRAMES * 4, 3), np.uint8), (0, 0), 2)
+    base = cv2.GaussianBlur(rng.integers(0, 256, (H, W + 400, 3), np.uint8), (0, 0), 2)
     tb = Fraction(1, 15360)
     with av.open(str(path), "w") as c:
         v = c.add_stream("libx264", rate=FPS)
@@ -36,16 +40,16 @@ def make_input(path: Path) -> None:
         v.options = {"preset": "ultrafast", "x264-params": f"keyint={GOP}:min-keyint={GOP}"}
         a = c.add_stream("aac", rate=48000)
         a.layout = "stereo"
-        for i in range(FRAMES):
+        for i in range(frames):
             frame = av.VideoFrame.from_ndarray(
-                np.ascontiguousarray(base[:, 4 * i : 4 * i + W]), format="bgr24"
+                np.ascontiguousarray(base[:, 4 * (i % 100) : 4 * (i % 100) + W]), format="bgr24"
             )
             frame.pts, frame.time_base = round(Fraction(i, FPS) / tb), tb
             for p in v.encode(frame):
                 c.mux(p)
         for p in v.encode(None):
             c.mux(p)
-        n = FRAMES * 48000 // FPS
+        n = frames * 48000 // FPS
         tone = (0.2 * np.sin(2 * np.pi * 440 * np.arange(n) / 48000)).astype(np.float32)
         for k in range(0, n, 1024):
             chunk = tone[k : k + 1024]
@@ -74,16 +78,23 @@ def times(path: Path) -> list[int]:
 
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
-        source = Path(tmp) / "long.mp4"
+        source, short = Path(tmp) / "long.mp4", Path(tmp) / "short.mp4"
         make_input(source)
+        make_input(short, FPS)
         print(f"chunked render: {FRAMES} frames {W}x{H} H.264 (key frame every {GOP}), zoom-in")
-        print("| run | one process | --workers 2 | one / chunked |")
-        print("|---|---|---|---|")
+        print("| run | one process | --workers 2 | one / chunked | fixed cost (1 s clip) |")
+        print("|---|---|---|---|---|")
         for run in range(1, REPEATS + 1):
             one = render(source, Path(tmp) / "one.mp4")
             two = render(source, Path(tmp) / "two.mp4", "--workers", "2")
             assert times(Path(tmp) / "one.mp4") == times(Path(tmp) / "two.mp4")
-            print(f"| {run} | {one:.1f} s | {two:.1f} s | **{one / two:.2f}** |", flush=True)
+            fixed = render(short, Path(tmp) / "s2.mp4", "--workers", "2") - render(
+                short, Path(tmp) / "s1.mp4"
+            )
+            print(
+                f"| {run} | {one:.1f} s | {two:.1f} s | **{one / two:.2f}** | {fixed:.1f} s |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

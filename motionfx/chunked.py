@@ -22,6 +22,7 @@ identical with a lossless setting (``--quality 0`` for H.264).
 
 from __future__ import annotations
 
+import logging
 import os
 import tempfile
 import time
@@ -203,6 +204,10 @@ def render_chunked(
                 notes.append(
                     f"{path} has no key frame to cut at after its first: rendered as one range"
                 )
+            logging.getLogger("motionfx").debug(
+                f"{path}: {len(keys.pts)} frames cut into {len(ranges)} ranges at frames "
+                f"{', '.join(str(r.index) for r in ranges)} for {count} worker threads"
+            )
             segments = [Path(staging.folder) / f"segment{i:05d}.{kind}" for i in range(len(ranges))]
             futures = [
                 client.submit(
