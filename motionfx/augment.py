@@ -15,6 +15,7 @@ ImportError that says so.
 from __future__ import annotations
 
 import math
+import os
 from typing import Any
 
 import numpy as np
@@ -109,6 +110,10 @@ def _range(value: Any, name: str) -> tuple[float, float]:
         )
     return lo, hi
 
+
+# albumentations asks PyPI for a newer version of itself when it is imported, and warns on
+# stderr when it cannot; a library imported by motionfx does not go on the network unasked.
+os.environ.setdefault("NO_ALBUMENTATIONS_UPDATE", "1")
 
 try:
     import albumentations as _albumentations

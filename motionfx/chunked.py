@@ -97,6 +97,10 @@ def render_range(
     OutputError
         If a frame's size is not ``frame_size`` (as a one-process render refuses it).
     """
+    if not segment.parent.is_dir():
+        # The render it belongs to has failed and removed its folder (a task already running
+        # on a remote worker is not stopped by a cancel): do not create the folder again.
+        raise OutputError(f"{shown}: the render was abandoned (its segment folder is gone)")
     video = media.open_video(path, max_pixels=max_pixels)
     try:
         schedule = preset.schedule(frame_size)

@@ -12,7 +12,7 @@ import pytest
 from motionfx import Flow1D, green_filter
 from motionfx.augment import green_motion, motion_flows
 
-try:
+try:  # (motionfx.augment, imported above, keeps albumentations' import off the network)
     import albumentations as A
 
     from motionfx.augment import GreenMotion
