@@ -269,6 +269,7 @@ def test_against_a_scheduler_started_as_its_own_process(clip, tmp_path):
     logs = tmp_path / "logs"
     logs.mkdir()
     procs = []
+    scheduler_log, worker_log = open(logs / "scheduler.log", "w"), open(logs / "worker.log", "w")
     try:
         procs.append(
             subprocess.Popen(
@@ -284,7 +285,7 @@ def test_against_a_scheduler_started_as_its_own_process(clip, tmp_path):
                     "127.0.0.1:0",
                 ],
                 stdout=subprocess.DEVNULL,
-                stderr=open(logs / "scheduler.log", "w"),
+                stderr=scheduler_log,
             )
         )
         procs.append(
@@ -304,7 +305,7 @@ def test_against_a_scheduler_started_as_its_own_process(clip, tmp_path):
                     "60",
                 ],
                 stdout=subprocess.DEVNULL,
-                stderr=open(logs / "worker.log", "w"),
+                stderr=worker_log,
                 env={**os.environ, "MOTIONFX_THREADS": "1"},
             )
         )
@@ -330,6 +331,8 @@ def test_against_a_scheduler_started_as_its_own_process(clip, tmp_path):
             p.kill()
         for p in procs:
             p.wait(timeout=30)
+        scheduler_log.close()
+        worker_log.close()
 
 
 # ------------------------------------------------------------------------------ failures
