@@ -172,13 +172,14 @@ def test_key_frames_are_read_from_packets_and_ranges_balance(clip):
     assert plan_ranges(KeyFrames(TB, (0, 1, 2, 3), (0,)), 4) == [Range(0, 4, 0, None)]
 
 
-def test_every_range_renders_exactly_the_frames_of_the_one_process_render(clip, tmp_path):
+@pytest.mark.parametrize("size", [None, (48, 32)])
+def test_every_range_renders_exactly_the_frames_of_the_one_process_render(clip, tmp_path, size):
     """Before encoding, the chunked render is the one-process render: each range rendered to
     PNG frames (no codec) gives, concatenated, exactly the one-process PNG frames, each with
     its schedule entry (the preset's schedule is shorter than the video, so it repeats)."""
     preset = resolve_preset("zoom-in")
     assert len(preset.schedule((W, H))) < round(SECONDS * FPS)
-    render(preset, clip, tmp_path / "single")
+    render(preset, clip, tmp_path / "single", size=size)
     single = [cv2.imread(str(p)) for p in sorted((tmp_path / "single").iterdir())]
     keys = scan_key_frames(clip)
     chunked = []
@@ -190,8 +191,8 @@ def test_every_range_renders_exactly_the_frames_of_the_one_process_render(clip, 
             tmp_path / f"range{i}",
             tmp_path / "out",
             method=preset.method,
-            size=None,
-            frame_size=(W, H),
+            size=size,
+            frame_size=size or (W, H),
             max_pixels=None,
             encoding=Encoding(),
             rate=FPS,
@@ -367,6 +368,18 @@ def test_what_a_chunked_render_refuses(clip, tmp_path, extra, needles):
     proc = run("render", "zoom-in", "-i", clip, *extra, *workers, timeout=60)
     one_error_line(proc, *needles)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_bad_input_and_no_clobber_fail_before_any_work(clip, tmp_path):
+    proc = run("render", "zoom-in", "-i", tmp_path / "missing.mp4", "-o", tmp_path / "x.mp4",
+               "--workers", "2", timeout=60)  # fmt: skip
+    one_error_line(proc, "missing.mp4", "no such file")
+    existing = tmp_path / "x.mp4"
+    existing.write_bytes(b"kept")
+    proc = run("render", "zoom-in", "-i", clip, "-o", existing, "--workers", "2", "--no-clobber",
+               timeout=60)  # fmt: skip
+    one_error_line(proc, "x.mp4", "no-clobber")
+    assert existing.read_bytes() == b"kept" and os.listdir(tmp_path) == ["x.mp4"]
 
 
 def test_a_still_input_ignores_the_flags(tmp_path):
