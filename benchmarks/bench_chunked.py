@@ -7,13 +7,18 @@ so the chunked time includes starting the local Dask cluster, cutting, the segme
 read-back and the join; each pair runs back to back, three times, and the ratio is taken
 within each pair. Both outputs are checked to have the same frame count and timestamps.
 
-The fixed cost of a chunked render (starting the workers, importing motionfx and loading the
-compiled kernels in each, stopping them) is measured the same way on a 1-second clip: the
-chunked time less the one-process time.
+"Cores used" is the CPU time of the command and of every process it started (the Dask
+workers included), over its wall-clock time: a one-process render already keeps more than one
+core busy (the filter's threads, x264's frame threads), which bounds what two workers can add
+on two cores. The fixed cost of a chunked render (starting the workers, importing motionfx
+and loading the compiled kernels in each, stopping them) is measured the same way on a
+1-second clip: the chunked time less the one-process time.
 """
 
 from __future__ import annotations
 
+import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -61,14 +66,19 @@ def make_input(path: Path, frames: int = FRAMES) -> None:
             c.mux(p)
 
 
-def render(source: Path, out: Path, *extra: str) -> float:
+def render(source: Path, out: Path, *extra: str) -> tuple[float, float]:
+    """Wall-clock seconds and CPU seconds (the command and every process it waited for)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(
         [sys.executable, "-m", "motionfx", "render", "zoom-in", "-i", str(source), "-o", str(out),
          "--quiet", *extra],
         check=True,
     )  # fmt: skip
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+    return wall, cpu
 
 
 def times(path: Path) -> list[int]:
@@ -82,17 +92,21 @@ def main() -> None:
         make_input(source)
         make_input(short, FPS)
         print(f"chunked render: {FRAMES} frames {W}x{H} H.264 (key frame every {GOP}), zoom-in")
-        print("| run | one process | --workers 2 | one / chunked | fixed cost (1 s clip) |")
+        print(f"load average at the start: {os.getloadavg()[0]:.1f}")
+        print(
+            "| run | one process (cores used) | --workers 2 (cores used) | one / chunked "
+            "| fixed cost (1 s clip) |"
+        )
         print("|---|---|---|---|---|")
         for run in range(1, REPEATS + 1):
-            one = render(source, Path(tmp) / "one.mp4")
-            two = render(source, Path(tmp) / "two.mp4", "--workers", "2")
+            one, one_cpu = render(source, Path(tmp) / "one.mp4")
+            two, two_cpu = render(source, Path(tmp) / "two.mp4", "--workers", "2")
             assert times(Path(tmp) / "one.mp4") == times(Path(tmp) / "two.mp4")
-            fixed = render(short, Path(tmp) / "s2.mp4", "--workers", "2") - render(
-                short, Path(tmp) / "s1.mp4"
-            )
+            fixed = render(short, Path(tmp) / "s2.mp4", "--workers", "2")[0]
+            fixed -= render(short, Path(tmp) / "s1.mp4")[0]
             print(
-                f"| {run} | {one:.1f} s | {two:.1f} s | **{one / two:.2f}** | {fixed:.1f} s |",
+                f"| {run} | {one:.1f} s ({one_cpu / one:.2f}) | {two:.1f} s ({two_cpu / two:.2f}) "
+                f"| **{one / two:.2f}** | {fixed:.1f} s |",
                 flush=True,
             )
 
