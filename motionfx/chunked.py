@@ -36,6 +36,7 @@ from .errors import InputError, MotionfxError, OutputError
 from .io.atomic import Staging, make_parents, remove_dirs, resolve_output, temp_prefix
 from .io.native import reason
 from .io.segments import Range, join_segments, plan_ranges, scan_key_frames
+from .io.video import VideoWriter
 from .presets import Preset
 from .rendering import Encoding, RenderSummary, _resize, render_frame
 
@@ -114,6 +115,9 @@ def render_range(
             quality=encoding.quality,
             time_base=video.time_base,
         ) as writer:
+            if isinstance(writer, VideoWriter):
+                # Decoded back once, in the joined output, before that is committed.
+                writer.verify = False
             for image, t in video.timed_range(part.start, part.stop):
                 image = _resize(image, size)
                 if (image.shape[1], image.shape[0]) != frame_size:

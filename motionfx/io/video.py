@@ -94,6 +94,10 @@ def _yuv420(image: np.ndarray):
 class VideoWriter(FrameWriter):
     """``.mp4`` / ``.webm`` through PyAV (see the module notes)."""
 
+    #: Decode the finished file back before committing it. Off only for a chunked render's
+    #: segments (:mod:`motionfx.chunked`): the joined output is decoded back, every frame.
+    verify = True
+
     def __init__(
         self,
         path: Path,
@@ -241,7 +245,8 @@ class VideoWriter(FrameWriter):
         except (FFmpegError, OSError) as err:
             raise OutputError(f"{self.path}: cannot write the video: {reason(err)}") from None
         self._staging.release = None
-        _check_complete(self, audio=self.audio_track is not None)
+        if self.verify:
+            _check_complete(self, audio=self.audio_track is not None)
         self._commit()
 
 
