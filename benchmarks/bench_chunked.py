@@ -3,8 +3,8 @@
 The input is made here: 600 frames (20 s at 30 fps) of a panning 1920×1080 texture, H.264
 with a key frame every second (as cameras and encoders commonly write), and an AAC tone. Both
 renders run as the command a user types (``python -m motionfx render zoom-in -i long.mp4``),
-so the chunked time includes starting the local Dask cluster, cutting, the segments' own
-read-back and the join; each pair runs back to back, three times, and the ratio is taken
+so the chunked time includes starting the local Dask cluster, cutting and the join (with its
+read-back of the output); each pair runs back to back, three times, and the ratio is taken
 within each pair. Both outputs are checked to have the same frame count and timestamps.
 
 "Cores used" is the CPU time of the command and of every process it started (the Dask
