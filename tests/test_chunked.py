@@ -7,8 +7,8 @@ timestamp, the time base, the duration, the audio's codec; the frames themselves
 exactly before encoding (every range rendered to PNG frames against the one-process PNG
 frames), and after H.264 at the same CRF to the tolerance measured (a segment starts with a
 key frame where the one-process encode has a predicted frame, and x264's lookahead sees
-another future near a segment's end): 34.8 dB PSNR at the worst frame, 57 dB mean, on this
-clip.
+another future near a segment's end): 34.8 dB PSNR at the worst frame, 38.0 dB the median, 5
+of the 90 frames identical, on this clip.
 """
 
 from __future__ import annotations
@@ -226,7 +226,7 @@ def test_chunked_mp4_equals_the_one_process_render(clip, tmp_path):
     cuts = [round(Fraction(k, FPS) / a["time_base"]) for k in (15, 45, 60)]
     assert set(cuts) <= set(b["keys"]) and not set(cuts) <= set(a["keys"])
     psnr = [cv2.PSNR(x, y) for (_, x), (_, y) in zip(a["frames"], b["frames"])]
-    assert min(psnr) > 30.0 and np.mean(psnr) > 45.0  # measured 34.8 and 57.2 dB
+    assert min(psnr) > 30.0 and np.median(psnr) > 36.0  # measured 34.8 and 38.0 dB
     # The audio: the same stream (AAC, copied), trimmed to the video within one packet.
     assert b["audio"]["codec"] == a["audio"]["codec"] == "aac"
     assert abs(b["audio"]["seconds"] - a["audio"]["seconds"]) <= 1024 / 48000 + 1e-9
@@ -247,7 +247,7 @@ def test_chunked_webm_reencodes_the_audio_once(clip, tmp_path):
     assert [t for t, _ in b["frames"]] == [t for t, _ in a["frames"]]
     assert b["packets"] == a["packets"]  # the durations of the WebM track's default, too
     psnr = [cv2.PSNR(x, y) for (_, x), (_, y) in zip(a["frames"], b["frames"])]
-    assert min(psnr) > 28.0  # VP9 realtime: measured 31.7 dB worst, 89 dB mean
+    assert min(psnr) > 28.0 and np.median(psnr) > 33.0  # VP9: measured 31.7 and 35.3 dB
     assert b["audio"]["codec"] == a["audio"]["codec"] == "opus"  # AAC cannot go in WebM
     assert b["audio"]["seconds"] == pytest.approx(a["audio"]["seconds"], abs=0.02)
 
