@@ -202,6 +202,15 @@ BAD_PRESETS = {
         "frames:\n  - {{}}\n  - y: {{v0: -.inf}}\n",
         ["field 'frames[1].y.v0'", "finite"],
     ),
+    # YAML 1.1's base-60 floats: PyYAML multiplies an int base by 60 per part, and a float
+    # digit times an int beyond the float range raised OverflowError (found by the fuzzer)
+    "sexagesimal-overflow": (
+        "show",
+        "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 1:"
+        + ":".join(["0"] * 200)
+        + ".5\nframes: [{{}}]\n",
+        ["field 'fps'", "must be a finite number"],
+    ),
     "out-of-range": (
         "render",
         "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 10\n"

@@ -358,6 +358,8 @@ def _core_value(doc: _Doc, node: ScalarNode, field: str) -> int | float:
     )
     try:
         return construct(node)
+    except OverflowError:  # a sexagesimal float (1:0:...:0.5) past the float range
+        return math.inf
     except ValueError:
         raise doc.error(
             node,
