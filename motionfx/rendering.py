@@ -592,6 +592,8 @@ def _render_stream(
         )
     finally:
         source.close()
+    if frame_size is None:  # the writers refuse to commit an empty output before this
+        raise OutputError(f"{outputs[0]}: no frames were written; nothing saved")
     return RenderSummary(
         written, frame_size, time.perf_counter() - t0, Path(outputs[0]), tuple(notes)
     )
