@@ -26,6 +26,7 @@ from .audio import AudioPass
 from .formats import VIDEO_EXTENSIONS, output_kind
 from .native import FFmpegError, av, quiet_native_stderr, reason
 from .reader import AudioTrack
+from .video import check_decodes
 
 
 @dataclass(frozen=True)
@@ -144,24 +145,6 @@ def plan_ranges(keys: KeyFrames, parts: int) -> list[Range]:
     ]
 
 
-def _read_back(path: str, shown: Path, frames: int, audio: bool) -> None:
-    """Decode the joined file (FFmpeg's decoders): OutputError unless every frame is there."""
-    try:
-        with open(path, "rb") as handle, av.open(handle, "r") as container:
-            stream = container.streams.video[0]
-            stream.thread_type = "AUTO"
-            n = sum(1 for _ in container.decode(stream))
-            has_audio = bool(container.streams.audio)
-    except (FFmpegError, OSError, IndexError, ValueError) as err:
-        raise OutputError(
-            f"{shown}: the joined video does not read back ({reason(err)}); disk full?"
-        ) from None
-    if n != frames:
-        raise OutputError(f"{shown}: the joined video decodes to {n} of its {frames} frames")
-    if audio and not has_audio:
-        raise OutputError(f"{shown}: the joined video lost its audio stream")
-
-
 def join_segments(
     segments: list[Path],
     output: str | os.PathLike,
@@ -231,7 +214,7 @@ def join_segments(
             stack.callback(os.close, fd)
             _mux(segments, fd, staging.file, kind, shown, audio, end)
             os.fsync(fd)
-        _read_back(staging.file, shown, frames, audio is not None)
+        check_decodes(staging.file, shown, frames, audio is not None, what="joined")
         tmp, staging.file = staging.file, None
         try:
             commit_file(tmp, target, shown, overwrite)

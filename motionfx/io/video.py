@@ -46,27 +46,31 @@ _ENCODER_OPTIONS: dict[str, dict[str, str]] = {
 }
 
 
-def _check_complete(writer: FrameWriter, audio: bool = False) -> None:
-    """Decode every video frame of the writer's temporary file (an independent read-back
-    through FFmpeg's decoders): OutputError unless all the frames written are there (and the
-    audio stream, if one was written)."""
+def check_decodes(path: str, shown: Path, frames: int, audio: bool, what: str = "written") -> None:
+    """Decode every video frame of the file at ``path`` (an independent read-back through
+    FFmpeg's decoders): OutputError, naming ``shown``, unless all ``frames`` are there (and an
+    audio stream, if ``audio``)."""
     try:
-        with open(writer._temp, "rb") as handle, av.open(handle, "r") as container:
+        with open(path, "rb") as handle, av.open(handle, "r") as container:
             stream = container.streams.video[0]
             stream.thread_type = "AUTO"
             n = sum(1 for _ in container.decode(stream))
             has_audio = bool(container.streams.audio)
     except (FFmpegError, OSError, IndexError, ValueError) as err:
         raise OutputError(
-            f"{writer.path}: the written video does not read back ({reason(err)}); disk full?"
+            f"{shown}: the {what} video does not read back ({reason(err)}); disk full?"
         ) from None
-    if n != writer.frames_written:
+    if n != frames:
         raise OutputError(
-            f"{writer.path}: the written video decodes to {n} of its "
-            f"{writer.frames_written} frames; disk full?"
+            f"{shown}: the {what} video decodes to {n} of its {frames} frames; disk full?"
         )
     if audio and not has_audio:
-        raise OutputError(f"{writer.path}: the written video lost its audio stream")
+        raise OutputError(f"{shown}: the {what} video lost its audio stream")
+
+
+def _check_complete(writer: FrameWriter, audio: bool = False) -> None:
+    """The writer's temporary file decoded back (:func:`check_decodes`)."""
+    check_decodes(writer._temp, writer.path, writer.frames_written, audio)
 
 
 # Frames above this many pixels (2048×2048: 4K UHD is 8.3 M) are encoded by libx264 without
