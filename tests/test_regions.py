@@ -295,3 +295,14 @@ def test_a_starter_is_not_made_from_a_preset_with_a_mask(tmp_path):
     path = write_preset(tmp_path, "region: {mask: m.png}\nframes: [{x: {u0: 2}}]\n", size=(64, 64))
     with pytest.raises(InputError, match=r"p.yaml: uses a mask image \(m.png\)"):
         starter_text("copy", path)
+
+
+def test_a_vanishing_feather_is_no_feather(recwarn):
+    """A feather too small for float32 (found by the fuzzer) divided by zero; now it is the
+    shape itself, without a warning."""
+    from motionfx.presets.regions import Region
+
+    eye = Region("ellipse", (4.0, 2.0, 2.0, 1.0))
+    thin = Region("ellipse", (4.0, 2.0, 2.0, 1.0), feather=1e-50)
+    assert np.array_equal(region_mask(thin, (9, 5), (9, 5)), region_mask(eye, (9, 5), (9, 5)))
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]

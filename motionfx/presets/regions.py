@@ -149,7 +149,8 @@ def region_mask(
         if outside.all():
             return mask
         distance = cv2.distanceTransform(outside, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-        s = np.clip(1.0 - distance / feather, 0.0, 1.0)
+        # in float64: a feather too small for float32 (1e-50 px) would divide by zero
+        s = np.clip(1.0 - distance.astype(np.float64) / feather, 0.0, 1.0)
         ramp = (s * s * (3.0 - 2.0 * s)).astype(np.float32)
         mask = np.maximum(mask, np.where(outside.astype(bool), ramp, 0.0)).astype(np.float32)
     return mask
