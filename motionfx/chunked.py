@@ -38,7 +38,7 @@ from .io.native import reason
 from .io.segments import Range, join_segments, plan_ranges, scan_key_frames
 from .io.video import VideoWriter
 from .presets import Preset
-from .rendering import Encoding, RenderSummary, _resize, render_frame
+from .rendering import Encoding, RenderSummary, _resize, layer_masks, render_frame, render_layers
 
 #: Ranges per worker: more than one, so that a worker that finishes early takes another.
 RANGES_PER_WORKER = 2
@@ -104,8 +104,9 @@ def render_range(
         raise OutputError(f"{shown}: the render was abandoned (its segment folder is gone)")
     video = media.open_video(path, max_pixels=max_pixels)
     try:
-        schedule = preset.schedule(frame_size)
-        n = len(schedule)
+        schedules = preset.layer_schedules(frame_size)
+        n = len(schedules[0])
+        masks = None if preset.is_plain else layer_masks(preset, frame_size)
         options = preset.method_options(method)
         k = part.index
         with media.open_writer(
@@ -126,7 +127,12 @@ def render_range(
                         f"started at {frame_size[0]}×{frame_size[1]}; every frame must have "
                         "the same size"
                     )
-                writer.write(render_frame(image, schedule[k % n], method, n, options), t)
+                if masks is None:
+                    frame = render_frame(image, schedules[0][k % n], method, n, options)
+                else:  # layers and regions, composited as the one-process render does
+                    layers = [schedule[k % n] for schedule in schedules]
+                    frame = render_layers(image, layers, masks, method, n, options)
+                writer.write(frame, t)
                 k += 1
             if k - part.index != part.count:
                 raise InputError(

@@ -172,12 +172,17 @@ def test_key_frames_are_read_from_packets_and_ranges_balance(clip):
     assert plan_ranges(KeyFrames(TB, (0, 1, 2, 3), (0,)), 4) == [Range(0, 4, 0, None)]
 
 
-@pytest.mark.parametrize("size", [None, (48, 32)])
-def test_every_range_renders_exactly_the_frames_of_the_one_process_render(clip, tmp_path, size):
+@pytest.mark.parametrize(
+    "name, size", [("zoom-in", None), ("zoom-in", (48, 32)), ("both-eyes", None)]
+)
+def test_every_range_renders_exactly_the_frames_of_the_one_process_render(
+    clip, tmp_path, name, size
+):
     """Before encoding, the chunked render is the one-process render: each range rendered to
     PNG frames (no codec) gives, concatenated, exactly the one-process PNG frames, each with
-    its schedule entry (the preset's schedule is shorter than the video, so it repeats)."""
-    preset = resolve_preset("zoom-in")
+    its schedule entry (the preset's schedule is shorter than the video, so it repeats);
+    both-eyes: two layers in regions, composited in the ranges too."""
+    preset = resolve_preset(name)
     assert len(preset.schedule((W, H))) < round(SECONDS * FPS)
     render(preset, clip, tmp_path / "single", size=size)
     single = [cv2.imread(str(p)) for p in sorted((tmp_path / "single").iterdir())]
