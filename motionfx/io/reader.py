@@ -52,7 +52,7 @@ class AudioTrack:
     duration: Fraction | None = None  # the output's duration (s), to trim the audio to
 
 
-def _open_container(path: Path):
+def open_container(path: Path):
     """An input container opened from a Python file object, so that a path may hold any bytes
     (FFmpeg's own open takes UTF-8 names only)."""
     try:
@@ -127,7 +127,7 @@ class VideoReader:
             break
 
     def _open(self):
-        container, handle = _open_container(self.path)
+        container, handle = open_container(self.path)
         try:
             if not container.streams.video:
                 raise InputError(f"{self.path}: has no video stream")
@@ -198,7 +198,7 @@ class VideoReader:
         (frames before ``start`` are decoded and dropped), so that workers can each render one
         time range of a video (:mod:`motionfx.chunked`); times are those :meth:`timed` gives.
         """
-        container, handle = _open_container(self.path)
+        container, handle = open_container(self.path)
         try:
             stream = container.streams.video[0]
             stream.thread_type = "AUTO"

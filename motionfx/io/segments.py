@@ -24,8 +24,8 @@ from ..errors import InputError, OutputError
 from .atomic import Staging, clear_stale, commit_file, make_parents, resolve_output, temp_prefix
 from .audio import AudioPass
 from .formats import VIDEO_EXTENSIONS, output_kind
-from .native import FFmpegError, av, quiet_native_stderr, reason
-from .reader import AudioTrack
+from .native import FFmpegError, av, reason
+from .reader import AudioTrack, open_container
 from .video import check_decodes
 
 
@@ -77,13 +77,8 @@ def scan_key_frames(path: str | os.PathLike) -> KeyFrames:
     (Fraction(1, 1000), (0, 100, 200, 300), (0,))
     """
     path = Path(path)
+    container, handle = open_container(path)
     try:
-        handle = open(path, "rb")
-    except OSError as err:
-        raise InputError(f"{path}: cannot be read: {reason(err)}") from None
-    try:
-        with quiet_native_stderr():
-            container = av.open(handle, "r")
         with container:
             if not container.streams.video:
                 raise InputError(f"{path}: has no video stream")
