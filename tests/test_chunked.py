@@ -31,6 +31,8 @@ from motionfx.io.segments import KeyFrames, Range, plan_ranges, scan_key_frames
 from motionfx.presets import resolve_preset
 from motionfx.rendering import Encoding, render
 
+from .test_media import one_error_line
+
 FPS, GOP, SECONDS, W, H = 30, 15, 3.0, 96, 64
 TB = Fraction(1, 15360)  # the time base of FFmpeg's own MP4 encodes at 30 fps
 
@@ -44,16 +46,6 @@ def run(*args, env=None, timeout=240):
         timeout=timeout,
         env={**os.environ, **(env or {})},
     )
-
-
-def one_error_line(proc, *needles):
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert proc.returncode == 2, proc.stderr
-    assert "Traceback" not in proc.stderr
-    assert len(lines) == 1, proc.stderr
-    for needle in needles:
-        assert needle in lines[0], (needle, lines[0])
-    return lines[0]
 
 
 def textured(seed, w, h):
