@@ -1,7 +1,7 @@
 """`make bench`, part 4: a batch of 16 photos at 1080p, serial against 2 local Dask workers.
 
 Sixteen 1920×1080 textured PNGs (generated here, seeded) are rendered with an 8-frame zoom by
-:func:`motionfx.batch.batch_render`, as PNG frames (an encoder without threads of its own)
+:func:`motionfx.workflows.batch.batch_render`, as PNG frames (an encoder without threads of its own)
 and as H.264 ``.mp4`` (libx264 and the read-back decoder run their own threads):
 
 - **serial**: in this process, one item after another (``--workers 0``), with motionfx's
@@ -28,8 +28,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from motionfx.batch import batch_render
-from motionfx.cluster import open_client
+from motionfx.workflows.batch import batch_render
+from motionfx.rendering.cluster import open_client
 
 ITEMS = 16
 SIZE = (1920, 1080)
@@ -70,7 +70,7 @@ def _noop(x: int) -> int:
 def _load_motionfx(_: int) -> float:
     """The first task a worker runs: import the renderer and load the compiled kernels."""
     t0 = time.perf_counter()
-    from motionfx.jit import warmup
+    from motionfx.engine.green import warmup
 
     warmup()
     return time.perf_counter() - t0
@@ -121,7 +121,7 @@ def _tree(folder: Path) -> dict[str, bytes]:
 def main() -> None:
     print(f"bench_batch: {ITEMS} inputs at {SIZE[0]}x{SIZE[1]}, 8-frame zoom to png and mp4, "
           f"{RUNS} runs; {os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}")  # fmt: skip
-    from motionfx.jit import warmup
+    from motionfx.engine.green import warmup
 
     warmup()  # the serial runs load the kernels here once, as a worker does at its first task
     rows = []

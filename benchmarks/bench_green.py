@@ -33,7 +33,7 @@ import numpy as np
 
 import motionfx
 from motionfx import Flow1D, exact_warp, green_filter, threads
-from motionfx.warp import warp_matrix
+from motionfx.engine.warp import warp_matrix
 
 SIZES = {"640x360": (640, 360), "1080p": (1920, 1080)}
 REPEATS = int(os.environ.get("BENCH_REPEATS", "25"))  # per candidate and phase

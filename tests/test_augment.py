@@ -1,4 +1,4 @@
-"""motionfx.augment: GreenMotion inside albumentations pipelines, against green_filter called
+"""motionfx.workflows.augment: GreenMotion inside albumentations pipelines, against green_filter called
 directly with flows built here from the parameters albumentations drew."""
 
 from __future__ import annotations
@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from motionfx import Flow1D, green_filter
-from motionfx.augment import green_motion, motion_flows
+from motionfx.workflows.augment import green_motion, motion_flows
 
-try:  # (motionfx.augment, imported above, keeps albumentations' import off the network)
+try:  # (motionfx.workflows.augment, imported above, keeps albumentations' import off the network)
     import albumentations as A
 
-    from motionfx.augment import GreenMotion
+    from motionfx.workflows.augment import GreenMotion
 except ImportError:
     A = GreenMotion = None
 
@@ -118,19 +118,19 @@ def test_bad_ranges_are_refused(kwargs, match):
 
 
 def test_the_module_imports_without_albumentations():
-    """albumentations blocked: motionfx.augment imports, green_motion works, and GreenMotion
+    """albumentations blocked: motionfx.workflows.augment imports, green_motion works, and GreenMotion
     is an ImportError naming the extra."""
     code = (
         "import sys; sys.modules['albumentations'] = None\n"
-        "import numpy as np, motionfx.augment as m\n"
+        "import numpy as np, motionfx.workflows.augment as m\n"
         "print(m.green_motion(np.zeros((4, 4), np.uint8), 0.0, (1.0, 0.0)).shape)\n"
-        "try:\n    from motionfx.augment import GreenMotion\n"
+        "try:\n    from motionfx.workflows.augment import GreenMotion\n"
         "except ImportError as e:\n    print('ImportError:', e)\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines() == [
         "(4, 4)",
-        "ImportError: motionfx.augment.GreenMotion needs albumentations: "
+        "ImportError: motionfx.workflows.augment.GreenMotion needs albumentations: "
         "pip install 'motionfx[augment]'",
     ]

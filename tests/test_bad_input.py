@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 import pytest
 
-from motionfx.flow import U1_MAX, U1_MIN, Flow1D
+from motionfx.engine.flow import U1_MAX, U1_MIN, Flow1D
 from motionfx.presets import resolve_preset
 
 SAMPLE = resolve_preset("zoom-in").sample
@@ -479,7 +479,7 @@ def test_u1_within_an_ulp_of_its_bound_is_refused():
 
 @pytest.mark.parametrize("method,flow", _KNOWN_BAD)
 def test_operators_on_extreme_valid_flows(method, flow):
-    from motionfx.baselines import apply_method
+    from motionfx.engine.baselines import apply_method
 
     with np.errstate(all="ignore"):
         out = apply_method(method, _IMG, flow, None, 3, 8, {})
@@ -490,8 +490,8 @@ def test_a_nan_from_an_operator_is_a_bug_not_black_pixels(files, tmp_path):
     """A NaN reaching an integer frame raises (a bug: exit 1, traceback), and the writer
     still leaves no partial output. Forced here with an operator returning NaN."""
     code = textwrap.dedent(f"""\
-        import numpy as np, sys, motionfx.baselines as b
-        from motionfx.imaging import restore_dtype
+        import numpy as np, sys, motionfx.engine.baselines as b
+        from motionfx.engine.imaging import restore_dtype
         def nan_operator(method, image, *args, **kwargs):
             return restore_dtype(np.full(image.shape, np.nan, np.float32), image.dtype)
         b.apply_method = nan_operator
@@ -508,7 +508,7 @@ def test_a_nan_from_an_operator_is_a_bug_not_black_pixels(files, tmp_path):
 
 def test_an_internal_bug_keeps_its_traceback(files, tmp_path):
     code = textwrap.dedent(f"""\
-        import sys, motionfx.rendering as r
+        import sys, motionfx.rendering.pipeline as r
         def boom(*args, **kwargs):
             raise RuntimeError("deliberate internal bug")
         r.render_frame = boom
@@ -586,15 +586,15 @@ def test_validate_all_into_a_directory_or_under_a_file(tmp_path):
 
 
 def test_unwritable_output_fails_before_any_frame_is_computed(files, tmp_path, monkeypatch, capsys):
-    import motionfx.compare
-    import motionfx.rendering
+    import motionfx.rendering.compare
+    import motionfx.rendering.pipeline
     from motionfx.cli import main
 
     def computed(*args, **kwargs):
         raise AssertionError("a frame was computed before the output was checked")
 
-    monkeypatch.setattr(motionfx.rendering, "render_frame", computed)
-    monkeypatch.setattr(motionfx.compare, "method_tiles", computed)
+    monkeypatch.setattr(motionfx.rendering.pipeline, "render_frame", computed)
+    monkeypatch.setattr(motionfx.rendering.compare, "method_tiles", computed)
     (tmp_path / "file").write_bytes(b"")
     for argv in (
         ["render", str(files.preset), "-o", str(tmp_path / "file/out.mp4")],

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.signal import hilbert
 
-from motionfx.baselines import (
+from motionfx.engine.baselines import (
     METHODS,
     acha_peleg,
     apply_method,
@@ -19,9 +19,9 @@ from motionfx.baselines import (
     martinsen_parameters,
     martinsen_zoom,
 )
-from motionfx.flow import Flow1D
-from motionfx.green import green_filter
-from motionfx.warp import exact_warp
+from motionfx.engine.flow import Flow1D
+from motionfx.engine.green import green_filter
+from motionfx.engine.warp import exact_warp
 
 H, W = 24, 32
 

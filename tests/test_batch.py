@@ -23,10 +23,10 @@ import cv2
 import numpy as np
 import pytest
 
-from motionfx import batch
-from motionfx.batch import STAMP_DIR, batch_render, expand_inputs, output_names
+from motionfx.workflows import batch
+from motionfx.workflows.batch import STAMP_DIR, batch_render, expand_inputs, output_names
 from motionfx.cli import main
-from motionfx.cluster import open_client
+from motionfx.rendering.cluster import open_client
 from motionfx.errors import MotionfxError
 from motionfx.rendering import render
 

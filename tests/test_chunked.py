@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 import pytest
 
-from motionfx.chunked import render_range
+from motionfx.rendering.chunked import render_range
 from motionfx.io.segments import KeyFrames, Range, plan_ranges, scan_key_frames
 from motionfx.presets import resolve_preset
 from motionfx.rendering import Encoding, render

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from motionfx.compare import (
+from motionfx.rendering.compare import (
     compare_grid,
     grid_shape,
     label_box,
@@ -15,7 +15,7 @@ from motionfx.compare import (
     still_figure,
     white_value,
 )
-from motionfx.flow import Flow1D
+from motionfx.engine.flow import Flow1D
 
 NAMES = ["input", "green", "exact", "acha-peleg", "martinsen", "freeman"]
 

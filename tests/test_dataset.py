@@ -2,7 +2,7 @@
 
 The flow is checked against references that do not share its code: warping the input with the
 written flow through ``cv2.remap`` gives motionfx's exact warp (``method: exact``, which goes
-through ``cv2.warpAffine`` and :func:`motionfx.warp.warp_matrix`), and two optical-flow
+through ``cv2.warpAffine`` and :func:`motionfx.engine.warp.warp_matrix`), and two optical-flow
 estimators of OpenCV (DIS, Farneback) on (synthesised frame, input) agree with it on textured
 pixels. Files are read with OpenCV's own .flo reader.
 """
@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from motionfx import Flow1D, exact_warp, resolve_preset
-from motionfx.batch import STAMP_DIR
+from motionfx.workflows.batch import STAMP_DIR
 from motionfx.cli import main
-from motionfx.dataset import MANIFEST, flo_bytes, flow_field, make_dataset, read_flo
+from motionfx.workflows.dataset import MANIFEST, flo_bytes, flow_field, make_dataset, read_flo
 from motionfx.presets import FrameFlow, region_mask
 
 from .test_batch import client, dask_processes, run_cli, small_preset, textured  # noqa: F401

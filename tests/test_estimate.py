@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from motionfx.errors import EstimationError, MotionfxError
-from motionfx.estimate import (
+from motionfx.analysis.estimate import (
     PAPER_TABLES,
     PARAMETERS,
     AffineParams,
@@ -25,10 +25,10 @@ from motionfx.estimate import (
     to_json,
     validation_table,
 )
-from motionfx.flow import Flow1D
-from motionfx.green import green_filter
+from motionfx.engine.flow import Flow1D
+from motionfx.engine.green import green_filter
 from motionfx.presets import SAMPLES_DIR
-from motionfx.warp import exact_warp
+from motionfx.engine.warp import exact_warp
 
 
 def texture(height, width, seed=0, sigma=2.0):

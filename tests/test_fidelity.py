@@ -1,6 +1,6 @@
 """Fidelity checks that do not trust motionfx's own derivation or estimator.
 
-References, none sharing code with motionfx.green or motionfx.estimate:
+References, none sharing code with motionfx.engine.green or motionfx.analysis.estimate:
 - finite differences of the matching ODE (9), (U²/2)·f2'' + U·f2' + f2 = f1, on the output;
 - the closed-form overshoot of the damped sinusoid in log-distance, e^(−|α|π/β);
 - a direct line integral of eq. (4)'s kernel against an analytic smooth image, evaluated
@@ -19,7 +19,7 @@ import pytest
 from scipy.integrate import simpson
 
 from motionfx import Flow1D, directional_green_filter, exact_warp, green_filter, green_filter_1d
-from motionfx.validation import ecc_affine, edge_shifts
+from motionfx.analysis.validation import ecc_affine, edge_shifts
 
 LOWER, UPPER = 2 - 2 * math.sqrt(2), 2.0  # the bounded range of u1 (eq. 12)
 

@@ -1,6 +1,6 @@
 """The Green operator against independent references and the properties of docs/operator.md.
 
-References used here, none of which shares code with motionfx.green:
+References used here, none of which shares code with motionfx.engine.green:
 - a dense quadrature of the kernel g(Δ) of eq. (12) (resp. eq. (4)) in the log-distance Δ,
   evaluating the linearly interpolated, border-replicated f1 at ξ = x_U ± d·e^(∓Δ);
 - finite differences of the ODE (9) itself;

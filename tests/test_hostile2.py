@@ -225,8 +225,8 @@ def test_reference_size_is_bounded(files, tmp_path):
 
 
 def test_apply_method_checks_the_same_ranges():
-    from motionfx.baselines import apply_method
-    from motionfx.flow import Flow1D
+    from motionfx.engine.baselines import apply_method
+    from motionfx.engine.flow import Flow1D
 
     image = np.zeros((H, W, 3), np.uint8)
     zoom = Flow1D.from_fixed_point(-2.0, 12.0)

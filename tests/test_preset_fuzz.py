@@ -24,7 +24,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from motionfx.errors import PresetError
-from motionfx.flow import U1_MAX, U1_MIN
+from motionfx.engine.flow import U1_MAX, U1_MIN
 from motionfx.presets import MAX_FILE_BYTES, Preset, load_preset, region_mask, resolve_preset
 
 SAMPLE = resolve_preset("zoom-in").sample

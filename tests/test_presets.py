@@ -14,7 +14,7 @@ import pytest
 
 import motionfx
 from motionfx.errors import PresetError
-from motionfx.flow import Flow1D
+from motionfx.engine.flow import Flow1D
 from motionfx.presets import (
     CONSISTENCY_TOLERANCE,
     MAX_NODES,

@@ -22,7 +22,7 @@ import yaml
 
 from motionfx import load_preset, read_image, render_frames, resolve_preset
 from motionfx.cli import main
-from motionfx.preview import (
+from motionfx.rendering.preview import (
     ARROW_COLOUR,
     FIXED_COLOUR,
     MAX_COLUMNS,
@@ -36,13 +36,13 @@ from motionfx.preview import (
     write_preview,
 )
 from motionfx.rendering import layer_masks
-from motionfx.starter import SCHEMA_PATH, starter_text, write_starter
+from motionfx.presets.starter import SCHEMA_PATH, starter_text, write_starter
 
 from .test_schema import BUNDLED, errors
 
 ZOOM = resolve_preset("zoom-in")
 SAMPLE = ZOOM.sample
-LABEL, HEADER, GAP = 16, 20, 4  # the sheet's layout, as motionfx.preview draws it
+LABEL, HEADER, GAP = 16, 20, 4  # the sheet's layout, as motionfx.rendering.preview draws it
 
 
 def preset_file(folder: Path, frames: list, *, size=(128, 128), loop="none", name="p") -> Path:

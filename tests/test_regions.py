@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from motionfx import load_preset, render_frames
-from motionfx.composite import composite
+from motionfx.rendering.composite import composite
 from motionfx.errors import PresetError
 from motionfx.presets import SAMPLES_DIR, region_mask
 
@@ -287,7 +287,7 @@ def test_a_region_around_a_single_pixel_centre_is_accepted(tmp_path):
 def test_a_starter_is_not_made_from_a_preset_with_a_mask(tmp_path):
     """The mask is named relative to its preset; a starter written elsewhere would lose it."""
     from motionfx.errors import InputError
-    from motionfx.starter import starter_text
+    from motionfx.presets.starter import starter_text
 
     picture = np.zeros((64, 64), np.uint8)
     picture[5:20, 30:40] = 255

@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 from jsonschema import Draft202012Validator
 
 from motionfx.errors import PresetError
-from motionfx.flow import U1_MAX, U1_MIN
+from motionfx.engine.flow import U1_MAX, U1_MIN
 from motionfx.presets import (
     LOOPS,
     MARTINSEN_MAX_LENGTH,

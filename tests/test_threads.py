@@ -17,7 +17,7 @@ import motionfx
 from motionfx import Flow1D, exact_warp, green_filter, threads
 from motionfx.cli import main
 from motionfx.errors import MotionfxError
-from motionfx.imaging import restore_dtype
+from motionfx.engine.imaging import restore_dtype
 
 
 @pytest.fixture
@@ -140,7 +140,7 @@ def test_fused_integer_store_is_round_clip_of_the_float_path(dtype, shape, flows
 
 
 def test_cached_tables_give_identical_results():
-    from motionfx import green
+    from motionfx.engine import green
 
     img = np.random.default_rng(5).random((40, 90, 3)).astype(np.float32)
     green._tables.cache_clear()
@@ -211,7 +211,7 @@ def test_cold_cache_compiles_once_with_one_notice(tmp_path):
 
 
 def test_warmup_leaves_nothing_to_compile():
-    from motionfx import green
+    from motionfx.engine import green
 
     motionfx.warmup()
     info = motionfx.warmup()
@@ -224,7 +224,7 @@ def test_kernel_cache_folder_and_numba_config_left_alone():
 
     import numba
 
-    from motionfx import green, jit
+    from motionfx.engine import green, jit
 
     for kernel in (green._sweep_inner, green._sweep_outer):
         assert Path(kernel._cache._cache_path).is_relative_to(jit.cache_dir())

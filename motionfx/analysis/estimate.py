@@ -31,8 +31,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .errors import EstimationError
-from .imaging import check_image
+from ..engine.imaging import check_image
+from ..errors import EstimationError
 
 #: The six parameters of eq. (16), in the paper's order.
 PARAMETERS = ("u0", "u1", "u2", "v0", "v1", "v2")

@@ -18,9 +18,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from ..engine.flow import Flow1D
+from ..presets import DATA_DIR, FrameFlow
 from .estimate import PAPER_TABLES, AffineParams, estimate_affine, paper_estimate, validation_table
-from .flow import Flow1D
-from .presets import DATA_DIR, FrameFlow
 
 
 def given_parameters(frame: FrameFlow) -> dict[str, float]:
@@ -51,7 +51,7 @@ def validate_frame(
 
     Returns the estimate and the rows of :func:`motionfx.estimate.validation_table`.
     """
-    from .rendering import render_frame
+    from ..rendering.pipeline import render_frame
 
     rendered = render_frame(image, frame, method, n_frames, options)
     estimate = estimate_affine(image, rendered, centre=centre)
@@ -263,8 +263,8 @@ ESTIMATORS = {
 def case_frames(case: Case) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """The input image of ``case`` and its frame rendered by the Green's filter and the
     exact warp (uint8, as the product renders it)."""
-    from .io import read_image
-    from .rendering import render_frame
+    from ..io import read_image
+    from ..rendering.pipeline import render_frame
 
     image = read_image(DATA_DIR / case.sample)
     frame = FrameFlow(case.x, case.y, 0)
@@ -489,7 +489,7 @@ def write_report(path: Path) -> Path:
     OutputError
         If ``path`` is a directory or cannot be written.
     """
-    from .io import check_file_output, write_file
+    from ..io import check_file_output, write_file
 
     check_file_output(path)
     return write_file(path, (validation_report() + "\n").encode("utf-8"))

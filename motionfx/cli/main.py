@@ -28,9 +28,9 @@ import threading
 from pathlib import Path
 from typing import Any, NoReturn
 
-from .errors import EstimationError, MotionfxError
-from .presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
-from .presets import PRESETS_DIR
+from ..errors import EstimationError, MotionfxError
+from ..presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
+from ..presets import PRESETS_DIR
 
 _log = logging.getLogger("motionfx")
 
@@ -74,7 +74,7 @@ def _version() -> str:
     try:
         return version("motionfx")
     except PackageNotFoundError:  # run from a source tree that was never installed
-        from . import __version__
+        from .. import __version__
 
         return __version__
 
@@ -308,7 +308,7 @@ _positive_int, _non_negative_int = _whole_number(1), _whole_number(0)
 
 
 def _size(text: str) -> tuple[int, int]:
-    from .rendering import parse_size
+    from ..rendering.pipeline import parse_size
 
     try:
         return parse_size(text)
@@ -678,14 +678,14 @@ def _run(argv, out: _Stdout) -> int:
 def _set_threads(count: int | None) -> None:
     """--threads, else MOTIONFX_THREADS (a malformed value is a one-line error), else the
     default, which needs no setting."""
-    from . import threads
+    from ..engine import threads
 
     if count is not None or os.environ.get(threads.ENV_VAR, "").strip():
         threads.set_threads(count)
 
 
 def cmd_warmup(args) -> int:
-    from .jit import warmup
+    from ..engine.green import warmup
 
     info = warmup()
     _log.info(
@@ -696,7 +696,7 @@ def cmd_warmup(args) -> int:
 
 
 def _render_kwargs(args) -> dict:
-    from .rendering import DEFAULT_MAX_PIXELS, Encoding
+    from ..rendering.pipeline import DEFAULT_MAX_PIXELS, Encoding
 
     encoding = Encoding(
         codec=args.codec,
@@ -727,8 +727,9 @@ def _detail_preset(preset, args) -> None:
 
 
 def cmd_render(args) -> int:
-    from .cluster import scheduler_address
-    from .rendering import as_preset, render
+    from ..rendering.api import render
+    from ..rendering.cluster import scheduler_address
+    from ..rendering.pipeline import as_preset
 
     preset = as_preset(args.preset)
     _detail_preset(preset, args)
@@ -768,7 +769,7 @@ def _batch_client(args):
 
     if args.workers == 0 and args.scheduler is None:
         return contextlib.nullcontext(None)
-    from .cluster import open_client
+    from ..rendering.cluster import open_client
 
     return open_client(workers=args.workers, scheduler=args.scheduler)
 
@@ -791,8 +792,8 @@ def _batch_done(summary, args, what: str) -> int:
 
 
 def cmd_batch(args) -> int:
-    from .batch import batch_render
-    from .rendering import DEFAULT_MAX_PIXELS, Encoding, as_preset
+    from ..rendering.pipeline import DEFAULT_MAX_PIXELS, Encoding, as_preset
+    from ..workflows.batch import batch_render
 
     preset = as_preset(args.preset)
     with _batch_client(args) as client:
@@ -815,8 +816,8 @@ def cmd_batch(args) -> int:
 
 
 def cmd_dataset(args) -> int:
-    from .dataset import make_dataset
-    from .rendering import DEFAULT_MAX_PIXELS
+    from ..rendering.pipeline import DEFAULT_MAX_PIXELS
+    from ..workflows.dataset import make_dataset
 
     with _batch_client(args) as client:
         summary = make_dataset(
@@ -871,7 +872,7 @@ def first_sentence(text: str) -> str:
 
 
 def cmd_presets(args) -> int:
-    from .presets import BUNDLED, PRESETS_DIR, find_presets, load_preset, preset_search_path
+    from ..presets import BUNDLED, PRESETS_DIR, find_presets, load_preset, preset_search_path
 
     for folder, origin in preset_search_path():
         state = "" if folder.is_dir() else " (no such folder)"
@@ -922,7 +923,7 @@ def cmd_presets(args) -> int:
 
 
 def cmd_show(args) -> int:
-    from .rendering import as_preset
+    from ..rendering.pipeline import as_preset
 
     preset = as_preset(args.preset)
     w, h = args.size or preset.reference_size
@@ -953,8 +954,8 @@ def cmd_show(args) -> int:
 
 
 def cmd_render_all(args) -> int:
-    from .presets import list_presets
-    from .rendering import render
+    from ..presets import list_presets
+    from ..rendering.api import render
 
     out = Path(args.out)
     suffixes = [f".{ext.strip().lstrip('.')}" for ext in args.formats.split(",") if ext.strip()]
@@ -969,8 +970,8 @@ def cmd_render_all(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from . import io as media
-    from .rendering import as_preset, comparison_still, render_comparison
+    from .. import io as media
+    from ..rendering.pipeline import as_preset, comparison_still, render_comparison
 
     preset = as_preset(args.preset)
     kwargs = _render_kwargs(args)
@@ -1005,9 +1006,9 @@ FIG8_PRESET = PRESETS_DIR / "extra" / "fig8.yaml"  # also found by name: 'motion
 
 
 def cmd_compare_all(args) -> int:
-    from . import io as media
-    from .presets import list_presets, load_preset
-    from .rendering import comparison_still, render_comparison
+    from .. import io as media
+    from ..presets import list_presets, load_preset
+    from ..rendering.pipeline import comparison_still, render_comparison
 
     out = Path(args.out)
     fig8 = load_preset(FIG8_PRESET)
@@ -1023,10 +1024,10 @@ def cmd_compare_all(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from .estimate import format_table, to_json
-    from .io import read_image
-    from .rendering import DEFAULT_MAX_PIXELS, as_preset
-    from .validation import validate_frame
+    from ..analysis.estimate import format_table, to_json
+    from ..analysis.validation import validate_frame
+    from ..io import read_image
+    from ..rendering.pipeline import DEFAULT_MAX_PIXELS, as_preset
 
     preset = as_preset(args.preset)
     if not preset.is_plain:
@@ -1081,7 +1082,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_validate_all(args) -> int:
-    from .validation import write_report
+    from ..analysis.validation import write_report
 
     write_report(Path(args.output))
     _log.info(f"validation report -> {args.output}")
@@ -1089,9 +1090,9 @@ def cmd_validate_all(args) -> int:
 
 
 def cmd_preview(args) -> int:
-    from .io import DEFAULT_MAX_PIXELS
-    from .preview import write_preview
-    from .rendering import as_preset
+    from ..io import DEFAULT_MAX_PIXELS
+    from ..rendering.pipeline import as_preset
+    from ..rendering.preview import write_preview
 
     preset = as_preset(args.preset)
     _detail_preset(preset, args)
@@ -1118,7 +1119,7 @@ def cmd_preview(args) -> int:
 
 
 def cmd_new(args) -> int:
-    from .starter import write_starter
+    from ..presets.starter import write_starter
 
     path = write_starter(args.name, args.source, args.output, overwrite=args.force)
     _log.info(f"{args.name}: starter preset from {args.source} -> {path}")

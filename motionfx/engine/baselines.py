@@ -25,7 +25,7 @@ from scipy.special import dawsn
 
 from .flow import Flow1D
 from .imaging import check_image, restore_dtype, to_float
-from .presets import (
+from .options import (
     MARTINSEN_MAX_LENGTH,
     METHOD_OPTIONS,
     METHODS,  # noqa: F401  (the names apply_method understands, re-exported)
@@ -518,7 +518,7 @@ def martinsen_parameters(
 
 
 def _check_options(name: str, options: Mapping[str, Any]) -> None:
-    """The ranges of :data:`motionfx.presets.METHOD_OPTIONS` (what a preset may give), and
+    """The ranges of :data:`motionfx.engine.options.METHOD_OPTIONS` (what a preset may give), and
     the API-only options: martinsen's ``center`` (a finite pair) and ``inward`` (a bool),
     freeman's ``theta`` (finite degrees). Bounded, so no option asks for unbounded work."""
     for key, value in options.items():

@@ -33,7 +33,9 @@ from __future__ import annotations
 import functools
 import math
 import threading
+import time
 from dataclasses import dataclass
+from typing import Any
 
 import numba
 import numpy as np
@@ -689,3 +691,42 @@ def _warp_channels(src: np.ndarray, matrix: np.ndarray, size: tuple[int, int], f
         )
     out = cv2.warpAffine(src, matrix, size, flags=flags, borderMode=cv2.BORDER_REPLICATE)
     return out.reshape(out.shape[:2] + src.shape[2:])
+
+
+def warmup(quiet: bool = False) -> dict:
+    """Compile, or load from the cache, every kernel specialisation motionfx uses.
+
+    Runs both sweep kernels on tiny arrays for every dtype pair of
+    :data:`KERNEL_DTYPES`.
+
+    Returns
+    -------
+    dict
+        ``seconds`` taken, ``signatures`` (number of kernel specialisations now loaded),
+        ``compiled`` (how many of them had to be compiled rather than loaded), ``cache``
+        (the cache folder).
+
+    Examples
+    --------
+    >>> from motionfx import warmup
+    >>> report = warmup(quiet=True)                  # loads (or compiles) every kernel
+    >>> report["signatures"] > 0, sorted(report)
+    (True, ['cache', 'compiled', 'seconds', 'signatures'])
+    """
+    # Dispatchers' per-signature counters (numba's own, not in its type hints).
+    kernels: tuple[Any, ...] = (_sweep_inner, _sweep_outer)
+    misses_before = sum(sum(k._cache_misses.values()) for k in kernels)
+    t0 = time.perf_counter()
+    flow = Flow1D.from_fixed_point(-1.5, 3.5)
+    for src, dst, work in KERNEL_DTYPES:
+        tables = _tables(9, flow, work)
+        for shape in ((2, 9, 1), (1, 9, 64)):  # a short inner axis, then a long one
+            _run(np.zeros(shape, src), tables, np.zeros(shape, dst))
+    seconds = time.perf_counter() - t0
+    misses = sum(sum(k._cache_misses.values()) for k in kernels) - misses_before
+    return dict(
+        seconds=seconds,
+        signatures=sum(len(k.signatures) for k in kernels),
+        compiled=misses,
+        cache=str(jit.cache_dir()),
+    )

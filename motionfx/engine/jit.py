@@ -1,20 +1,21 @@
-"""Compiling the kernels once per machine: where numba caches them, and ``motionfx warmup``.
+"""Compiling the kernels once per machine: where numba caches them, and the notice it prints.
 
 The Green filter's kernels are numba functions with ``cache=True``, compiled for the fixed
-set of dtype pairs of :data:`motionfx.green.KERNEL_DTYPES` (every input is brought to one of
-them, so nothing else is ever compiled). Their cache lives in a user cache folder,
+set of dtype pairs of :data:`motionfx.engine.green.KERNEL_DTYPES` (every input is brought to
+one of them, so nothing else is ever compiled). Their cache lives in a user cache folder,
 ``$XDG_CACHE_HOME/motionfx/numba`` (default ``~/.cache/motionfx/numba``), so that it works
 when the package folder is read-only (an installed wheel) and survives reinstalls of the
-same version; a ``NUMBA_CACHE_DIR`` of the user's own takes precedence. :func:`warmup`
-compiles (or loads) all of them; ``make venv`` runs it. When a kernel must be compiled
-during a call (a cold cache), one line on stderr says so, once per process.
+same version; a ``NUMBA_CACHE_DIR`` of the user's own takes precedence.
+:func:`motionfx.engine.green.warmup` compiles (or loads) all of them; ``make venv`` runs it.
+This module knows nothing of the kernels themselves: :mod:`.green` asks it for the cache
+before defining them. When a kernel must be compiled during a call (a cold cache), one line
+on stderr says so, once per process.
 """
 
 from __future__ import annotations
 
 import logging
 import os
-import time
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +42,7 @@ def claim_cache_dir() -> None:
     """Point numba's cache at :func:`cache_dir` for the functions decorated from now on.
 
     numba reads ``config.CACHE_DIR`` when a ``cache=True`` function is decorated, so
-    motionfx.green calls this before defining its kernels and :func:`release_cache_dir`
+    motionfx.engine.green calls this before defining its kernels and :func:`release_cache_dir`
     after: other numba code in the same process keeps its own cache. Setting the config
     rather than the environment also works when numba was imported first, and leaves child
     processes alone.
@@ -82,47 +83,3 @@ def announce(*dispatchers) -> None:
     if not _ours:
         event.register("numba:compile", _CompileNotice())
     _ours.update(dispatchers)
-
-
-def warmup(quiet: bool = False) -> dict:
-    """Compile, or load from the cache, every kernel specialisation motionfx uses.
-
-    Runs both sweep kernels on tiny arrays for every dtype pair of
-    :data:`motionfx.green.KERNEL_DTYPES`.
-
-    Returns
-    -------
-    dict
-        ``seconds`` taken, ``signatures`` (number of kernel specialisations now loaded),
-        ``compiled`` (how many of them had to be compiled rather than loaded), ``cache``
-        (the cache folder).
-
-    Examples
-    --------
-    >>> from motionfx import warmup
-    >>> report = warmup(quiet=True)                  # loads (or compiles) every kernel
-    >>> report["signatures"] > 0, sorted(report)
-    (True, ['cache', 'compiled', 'seconds', 'signatures'])
-    """
-    import numpy as np
-
-    from . import green
-    from .flow import Flow1D
-
-    # Dispatchers' per-signature counters (numba's own, not in its type hints).
-    kernels: tuple[Any, ...] = (green._sweep_inner, green._sweep_outer)
-    misses_before = sum(sum(k._cache_misses.values()) for k in kernels)
-    t0 = time.perf_counter()
-    flow = Flow1D.from_fixed_point(-1.5, 3.5)
-    for src, dst, work in green.KERNEL_DTYPES:
-        tables = green._tables(9, flow, work)
-        for shape in ((2, 9, 1), (1, 9, 64)):  # a short inner axis, then a long one
-            green._run(np.zeros(shape, src), tables, np.zeros(shape, dst))
-    seconds = time.perf_counter() - t0
-    misses = sum(sum(k._cache_misses.values()) for k in kernels) - misses_before
-    return dict(
-        seconds=seconds,
-        signatures=sum(len(k.signatures) for k in kernels),
-        compiled=misses,
-        cache=str(cache_dir()),
-    )

@@ -30,7 +30,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, cast
 
-from .errors import MotionfxError
+from ..errors import MotionfxError
 
 ENV_VAR = "MOTIONFX_THREADS"
 #: Beyond this many threads the memory-bound passes gain nothing; the default stops here.

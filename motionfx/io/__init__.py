@@ -51,8 +51,9 @@ from .formats import (
     output_kind,
 )
 from .images import check_image_output, read_image, write_image
+from .output import open_writer
 from .reader import AudioTrack, ImageSequence, VideoReader, open_sequence, open_video, resample
-from .writer import FrameWriter, open_writer
+from .writer import FrameWriter
 
 __all__ = [
     "ANIMATION_KINDS",

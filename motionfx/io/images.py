@@ -10,8 +10,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from ..engine.imaging import check_image
 from ..errors import InputError, OutputError
-from ..imaging import check_image
 from .atomic import check_file_output, write_file
 from .formats import DEFAULT_MAX_PIXELS, check_pixels, stat_input
 from .native import quiet_native_stderr, reason

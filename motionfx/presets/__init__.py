@@ -24,6 +24,15 @@ wrong (what is allowed)``.
 
 from __future__ import annotations
 
+from ..engine.options import (
+    MARTINSEN_MAX_LENGTH,
+    MARTINSEN_STEP,
+    METHOD_OPTIONS,
+    METHODS,
+    OptionRange,
+    check_option,
+    martinsen_length,
+)
 from .build import load_preset
 from .discovery import (
     BUNDLED,
@@ -40,24 +49,18 @@ from .discovery import (
 from .fields import (
     CONSISTENCY_TOLERANCE,
     LOOPS,
-    MARTINSEN_MAX_LENGTH,
-    MARTINSEN_STEP,
     MAX_FRAMES,
     MAX_LAYERS,
     MAX_OFFSET,
     MAX_REFERENCE_SIDE,
     MAX_TWEEN,
-    METHOD_OPTIONS,
-    METHODS,
     NAME_RE,
     NAME_RULE,
-    OptionRange,
-    check_option,
-    martinsen_length,
     triple_agrees,
 )
+from .keyframes import FrameFlow, Keyframe
 from .loading import MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES, PIPE_SECONDS
-from .model import FrameFlow, Keyframe, Layer, Preset
+from .model import Layer, Preset
 from .regions import MAX_POLYGON_POINTS, SHAPES, Region, region_mask
 from .schedule import EASES
 

@@ -36,8 +36,9 @@ from .fields import (
     _shown,
     _string,
 )
+from .keyframes import Keyframe
 from .loading import _check_tree, _compose, _Doc
-from .model import Keyframe, Layer, Preset
+from .model import Layer, Preset
 from .regions import optional_region
 from .schedule import EASES, parse_at, place_keyframes
 

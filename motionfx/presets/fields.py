@@ -10,140 +10,30 @@ from __future__ import annotations
 
 import difflib
 import math
-import numbers
 import os
 import re
 import stat
 import sys
 import unicodedata
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
 from yaml.constructor import SafeConstructor
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
-from ..flow import U1_MAX, U1_MIN, U1_RANGE_TEXT, Flow1D
+from ..engine.flow import U1_MAX, U1_MIN, U1_RANGE_TEXT, Flow1D
+from ..engine.options import (  # the methods own their names and option bounds
+    MARTINSEN_MAX_LENGTH,
+    METHOD_OPTIONS,
+    METHODS,
+    check_option,
+    martinsen_length,
+)
 from .loading import _TAG, _Doc
-
-#: Accepted method names; the renderer decides which are implemented.
-METHODS = ("green", "exact", "acha-peleg", "martinsen", "freeman")
-
 
 #: ``none``: play once; ``loop``: repeat; ``pingpong``: forward then back (see schedule()).
 LOOPS = ("none", "loop", "pingpong")
-
-
-@dataclass(frozen=True, slots=True)
-class OptionRange:
-    """The values one method option accepts, and why (ranges justified in presets/README.md).
-
-    ``low`` is excluded when ``open_low``; ``high`` is always included. ``integer``: a whole
-    number (a YAML integer), else any real number in the range.
-    """
-
-    integer: bool
-    low: float
-    high: float
-    open_low: bool = False
-    why: str = ""
-
-    def __contains__(self, value: float) -> bool:
-        return (self.low < value if self.open_low else self.low <= value) and value <= self.high
-
-    @property
-    def text(self) -> str:
-        return f"{'(' if self.open_low else '['}{self.low:g}, {self.high:g}]"
-
-
-#: Longest Martinsen average (samples per pixel): the default rule needs at most
-#: round(1 + 2·2/0.02) = 201 (|u1| < 2, step 0.02); each sample is one remap of the image.
-MARTINSEN_MAX_LENGTH = 256
-
-
-#: Martinsen's default step (the GIMP plug-in's 2 % per sample).
-MARTINSEN_STEP = 0.02
-
-
-#: Options each method accepts under ``options: {method: {...}}``, with their ranges.
-METHOD_OPTIONS: Mapping[str, Mapping[str, OptionRange]] = MappingProxyType(
-    {
-        "green": MappingProxyType({}),
-        "exact": MappingProxyType({}),
-        "acha-peleg": MappingProxyType(
-            {  # Gaussian std, px (Fig. 8a: 5)
-                "sigma": OptionRange(
-                    False,
-                    0.0,
-                    100.0,
-                    True,
-                    "the Gaussian's std in pixels; its kernel has 2*ceil(4*sigma)+1 "
-                    "taps, at most 801",
-                ),
-            }
-        ),
-        "martinsen": MappingProxyType(
-            {  # Fig. 8b: 7
-                "length": OptionRange(
-                    True,
-                    1,
-                    MARTINSEN_MAX_LENGTH,
-                    False,
-                    "a positive integer: samples averaged per pixel, one image remap each",
-                ),
-                "step": OptionRange(
-                    False,
-                    0.001,
-                    1.0,
-                    False,
-                    "relative distance between successive samples; default 0.02",
-                ),
-            }
-        ),
-        "freeman": MappingProxyType(
-            {
-                "sigma": OptionRange(
-                    False,
-                    0.5,
-                    64.0,
-                    False,
-                    "the filters' scale in pixels: below 0.5 they alias, and their "
-                    "2D kernels have (2*ceil(6*sigma)+1)^2 taps, at most 769x769",
-                ),
-                "amplitude": OptionRange(
-                    False, 0.0, 10.0, True, "the gain of the added band; 1 doubles its contrast"
-                ),
-            }
-        ),
-    }
-)
-
-
-def check_option(method: str, key: str, value) -> str | None:
-    """Why ``value`` is not a valid ``key`` option of ``method``, or None when it is.
-
-    The text completes "option '...': " (presets and :func:`motionfx.baselines.apply_method`
-    use the same ranges, :data:`METHOD_OPTIONS`).
-    """
-    bound = METHOD_OPTIONS[method][key]
-    kind = numbers.Integral if bound.integer else numbers.Real
-    if isinstance(value, bool) or not isinstance(value, kind):
-        what = "an integer" if bound.integer else "a number"
-        return f"must be {what} in {bound.text} ({bound.why}), got {value!r}"
-    value = int(value) if bound.integer else float(value)  # type: ignore[call-overload]
-    if not math.isfinite(value):
-        return f"must be a finite number in {bound.text} ({bound.why}), got {value}"
-    if value not in bound:
-        shown = str(value) if bound.integer else f"{value:g}"
-        return f"{shown} is out of range (allowed: {bound.text}; {bound.why})"
-    return None
-
-
-def martinsen_length(slope: float, step: float) -> int:
-    """Martinsen's default sample count for a frame: max(1, round(1 + 2|k|/step)), k the
-    larger of |u1|, |v2| (derivation in :func:`motionfx.baselines.apply_method`)."""
-    return max(1, round(1.0 + 2.0 * abs(slope) / step))
 
 
 #: Relative tolerance between a given u1 and −u0/x_U when all three are given (the paper

@@ -1,5 +1,6 @@
-"""The preset model: :class:`Preset` (validated, immutable), its :class:`Layer` list, their
-:class:`Keyframe` entries and the :class:`FrameFlow` of each output frame."""
+"""The preset model: :class:`Preset` (validated, immutable) and its :class:`Layer` list; their
+:class:`Keyframe` entries and the :class:`FrameFlow` of each output frame are defined in
+:mod:`.keyframes`, below the schedule that turns the one into the other."""
 
 from __future__ import annotations
 
@@ -7,28 +8,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..flow import Flow1D
+from .keyframes import FrameFlow, Keyframe
 from .regions import Region
-
-
-@dataclass(frozen=True, slots=True)
-class Keyframe:
-    """One entry of a preset's ``frames`` list, validated.
-
-    ``x`` and ``y`` are None when the frame does not move along that axis (``y`` is in the
-    paper's y-up frame: its u0 is v0 and its u1 is v2); ``tween`` is the number of in-between
-    frames interpolated from this frame to the next (given, or resolved from the next
-    keyframe's ``at``); ``line`` is its 1-based line in the file; ``ease`` the easing of the
-    tween that leads *to* this keyframe (:data:`motionfx.presets.schedule.EASES`); ``at`` the
-    time in seconds the file gave it, None when placed by the previous keyframe's ``tween``.
-    """
-
-    x: Flow1D | None
-    y: Flow1D | None
-    tween: int = 0
-    line: int = 0
-    ease: str = "linear"
-    at: float | None = None
+from .schedule import expand
 
 
 @dataclass(frozen=True)
@@ -48,46 +30,6 @@ class Layer:
     name: str
     region: Region | None
     keyframes: tuple[Keyframe, ...]
-
-
-@dataclass(frozen=True, slots=True)
-class FrameFlow:
-    """The flows of one output frame, to be applied to the input image.
-
-    Attributes
-    ----------
-    x : Flow1D or None
-        Horizontal flow U(x) = u0 + u1·x (eq. 6) in pixels of the rendered size; None: no
-        horizontal filtering.
-    y : Flow1D or None
-        Vertical flow V(y) = v0 + v2·y in the paper's frame (origin bottom-left, y up): its
-        ``u0`` is v0 and its ``u1`` is v2. None: no vertical filtering.
-    index : int
-        Position of the frame in the schedule.
-    keyframe : int or None
-        Index in the preset's ``frames`` list when the frame is a keyframe, None for an
-        in-between (or a layer's last frame held).
-    time : float
-        When the frame is shown, in seconds from the first: ``index / fps``.
-
-    Examples
-    --------
-    >>> from motionfx import resolve_preset
-    >>> frame = resolve_preset("zoom-in").schedule()[-1]
-    >>> frame.index, frame.x == frame.y, frame.x.fixed_point
-    (15, True, 64.0)
-    """
-
-    x: Flow1D | None
-    y: Flow1D | None
-    index: int
-    keyframe: int | None = None
-    time: float = 0.0
-
-    @property
-    def is_identity(self) -> bool:
-        """True when neither axis moves: the frame is the input image itself."""
-        return all(flow is None or flow.is_identity for flow in (self.x, self.y))
 
 
 @dataclass(frozen=True)
@@ -186,9 +128,8 @@ class Preset:
         shorter layer holds its last frame (``keyframe`` None on the held frames). With
         ``pingpong`` the way back is added after the layers are brought to one length, so
         that they all return together."""
-        from .schedule import expand
-
-        return expand(self, size)
+        layers = [layer.keyframes for layer in self.layers]
+        return expand(layers, self.loop, self.fps, self._scales(size))
 
     def _scales(self, size) -> tuple[float, float]:
         if size is None:

@@ -362,8 +362,8 @@ def _mask(
     luma weights, alpha ignored) scaled to [0, 1]."""
     import cv2
 
+    from ..engine.imaging import full_scale
     from ..errors import InputError
-    from ..imaging import full_scale
     from ..io.images import read_image
 
     text = _string(doc, node, field)

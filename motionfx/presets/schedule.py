@@ -13,15 +13,15 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from types import MappingProxyType
 
 from yaml.nodes import Node, ScalarNode
 
-from ..flow import Flow1D
+from ..engine.flow import Flow1D
 from .fields import _TAG, MAX_FRAMES, _describe, _number, _shown
+from .keyframes import FrameFlow, Keyframe
 from .loading import _Doc
-from .model import FrameFlow, Keyframe, Preset
 
 
 def _in_out(t: float) -> float:
@@ -154,20 +154,26 @@ def place_keyframes(
     return resolved
 
 
-def expand(preset: Preset, size: tuple[int, int] | None = None) -> list[list[FrameFlow]]:
-    """The per-frame flows of every layer of ``preset`` at ``size``, all of one length
-    (:meth:`Preset.schedule` and :meth:`Preset.layer_schedules` document the rules)."""
-    scale_x, scale_y = preset._scales(size)
-    layers = [_frames(layer.keyframes) for layer in preset.layers]
+def expand(
+    layer_keyframes: Sequence[tuple[Keyframe, ...]],
+    loop: str,
+    fps: float,
+    scales: tuple[float, float] = (1.0, 1.0),
+) -> list[list[FrameFlow]]:
+    """The per-frame flows of every layer (its keyframes), all of one length, scaled by
+    ``scales`` (x, y) (:meth:`Preset.schedule` and :meth:`Preset.layer_schedules` document
+    the rules)."""
+    scale_x, scale_y = scales
+    layers = [_frames(keyframes) for keyframes in layer_keyframes]
     length = max(len(frames) for frames in layers)
     schedules = []
     for frames in layers:
         held = frames + [(frames[-1][0], frames[-1][1], None)] * (length - len(frames))
-        if preset.loop == "pingpong":
+        if loop == "pingpong":
             held = held + held[-2:0:-1]
         schedules.append(
             [
-                FrameFlow(_scaled(x, scale_x), _scaled(y, scale_y), i, k, i / preset.fps)
+                FrameFlow(_scaled(x, scale_x), _scaled(y, scale_y), i, k, i / fps)
                 for i, (x, y, k) in enumerate(held)
             ]
         )

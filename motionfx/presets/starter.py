@@ -18,9 +18,9 @@ from pathlib import Path
 import yaml
 from yaml.nodes import MappingNode, ScalarNode
 
-from .errors import InputError, OutputError
-from .io import write_file
-from .presets import NAME_RE, NAME_RULE, PRESETS_DIR, resolve_preset
+from ..errors import InputError, OutputError
+from ..io import write_file
+from . import NAME_RE, NAME_RULE, PRESETS_DIR, resolve_preset
 
 #: The schema the modeline names (``motionfx/data/presets/schema.json``, in the wheel).
 SCHEMA_PATH = PRESETS_DIR / "schema.json"

@@ -30,15 +30,15 @@ from collections.abc import Sequence
 from fractions import Fraction
 from pathlib import Path
 
-from . import io as media
+from .. import io as media
+from ..errors import InputError, MotionfxError, OutputError
+from ..io.atomic import Staging, make_parents, remove_dirs, resolve_output, temp_prefix
+from ..io.native import reason
+from ..io.segments import Range, join_segments, plan_ranges, scan_key_frames
+from ..io.video import VideoWriter
+from ..presets import Preset
 from .cluster import open_client
-from .errors import InputError, MotionfxError, OutputError
-from .io.atomic import Staging, make_parents, remove_dirs, resolve_output, temp_prefix
-from .io.native import reason
-from .io.segments import Range, join_segments, plan_ranges, scan_key_frames
-from .io.video import VideoWriter
-from .presets import Preset
-from .rendering import Encoding, RenderSummary, _resize, layer_masks, render_frame, render_layers
+from .pipeline import Encoding, RenderSummary, _resize, layer_masks, render_frame, render_layers
 
 #: Ranges per worker: more than one, so that a worker that finishes early takes another.
 RANGES_PER_WORKER = 2

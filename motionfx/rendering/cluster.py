@@ -20,7 +20,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
-from .errors import MotionfxError
+from ..errors import MotionfxError
 
 if TYPE_CHECKING:
     from distributed import Client

@@ -17,8 +17,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .flow import Flow1D
-from .imaging import check_image, full_scale
+from ..engine.flow import Flow1D
+from ..engine.imaging import check_image, full_scale
 
 FONT = cv2.FONT_HERSHEY_SIMPLEX
 Tile = tuple[str, np.ndarray]
@@ -245,7 +245,7 @@ def method_tiles(
     ``options`` maps a method name to its options for
     :func:`motionfx.baselines.apply_method` (e.g. ``{"acha-peleg": {"sigma": 5}}``).
     """
-    from .baselines import apply_method
+    from ..engine.baselines import apply_method
 
     options = options or {}
     tiles: list[Tile] = [("input", image)]

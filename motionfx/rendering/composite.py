@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .imaging import full_scale, to_float
+from ..engine.imaging import full_scale, to_float
 
 
 def composite(base: np.ndarray, over: np.ndarray, mask: np.ndarray | None) -> np.ndarray:

@@ -28,9 +28,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .errors import InputError
-from .imaging import check_image
-from .io import (
+from ..engine.imaging import check_image
+from ..errors import InputError
+from ..io import (
     DEFAULT_MAX_PIXELS,
     check_image_output,
     is_sequence,
@@ -39,9 +39,9 @@ from .io import (
     write_file,
     write_image,
 )
-from .io.images import bgr8_frame
-from .presets import FrameFlow, Preset, resolve_preset
-from .rendering import layer_masks, render_layers
+from ..io.images import bgr8_frame
+from ..presets import FrameFlow, Preset, resolve_preset
+from .pipeline import layer_masks, render_layers
 
 #: Longest side of a thumbnail, pixels (frames are rendered at this size): the default and
 #: largest, and the smallest that can be asked for.

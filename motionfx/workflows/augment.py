@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from .flow import U1_MAX, U1_MIN, U1_RANGE_TEXT, Flow1D
-from .green import green_filter
+from ..engine.flow import U1_MAX, U1_MIN, U1_RANGE_TEXT, Flow1D
+from ..engine.green import green_filter
 
 #: What to install when albumentations is missing.
 EXTRA_HINT = "motionfx.augment.GreenMotion needs albumentations: pip install 'motionfx[augment]'"

@@ -39,15 +39,16 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .errors import MotionfxError, OutputError
-from .io import DEFAULT_MAX_PIXELS, VIDEO_EXTENSIONS, write_file
-from .io.formats import IMAGE_EXTENSIONS
-from .rendering import Encoding, as_preset, render
+from ..errors import MotionfxError, OutputError
+from ..io import DEFAULT_MAX_PIXELS, VIDEO_EXTENSIONS, write_file
+from ..io.formats import IMAGE_EXTENSIONS
+from ..rendering.api import render
+from ..rendering.pipeline import Encoding, as_preset
 
 if TYPE_CHECKING:
     from distributed import Client
 
-    from .presets import Preset
+    from ..presets import Preset
 
 _log = logging.getLogger("motionfx")
 

@@ -60,6 +60,10 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError, MotionfxError, OutputError
+from ..io import DEFAULT_MAX_PIXELS, is_sequence, is_video, write_file, write_image
+from ..presets import FrameFlow, Preset, region_mask
+from ..rendering.pipeline import as_preset, render_frames
 from .batch import (
     BatchSummary,
     ItemResult,
@@ -71,10 +75,6 @@ from .batch import (
     stamp_path,
 )
 from .batch import expand_inputs as _expand
-from .errors import InputError, MotionfxError, OutputError
-from .io import DEFAULT_MAX_PIXELS, is_sequence, is_video, write_file, write_image
-from .presets import FrameFlow, Preset, region_mask
-from .rendering import as_preset, render_frames
 
 #: The manifest's file name in the dataset folder.
 MANIFEST = "manifest.jsonl"
