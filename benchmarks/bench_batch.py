@@ -28,8 +28,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from motionfx.workflows.batch import batch_render
 from motionfx.rendering.cluster import open_client
+from motionfx.workflows.batch import batch_render
 
 ITEMS = 16
 SIZE = (1920, 1080)

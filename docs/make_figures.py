@@ -22,11 +22,11 @@ import numpy as np  # noqa: E402
 
 import motionfx  # noqa: E402
 from motionfx import Flow1D, exact_warp, green_filter, green_filter_1d  # noqa: E402
-from motionfx.engine.baselines import apply_method  # noqa: E402
-from motionfx.rendering.compare import compare_grid, still_figure  # noqa: E402
 from motionfx.analysis.estimate import PAPER_TABLES, paper_estimate  # noqa: E402
-from motionfx.presets import PRESETS_DIR, load_preset, resolve_preset  # noqa: E402
 from motionfx.analysis.validation import CASES, case_estimates, given_parameters  # noqa: E402
+from motionfx.engine.baselines import apply_method  # noqa: E402
+from motionfx.presets import PRESETS_DIR, load_preset, resolve_preset  # noqa: E402
+from motionfx.rendering.compare import compare_grid, still_figure  # noqa: E402
 
 DOCS = Path(__file__).resolve().parent
 OUT = DOCS / "paper"

@@ -23,12 +23,12 @@ import cv2
 import numpy as np
 import pytest
 
-from motionfx.workflows import batch
-from motionfx.workflows.batch import STAMP_DIR, batch_render, expand_inputs, output_names
 from motionfx.cli import main
-from motionfx.rendering.cluster import open_client
 from motionfx.errors import MotionfxError
 from motionfx.rendering import render
+from motionfx.rendering.cluster import open_client
+from motionfx.workflows import batch
+from motionfx.workflows.batch import STAMP_DIR, batch_render, expand_inputs, output_names
 
 VENV_BIN = Path(sys.executable).parent
 #: Every wait on a server process is bounded by this.

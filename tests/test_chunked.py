@@ -26,10 +26,10 @@ import cv2
 import numpy as np
 import pytest
 
-from motionfx.rendering.chunked import render_range
 from motionfx.io.segments import KeyFrames, Range, plan_ranges, scan_key_frames
 from motionfx.presets import resolve_preset
 from motionfx.rendering import Encoding, render
+from motionfx.rendering.chunked import render_range
 
 from .test_media import one_error_line
 

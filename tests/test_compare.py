@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from motionfx.engine.flow import Flow1D
 from motionfx.rendering.compare import (
     compare_grid,
     grid_shape,
@@ -15,7 +16,6 @@ from motionfx.rendering.compare import (
     still_figure,
     white_value,
 )
-from motionfx.engine.flow import Flow1D
 
 NAMES = ["input", "green", "exact", "acha-peleg", "martinsen", "freeman"]
 

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 from motionfx import Flow1D, exact_warp, resolve_preset
-from motionfx.workflows.batch import STAMP_DIR
 from motionfx.cli import main
-from motionfx.workflows.dataset import MANIFEST, flo_bytes, flow_field, make_dataset, read_flo
 from motionfx.presets import FrameFlow, region_mask
+from motionfx.workflows.batch import STAMP_DIR
+from motionfx.workflows.dataset import MANIFEST, flo_bytes, flow_field, make_dataset, read_flo
 
 from .test_batch import client, dask_processes, run_cli, small_preset, textured  # noqa: F401
 

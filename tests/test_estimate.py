@@ -14,7 +14,6 @@ import cv2
 import numpy as np
 import pytest
 
-from motionfx.errors import EstimationError, MotionfxError
 from motionfx.analysis.estimate import (
     PAPER_TABLES,
     PARAMETERS,
@@ -27,8 +26,9 @@ from motionfx.analysis.estimate import (
 )
 from motionfx.engine.flow import Flow1D
 from motionfx.engine.green import green_filter
-from motionfx.presets import SAMPLES_DIR
 from motionfx.engine.warp import exact_warp
+from motionfx.errors import EstimationError, MotionfxError
+from motionfx.presets import SAMPLES_DIR
 
 
 def texture(height, width, seed=0, sigma=2.0):

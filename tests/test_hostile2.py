@@ -390,7 +390,7 @@ def test_a_held_signal_stops_the_next_rename_outside_the_compiler(tmp_path):
     """The race that remains after the compiler returns (the last frames and the commit can
     take less than a tick): a held signal is raised by the first rename, before it renames;
     a rename inside the deferred code (numba's cache files, a __del__) is let through."""
-    from motionfx.cli import _Signals
+    from motionfx.cli.plumbing import _Signals
 
     src, dst = tmp_path / "new", tmp_path / "target"
     src.write_bytes(b"new")

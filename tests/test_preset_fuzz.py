@@ -23,8 +23,8 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from motionfx.errors import PresetError
 from motionfx.engine.flow import U1_MAX, U1_MIN
+from motionfx.errors import PresetError
 from motionfx.presets import MAX_FILE_BYTES, Preset, load_preset, region_mask, resolve_preset
 
 SAMPLE = resolve_preset("zoom-in").sample

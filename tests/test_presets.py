@@ -13,8 +13,8 @@ import cv2
 import pytest
 
 import motionfx
-from motionfx.errors import PresetError
 from motionfx.engine.flow import Flow1D
+from motionfx.errors import PresetError
 from motionfx.presets import (
     CONSISTENCY_TOLERANCE,
     MAX_NODES,

@@ -22,6 +22,8 @@ import yaml
 
 from motionfx import load_preset, read_image, render_frames, resolve_preset
 from motionfx.cli import main
+from motionfx.presets.starter import SCHEMA_PATH, starter_text, write_starter
+from motionfx.rendering import layer_masks
 from motionfx.rendering.preview import (
     ARROW_COLOUR,
     FIXED_COLOUR,
@@ -35,8 +37,6 @@ from motionfx.rendering.preview import (
     sample_frames,
     write_preview,
 )
-from motionfx.rendering import layer_masks
-from motionfx.presets.starter import SCHEMA_PATH, starter_text, write_starter
 
 from .test_schema import BUNDLED, errors
 

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from motionfx import load_preset, render_frames
-from motionfx.rendering.composite import composite
 from motionfx.errors import PresetError
 from motionfx.presets import SAMPLES_DIR, region_mask
+from motionfx.rendering.composite import composite
 
 SAMPLE = SAMPLES_DIR / "zoom.png"  # 128x128 BGR photograph
 

@@ -26,8 +26,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from jsonschema import Draft202012Validator
 
-from motionfx.errors import PresetError
 from motionfx.engine.flow import U1_MAX, U1_MIN
+from motionfx.errors import PresetError
 from motionfx.presets import (
     LOOPS,
     MARTINSEN_MAX_LENGTH,

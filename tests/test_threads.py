@@ -16,8 +16,8 @@ import pytest
 import motionfx
 from motionfx import Flow1D, exact_warp, green_filter, threads
 from motionfx.cli import main
-from motionfx.errors import MotionfxError
 from motionfx.engine.imaging import restore_dtype
+from motionfx.errors import MotionfxError
 
 
 @pytest.fixture

@@ -18,7 +18,6 @@ from types import MappingProxyType
 METHODS = ("green", "exact", "acha-peleg", "martinsen", "freeman")
 
 
-
 @dataclass(frozen=True, slots=True)
 class OptionRange:
     """The values one method option accepts, and why (ranges justified in presets/README.md).

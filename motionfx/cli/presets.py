@@ -1,0 +1,172 @@
+"""``motionfx presets``, ``show``, ``preview`` and ``new``: listing, inspecting, previewing and
+starting presets."""
+
+from __future__ import annotations
+
+import json
+import re
+from typing import Any
+
+from ..errors import MotionfxError
+from ..presets import PRESETS_DIR
+from .plumbing import (
+    _detail_preset,
+    _log,
+)
+
+# A sentence ends at . ! or ? before a capital (or the end), unless the word is one of these
+# abbreviations: "Fig. 14" and "e.g. Fig. 8" do not end one.
+_SENTENCE_END = re.compile(r"[.!?](?=\s+[\"'(\u201c]?[A-Z]|\s*$)")
+
+
+_SENTENCE_END = re.compile(r"[.!?](?=\s+[\"'(\u201c]?[A-Z]|\s*$)")
+_ABBREVIATIONS = {
+    "fig",
+    "figs",
+    "eq",
+    "eqs",
+    "sec",
+    "sect",
+    "tab",
+    "no",
+    "cf",
+    "e.g",
+    "i.e",
+    "al",
+    "vs",
+    "approx",
+    "ref",
+    "refs",
+    "resp",
+}
+
+
+def first_sentence(text: str) -> str:
+    """The first whole sentence of ``text``, white space collapsed, with its full stop."""
+    text = " ".join(text.split())
+    for end in _SENTENCE_END.finditer(text):
+        last = re.search(r"[\w.]*$", text[: end.start()])  # matches always, at worst empty
+        word = last.group().lower() if last else ""
+        if end.group() == "." and word in _ABBREVIATIONS:
+            continue
+        return text[: end.end()]
+    return text
+
+
+def cmd_presets(args) -> int:
+    from ..presets import BUNDLED, find_presets, load_preset, preset_search_path
+
+    for folder, origin in preset_search_path():
+        state = "" if folder.is_dir() else " (no such folder)"
+        _log.debug(f"search path: {folder}{state}" + (" (bundled)" if origin == BUNDLED else ""))
+    rows: list[dict[str, Any]] = []
+    for entry in find_presets():
+        row: dict[str, Any] = {
+            "name": entry.name,
+            "origin": entry.origin,
+            "path": str(entry.path),
+            "shadowed_by": None if entry.shadowed_by is None else str(entry.shadowed_by),
+        }
+        try:
+            preset = load_preset(entry.path)
+        except MotionfxError as exc:  # one broken file does not hide the others
+            _log.warning(f"{exc} (not listed)")
+            row["error"] = str(exc)
+        else:
+            row.update(
+                description=preset.description,
+                summary=first_sentence(preset.description),
+                sample=str(preset.sample),
+                frames=len(preset.schedule()),
+            )
+        rows.append(row)
+    if args.json:
+        print(json.dumps({"bundled": str(PRESETS_DIR), "presets": rows}, indent=2))
+        return 0
+    # name, where it came from, its first sentence; a name found twice: the later one is
+    # marked, 'motionfx render NAME' takes the first
+    table = [
+        (
+            row["name"],
+            row["origin"] + (" (shadowed)" if row["shadowed_by"] else ""),
+            row["summary"],
+            row["path"],
+        )
+        for row in rows
+        if "error" not in row
+    ]
+    name_width = max((len(line[0]) for line in table), default=0)
+    origin_width = max((len(line[1]) for line in table), default=0)
+    for name, origin, summary, path in table:
+        print(f"{name:<{name_width}}  {origin:<{origin_width}}  {summary}")
+        if args.verbose:
+            print(f"{'':<{name_width}}  {path}")
+    return 0
+
+
+def cmd_show(args) -> int:
+    from ..rendering.pipeline import as_preset
+
+    preset = as_preset(args.preset)
+    w, h = args.size or preset.reference_size
+    print(f"{preset.name}: {preset.description}")
+    print(
+        f"size {w}x{h} (reference {preset.reference_size[0]}x{preset.reference_size[1]}), "
+        f"fps {preset.fps:g}, loop {preset.loop}, method {preset.method}"
+    )
+    header = ("frame", "time", "key", "u0", "u1", "x_U", "v0", "v2", "y_V")
+
+    def cells(flow):
+        if flow is None or flow.is_identity:
+            return ["-", "-", "-"] if flow is None else ["0", "0", "-"]
+        fp = flow.fixed_point
+        return [f"{flow.u0:.4g}", f"{flow.u1:.4g}", "inf" if fp is None else f"{fp:.4g}"]
+
+    schedules = preset.layer_schedules((w, h))
+    for layer, schedule in zip(preset.layers, schedules):
+        if not preset.is_plain:  # one line per layer: its name and region
+            region = layer.region.describe() if layer.region is not None else "whole frame"
+            print(f"layer {layer.name or '-'}: {region}")
+        print("".join(f"{c:>10}" for c in header))
+        for frame in schedule:
+            key = "" if frame.keyframe is None else str(frame.keyframe)
+            row = [str(frame.index), f"{frame.time:.3f}s", key, *cells(frame.x), *cells(frame.y)]
+            print("".join(f"{c:>10}" for c in row))
+    return 0
+
+
+def cmd_preview(args) -> int:
+    from ..io import DEFAULT_MAX_PIXELS
+    from ..rendering.pipeline import as_preset
+    from ..rendering.preview import write_preview
+
+    preset = as_preset(args.preset)
+    _detail_preset(preset, args)
+    sheet = write_preview(
+        preset,
+        args.output,
+        args.input,
+        overwrite=not args.no_clobber,
+        flow=args.flow,
+        columns=args.columns,
+        frames=args.frames,
+        thumbnail=args.thumbnail,
+        method=args.method,
+        max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS,
+    )
+    if sheet.sampled and args.frames is None:
+        _log.warning(
+            f"{len(sheet.frames)} of {sheet.total} frames shown, sampled evenly (a sheet "
+            "holds at most 48 tiles)"
+        )
+    h, w = sheet.image.shape[:2]
+    _log.info(f"{len(sheet.frames)} frames, {w}x{h} -> {args.output}")
+    return 0
+
+
+def cmd_new(args) -> int:
+    from ..presets.starter import write_starter
+
+    path = write_starter(args.name, args.source, args.output, overwrite=args.force)
+    _log.info(f"{args.name}: starter preset from {args.source} -> {path}")
+    return 0
