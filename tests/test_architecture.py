@@ -301,3 +301,45 @@ def _rows_now() -> str:
 
 if __name__ == "__main__":  # pragma: no cover
     sys.stdout.write(_rows_now() + "\n")
+
+
+# ------------------------------------------------------------------------------------------
+# Nothing breaks for users
+
+
+def test_old_deep_paths_import_the_moved_module_with_a_warning():
+    code = (
+        "import warnings, importlib, motionfx\n"
+        "warnings.simplefilter('error')\n"
+        "for old, new in motionfx.MOVED.items():\n"
+        "    try:\n"
+        "        importlib.import_module(old)\n"
+        "    except DeprecationWarning as w:\n"
+        "        assert new in str(w), (old, str(w))\n"
+        "    else:\n"
+        "        raise AssertionError(old + ' imported without a warning')\n"
+        "warnings.simplefilter('ignore')\n"
+        "for old, new in motionfx.MOVED.items():\n"
+        "    assert importlib.import_module(old) is importlib.import_module(new), old\n"
+        "from motionfx.green import green_filter\n"
+        "from motionfx.baselines import apply_method\n"
+        "from motionfx.rendering import render, render_frames, Encoding, RenderSummary\n"
+        "from motionfx.cli import main, first_sentence, one_line\n"
+        "assert motionfx.green_filter is green_filter and motionfx.render is render\n"
+        "print(len(motionfx.MOVED))\n"
+    )
+    import subprocess
+
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=ROOT
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert int(proc.stdout) == 18  # every top-level module that moved but the CLI and rendering
+
+
+def test_every_public_name_resolves():
+    import motionfx
+
+    assert sorted(motionfx.__all__) == motionfx.__all__ and len(motionfx.__all__) > 40
+    for name in motionfx.__all__:
+        assert getattr(motionfx, name) is not None, name

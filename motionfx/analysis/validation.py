@@ -1,7 +1,7 @@
 """Numerical validation of a synthesized motion: the paper's appendix, Tables 1–6, redone.
 
 A frame is rendered from the input, the affine flow from (input, frame) is estimated
-(:func:`motionfx.estimate.estimate_affine`) and set beside the flow that made the frame.
+(:func:`motionfx.analysis.estimate.estimate_affine`) and set beside the flow that made the frame.
 :func:`validation_report` does this for the paper's six cases, with the Green's filter and
 with the exact warp, beside the paper's own published estimates, and checks the project's
 estimator against two measures that share no code with it: OpenCV's ECC alignment
@@ -49,7 +49,7 @@ def validate_frame(
     """Render ``frame`` (of a schedule of ``n_frames``) of ``image`` with ``method``, estimate
     its flow, compare with the frame's flows (and ``paper``'s estimate, if given).
 
-    Returns the estimate and the rows of :func:`motionfx.estimate.validation_table`.
+    Returns the estimate and the rows of :func:`motionfx.analysis.estimate.validation_table`.
     """
     from ..rendering.pipeline import render_frame
 
@@ -342,7 +342,7 @@ def validation_report() -> str:
         "  Lorentzian norm, textured pixels only; see its docstring);",
         "- **ECC (frame as template)**: OpenCV's `cv2.findTransformECC`, `MOTION_AFFINE`, three",
         "  pyramid levels, no pre-blur, the frame as template: it finds the map from the frame's",
-        "  pixels to the input's, inverted here (`motionfx.validation.ecc_affine`);",
+        "  pixels to the input's, inverted here (`motionfx.analysis.validation.ecc_affine`);",
         "- **ECC (input as template)**: the same with the roles swapped: the forward map itself.",
         "",
         "ECC shares no code with motionfx (only the conversion of its 2×3 pixel matrix to the",
@@ -351,7 +351,8 @@ def validation_report() -> str:
         "1–6 and converted to eq. (16) with eq. (24). Parameters are in the paper's frame (origin",
         "bottom-left, y up); u0 and v0 are the flow at the origin. For the two figures on a black",
         "background a model-free measure is added: how far the silhouette's left and right",
-        "edges move on the rows around its widest row (`motionfx.validation.edge_shifts`).",
+        "edges move on the rows around its widest row",
+        "(`motionfx.analysis.validation.edge_shifts`).",
         "",
         "## What the numbers say",
         "",

@@ -12,7 +12,7 @@ from .plumbing import (
 
 def _batch_client(args):
     """The Dask client of a batch: none with --workers 0 (in this process), else
-    :func:`motionfx.cluster.open_client`."""
+    :func:`motionfx.rendering.cluster.open_client`."""
     import contextlib
 
     if args.workers == 0 and args.scheduler is None:

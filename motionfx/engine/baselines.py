@@ -80,7 +80,7 @@ def acha_peleg(
 
     Notes
     -----
-    The warp is :func:`motionfx.warp.exact_warp` (bilinear, replicated border), computed in
+    The warp is :func:`motionfx.engine.warp.exact_warp` (bilinear, replicated border), computed in
     floating point so integer images are rounded once, at the end. The blur is
     ``cv2.sepFilter2D`` with ``cv2.getGaussianKernel`` truncated at ±ceil(4σ) pixels
     (renormalised; the discarded tail mass is 6e-5) and ``BORDER_REPLICATE``.
@@ -395,8 +395,8 @@ def apply_method(
     A missing or identity flow on an axis means no motion there; with no motion at all, every
     method returns a copy of the input (so that the comparison's "still" frames agree).
 
-    - ``green``: ``motionfx.green.green_filter(image, x, y)`` (eq. 22).
-    - ``exact``: ``motionfx.warp.exact_warp(image, x, y)`` (eq. 8).
+    - ``green``: ``motionfx.engine.green.green_filter(image, x, y)`` (eq. 22).
+    - ``exact``: ``motionfx.engine.warp.exact_warp(image, x, y)`` (eq. 8).
     - ``acha-peleg``: ``acha_peleg(image, x, y, sigma)``; options: ``sigma`` (5).
     - ``martinsen``: ``martinsen_zoom(image, center, length, step, inward)``; options:
       ``length``, ``step`` (0.02), ``center``, ``inward``. By default

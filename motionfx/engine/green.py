@@ -242,7 +242,7 @@ def _cast(value, ref):  # pragma: no cover - replaced by its overload in compile
 @overload(_cast, inline="always")
 def _cast_overload(value, ref):
     """``value`` as it is to be stored in the array ``ref``: for an integer array rounded half
-    to even and clipped to its range, as :func:`motionfx.imaging.restore_dtype` does."""
+    to even and clipped to its range, as :func:`motionfx.engine.imaging.restore_dtype` does."""
     if isinstance(ref.dtype, numba.types.Integer):
         info = np.iinfo(np.dtype(str(ref.dtype)))
         # bounds in the value's own type: float64 constants would halve the vector width

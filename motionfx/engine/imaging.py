@@ -7,7 +7,7 @@ integers rounded and clipped to their range, floats unclipped.
 The paper's frame (Section 4): origin at the bottom-left, x to the right, y up, pixel centres
 at integer coordinates, so pixel (row r, column c) of an H-row image is (x, y) = (c, H − 1 − r).
 A vertical flow V(y) = v0 + v2·y is therefore, on the row index, the flow
-R(r) = −V(H − 1 − r) (:meth:`motionfx.flow.Flow1D.reversed`).
+R(r) = −V(H − 1 − r) (:meth:`motionfx.engine.flow.Flow1D.reversed`).
 """
 
 from __future__ import annotations

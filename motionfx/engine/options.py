@@ -106,7 +106,7 @@ METHOD_OPTIONS: Mapping[str, Mapping[str, OptionRange]] = MappingProxyType(
 def check_option(method: str, key: str, value) -> str | None:
     """Why ``value`` is not a valid ``key`` option of ``method``, or None when it is.
 
-    The text completes "option '...': " (presets and :func:`motionfx.baselines.apply_method`
+    The text completes "option '...': " (presets and :func:`motionfx.engine.baselines.apply_method`
     use the same ranges, :data:`METHOD_OPTIONS`).
     """
     bound = METHOD_OPTIONS[method][key]
@@ -125,5 +125,5 @@ def check_option(method: str, key: str, value) -> str | None:
 
 def martinsen_length(slope: float, step: float) -> int:
     """Martinsen's default sample count for a frame: max(1, round(1 + 2|k|/step)), k the
-    larger of |u1|, |v2| (derivation in :func:`motionfx.baselines.apply_method`)."""
+    larger of |u1|, |v2| (derivation in :func:`motionfx.engine.baselines.apply_method`)."""
     return max(1, round(1.0 + 2.0 * abs(slope) / step))

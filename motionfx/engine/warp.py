@@ -22,7 +22,7 @@ def warp_matrix(shape: tuple[int, ...], x: Flow1D | None, y: Flow1D | None) -> n
     """The 2×3 matrix taking output pixel (c, r) to its source (c', r') under eq. (8).
 
     c' = (c − u0)/(1 + u1) along x; along rows the same with the row flow of y
-    (:func:`motionfx.imaging.row_flow`). It is what ``cv2.warpAffine`` needs with
+    (:func:`motionfx.engine.imaging.row_flow`). It is what ``cv2.warpAffine`` needs with
     ``WARP_INVERSE_MAP``.
     """
     height = shape[0]

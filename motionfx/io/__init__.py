@@ -30,7 +30,7 @@ Outputs
 
 Frame conventions for the video and animation formats, which hold 8-bit BGR only: uint16 is
 scaled by 255/65535 (rounded), float is taken on the 0..255 scale of
-:func:`motionfx.imaging.to_float` applied to uint8 (rounded, clipped), gray is replicated to
+:func:`motionfx.engine.imaging.to_float` applied to uint8 (rounded, clipped), gray is replicated to
 BGR, and BGRA is composited over black (the alpha-premultiplied colour). PNG frames keep uint8
 and uint16, gray, BGR and BGRA as given; float becomes uint8 as above.
 """

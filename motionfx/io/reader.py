@@ -196,7 +196,8 @@ class VideoReader:
 
         The file is opened on its own and sought to the key frame at or before ``start``
         (frames before ``start`` are decoded and dropped), so that workers can each render one
-        time range of a video (:mod:`motionfx.chunked`); times are those :meth:`timed` gives.
+        time range of a video (:mod:`motionfx.rendering.chunked`); times are those
+        :meth:`timed` gives.
         """
         container, handle = open_container(self.path)
         try:

@@ -1,6 +1,7 @@
 """Cutting a video into time ranges at its key frames, and joining encoded segments back.
 
-A chunked render (:mod:`motionfx.chunked`) cuts its input where a decoder can start afresh:
+A chunked render (:mod:`motionfx.rendering.chunked`) cuts its input where a decoder can start
+afresh:
 :func:`scan_key_frames` reads the packets' key-frame flags and timestamps (a demux pass, no
 decoding), :func:`plan_ranges` chooses cuts of balanced length among the key frames that
 start a closed group (no frame after the cut refers to one before it), and

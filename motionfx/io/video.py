@@ -104,7 +104,7 @@ class VideoWriter(FrameWriter):
     """``.mp4`` / ``.webm`` through PyAV (see the module notes)."""
 
     #: Decode the finished file back before committing it. Off only for a chunked render's
-    #: segments (:mod:`motionfx.chunked`): the joined output is decoded back, every frame.
+    #: segments (:mod:`motionfx.rendering.chunked`): the joined output is decoded back, every frame.
     verify = True
 
     def __init__(

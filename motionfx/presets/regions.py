@@ -3,7 +3,7 @@
 A region is one shape in the preset's reference coordinates and the paper's frame (origin at
 the bottom-left pixel's centre, x to the right, y up, pixel centres at integers: pixel
 (row r, column c) of an H-row image is (x, y) = (c, H − 1 − r), as in
-:mod:`motionfx.imaging`): ``ellipse: [cx, cy, rx, ry]``, ``rect: [x, y, w, h]`` (the pixels
+:mod:`motionfx.engine.imaging`): ``ellipse: [cx, cy, rx, ry]``, ``rect: [x, y, w, h]`` (the pixels
 x..x+w−1, y..y+h−1: (x, y) is the bottom-left pixel, w and h pixel counts), ``polygon:
 [[x, y], ...]`` (simple, at least 3 points) or ``mask: file.png`` (white = effect, a grey level
 a partial effect, black none), with an optional ``feather`` in reference pixels.

@@ -104,7 +104,7 @@ def starter_text(name: str, source: str | os.PathLike = DEFAULT_SOURCE) -> str:
 
     Examples
     --------
-    >>> from motionfx.starter import starter_text
+    >>> from motionfx.presets.starter import starter_text
     >>> text = starter_text("my-zoom")
     >>> text.splitlines()[0].startswith("# yaml-language-server: $schema=file://")
     True
@@ -153,7 +153,7 @@ def write_starter(
     >>> import tempfile
     >>> from pathlib import Path
     >>> from motionfx import load_preset
-    >>> from motionfx.starter import write_starter
+    >>> from motionfx.presets.starter import write_starter
     >>> with tempfile.TemporaryDirectory() as folder:
     ...     path = write_starter("my-zoom", "zoom-in", folder)
     ...     preset = load_preset(path)

@@ -4,7 +4,7 @@ The caller passes ``(name, image)`` tiles, the input first by convention (:func:
 builds that list for one schedule frame). Tiles must share size and dtype; gray tiles are
 repeated to BGR. Everything drawn — separators, label boxes, empty cells — uses the tiles'
 dtype: black is 0, white is the dtype's maximum (255, 65535) or 255.0 for floats (the
-project's float scale, :func:`motionfx.imaging.full_scale`).
+project's float scale, :func:`motionfx.engine.imaging.full_scale`).
 """
 
 from __future__ import annotations
@@ -243,7 +243,7 @@ def method_tiles(
     """The tiles of one comparison frame: ``("input", image)``, then each method's rendering.
 
     ``options`` maps a method name to its options for
-    :func:`motionfx.baselines.apply_method` (e.g. ``{"acha-peleg": {"sigma": 5}}``).
+    :func:`motionfx.engine.baselines.apply_method` (e.g. ``{"acha-peleg": {"sigma": 5}}``).
     """
     from ..engine.baselines import apply_method
 

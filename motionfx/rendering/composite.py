@@ -33,7 +33,7 @@ def composite(base: np.ndarray, over: np.ndarray, mask: np.ndarray | None) -> np
     Examples
     --------
     >>> import numpy as np
-    >>> from motionfx.composite import composite
+    >>> from motionfx.rendering.composite import composite
     >>> base, over = np.zeros((1, 3), np.uint8), np.full((1, 3), 200, np.uint8)
     >>> composite(base, over, np.array([[0.0, 0.5, 1.0]], np.float32))
     array([[  0, 100, 200]], dtype=uint8)
@@ -72,7 +72,7 @@ def composite(base: np.ndarray, over: np.ndarray, mask: np.ndarray | None) -> np
 
 def _cast(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
     """Floats back to ``dtype``: integers rounded half to even and clipped to their range, as
-    :func:`motionfx.imaging.restore_dtype` does (done here with NumPy: the blended pixels are
+    :func:`motionfx.engine.imaging.restore_dtype` does (done here with NumPy: the blended pixels are
     a flat list, of any length, which OpenCV would take for a scalar when it has 4 or fewer)."""
     dtype = np.dtype(dtype)
     if dtype.kind in "ui":

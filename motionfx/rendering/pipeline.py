@@ -70,7 +70,7 @@ def _premultiplied(op, image: np.ndarray) -> np.ndarray:
 
     Colour and coverage move together (a transparent pixel contributes no colour), then the
     colour is divided back by the filtered alpha. Full coverage is
-    :func:`motionfx.imaging.full_scale` of the dtype (255 for 8-bit and float images). Where
+    :func:`motionfx.engine.imaging.full_scale` of the dtype (255 for 8-bit and float images). Where
     the filtered coverage is below one 8-bit level the pixel is transparent black; colour and
     alpha are clipped to [0, full scale], for floats too (a filter's ringing divided by a
     small coverage would otherwise blow up).
@@ -294,7 +294,7 @@ def render_layers(
 ) -> np.ndarray:
     """One output frame of a preset with layers or regions: every layer's frame filtered from
     ``image`` and composited in order over the result so far through its mask
-    (:func:`motionfx.composite.composite`: the input, exactly, where no region covers).
+    (:func:`motionfx.rendering.composite.composite`: the input, exactly, where no region covers).
 
     ``frames`` holds each layer's schedule entry for this output frame
     (:meth:`Preset.layer_schedules`), ``masks`` each layer's mask (:func:`layer_masks`).
@@ -451,7 +451,7 @@ def render_comparison(
     encoding: Encoding = Encoding(),
 ) -> RenderSummary:
     """Render a comparison video: every frame a labelled grid of the input and ``methods``
-    on the same schedule frame (:func:`motionfx.compare.compare_grid`). Default output:
+    on the same schedule frame (:func:`motionfx.rendering.compare.compare_grid`). Default output:
     ``out/compare/<preset>.mp4``."""
     preset = as_preset(preset)
     if output is None:
@@ -570,7 +570,7 @@ def comparison_still(
 ) -> np.ndarray:
     """The paper's Fig. 8 layout for schedule frame ``frame``: the tiles side by side, an
     enlarged crop of each tile's upper-right corner under it
-    (:func:`motionfx.compare.still_figure`)."""
+    (:func:`motionfx.rendering.compare.still_figure`)."""
     from .compare import method_tiles, still_figure
 
     preset = as_preset(preset)

@@ -8,7 +8,7 @@ both axes have one, the fixed line x = x_U or y = y_V when one axis has. With ``
 each tile also shows a copy of the input with arrows of that frame's flow field (inside each
 layer's region only): at a grid of points, the displacement (U(x), V(y)) of eq. (6),
 U(x) = u0 + u1·x (so U(x) = u1·(x − x_U)), drawn in the image's rows with the paper's y-up
-convention (:func:`motionfx.imaging.row_flow`: V > 0 points up).
+convention (:func:`motionfx.engine.imaging.row_flow`: V > 0 points up).
 
 The sheet is bounded whatever the preset: frames are rendered at thumbnail size (the input
 scaled so that its longer side is at most :data:`MAX_THUMBNAIL` pixels, the schedule scaled
@@ -122,7 +122,7 @@ def sample_frames(total: int, limit: int) -> list[int]:
 
     Examples
     --------
-    >>> from motionfx.preview import sample_frames
+    >>> from motionfx.rendering.preview import sample_frames
     >>> sample_frames(5, 48)
     [0, 1, 2, 3, 4]
     >>> sample_frames(10_000, 5)
@@ -144,13 +144,13 @@ def thumbnail_size(width: int, height: int, longest: int = MAX_THUMBNAIL) -> tup
 def fixed_point_pixel(frame: FrameFlow, size: tuple[int, int]) -> tuple[float | None, float | None]:
     """Where ``frame``'s fixed points fall in an image of ``size`` (W, H): (column, row), each
     None when that axis has none (no flow, or uniform flow). The row of y_V is H − 1 − y_V
-    (the paper's y-up frame, as :func:`motionfx.imaging.row_flow`). The frame's flows must be
+    (the paper's y-up frame, as :func:`motionfx.engine.imaging.row_flow`). The frame's flows must be
     scaled to ``size`` (``preset.schedule(size)``).
 
     Examples
     --------
     >>> from motionfx import resolve_preset
-    >>> from motionfx.preview import fixed_point_pixel
+    >>> from motionfx.rendering.preview import fixed_point_pixel
     >>> frame = resolve_preset("zoom-in").schedule((128, 128))[8]   # x_U = y_V = 64
     >>> fixed_point_pixel(frame, (128, 128))
     (64.0, 63.0)
@@ -175,7 +175,7 @@ def flow_arrows(
     Examples
     --------
     >>> from motionfx import resolve_preset
-    >>> from motionfx.preview import flow_arrows
+    >>> from motionfx.rendering.preview import flow_arrows
     >>> frame = resolve_preset("zoom-in").schedule((128, 128))[8]   # u0 = -4, x_U = 64
     >>> flow_arrows(frame, (128, 128), grid=2)[0]   # top left: U(31.5) < 0, V(95.5) < 0: up-left
     (31.5, 31.5, -2.03125, -1.96875)
@@ -346,7 +346,7 @@ def contact_sheet(
 
     Examples
     --------
-    >>> from motionfx.preview import contact_sheet
+    >>> from motionfx.rendering.preview import contact_sheet
     >>> sheet = contact_sheet("zoom-in", columns=4)      # 16 frames: 4 rows of 4
     >>> sheet.frames == tuple(range(16)), (sheet.columns, sheet.rows), sheet.size
     (True, (4, 4), (128, 128))
@@ -441,7 +441,7 @@ def write_preview(
     >>> import tempfile
     >>> from pathlib import Path
     >>> from motionfx import read_image
-    >>> from motionfx.preview import write_preview
+    >>> from motionfx.rendering.preview import write_preview
     >>> with tempfile.TemporaryDirectory() as folder:
     ...     sheet = write_preview("funny-eye", Path(folder) / "sheet.png", flow=True)
     ...     back = read_image(Path(folder) / "sheet.png")

@@ -1,7 +1,8 @@
 """Motion as a data augmentation: the Green's filter with a random zoom or translation.
 
 :func:`green_motion` is the pure function: an image filtered by the separable Green's filter
-(:func:`motionfx.green.green_filter`, eq. 22) for the affine flow of a zoom about a fixed point
+(:func:`motionfx.engine.green.green_filter`, eq. 22) for the affine flow of a zoom about a fixed
+point
 plus a translation, U(x) = s·(x − cx) + dx across and the same slope down (in the paper's
 y-up frame). ``GreenMotion`` is an albumentations image-only transform that draws the slope,
 the translation and, optionally, the fixed point from ranges for each image, through
@@ -24,7 +25,9 @@ from ..engine.flow import U1_MAX, U1_MIN, U1_RANGE_TEXT, Flow1D
 from ..engine.green import green_filter
 
 #: What to install when albumentations is missing.
-EXTRA_HINT = "motionfx.augment.GreenMotion needs albumentations: pip install 'motionfx[augment]'"
+EXTRA_HINT = (
+    "motionfx.workflows.augment.GreenMotion needs albumentations: pip install 'motionfx[augment]'"
+)
 
 
 def motion_flows(
@@ -52,7 +55,7 @@ def motion_flows(
     -------
     (Flow1D, Flow1D)
         ``x`` along columns, ``y`` in the paper's y-up frame (as
-        :func:`~motionfx.green.green_filter` takes them).
+        :func:`~motionfx.engine.green.green_filter` takes them).
 
     Examples
     --------
@@ -147,7 +150,7 @@ if _albumentations is not None:
         --------
         >>> import albumentations as A
         >>> import numpy as np
-        >>> from motionfx.augment import GreenMotion
+        >>> from motionfx.workflows.augment import GreenMotion
         >>> pipeline = A.Compose([A.HorizontalFlip(p=0.5), GreenMotion(zoom=0.05, p=1.0)],
         ...                      seed=7)
         >>> image = np.random.default_rng(0).integers(0, 256, (32, 48, 3), dtype=np.uint8)

@@ -2,9 +2,9 @@
 
 :func:`batch_render` expands the inputs (files, folders, glob patterns; bounded by
 :data:`MAX_ITEMS`), names one output per input in the output folder, and renders each item with
-:func:`motionfx.rendering.render` in a Dask task (:mod:`motionfx.cluster`), or in this process
-when no client is given. Every output is written atomically, as a single render is; a bad item
-(unreadable, too large, ...) is reported and the others go on.
+:func:`motionfx.rendering.render` in a Dask task (:mod:`motionfx.rendering.cluster`), or in this
+process when no client is given. Every output is written atomically, as a single render is; a
+bad item (unreadable, too large, ...) is reported and the others go on.
 
 Names
     An input ``a/photo.jpg`` gives ``OUTDIR/photo.<ext>`` (``OUTDIR/photo/`` for PNG frames).
@@ -444,7 +444,8 @@ def batch_render(
     fmt : {'mp4', 'webm', 'gif', 'webp', 'png'}
         Output format; ``png`` writes a folder of frames per input.
     client : distributed.Client, optional
-        Where the items run (:func:`motionfx.cluster.open_client`); None: here, one by one.
+        Where the items run (:func:`motionfx.rendering.cluster.open_client`); None: here, one
+        by one.
     force : bool
         Render every item, complete or not.
     method, size, fps, encoding, max_pixels

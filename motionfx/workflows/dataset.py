@@ -1,7 +1,8 @@
 """Training data with known motion: synthesised frames, their ground-truth flow, a manifest.
 
 :func:`make_dataset` renders, for every input image, every preset and every schedule frame,
-the synthesised image and the flow field that made it, on the engine of :mod:`motionfx.batch`
+the synthesised image and the flow field that made it, on the engine of
+:mod:`motionfx.workflows.batch`
 (one Dask task per image and preset; the same inputs, names, stamps and reruns). Layout::
 
     DIR/manifest.jsonl                 one JSON object per frame (below), input order
@@ -316,11 +317,12 @@ def make_dataset(
     presets : sequence of Preset, str or Path
         Presets (names or files); their names must differ (they name the sub-folders).
     inputs : iterable of str or path
-        Image files, folders and glob patterns, as for :func:`motionfx.batch.batch_render`.
+        Image files, folders and glob patterns, as for
+        :func:`motionfx.workflows.batch.batch_render`.
     outdir : str or path
         The dataset folder.
     client, force, quiet, on_item
-        As for :func:`motionfx.batch.batch_render`: one item is one image with one preset.
+        As for :func:`motionfx.workflows.batch.batch_render`: one item is one image with one preset.
     method, size, max_pixels
         As for :func:`motionfx.rendering.render`.
 
