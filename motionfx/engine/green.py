@@ -697,7 +697,7 @@ def warmup(quiet: bool = False) -> dict:
     """Compile, or load from the cache, every kernel specialisation motionfx uses.
 
     Runs both sweep kernels on tiny arrays for every dtype pair of
-    :data:`KERNEL_DTYPES`.
+    :data:`KERNEL_DTYPES`, and the exact warp's kernel for every image dtype.
 
     Returns
     -------
@@ -714,7 +714,9 @@ def warmup(quiet: bool = False) -> dict:
     (True, ['cache', 'compiled', 'seconds', 'signatures'])
     """
     # Dispatchers' per-signature counters (numba's own, not in its type hints).
-    kernels: tuple[Any, ...] = (_sweep_inner, _sweep_outer)
+    from . import warp
+
+    kernels: tuple[Any, ...] = (_sweep_inner, _sweep_outer, warp._bilinear)
     misses_before = sum(sum(k._cache_misses.values()) for k in kernels)
     t0 = time.perf_counter()
     flow = Flow1D.from_fixed_point(-1.5, 3.5)
@@ -722,6 +724,8 @@ def warmup(quiet: bool = False) -> dict:
         tables = _tables(9, flow, work)
         for shape in ((2, 9, 1), (1, 9, 64)):  # a short inner axis, then a long one
             _run(np.zeros(shape, src), tables, np.zeros(shape, dst))
+    for dtype in ("uint8", "uint16", "float32", "float64"):
+        warp.exact_warp(np.zeros((2, 3), dtype), flow)
     seconds = time.perf_counter() - t0
     misses = sum(sum(k._cache_misses.values()) for k in kernels) - misses_before
     return dict(

@@ -8,10 +8,12 @@ interpolation and a replicated border, as the paper's exact warps (Section 3, la
 
 from __future__ import annotations
 
-import cv2
-import numpy as np
-from scipy.ndimage import affine_transform
+from typing import Any
 
+import numba
+import numpy as np
+
+from . import jit, threads
 from .flow import Flow1D
 from .imaging import check_image, row_flow
 
@@ -23,7 +25,7 @@ def warp_matrix(shape: tuple[int, ...], x: Flow1D | None, y: Flow1D | None) -> n
 
     c' = (c − u0)/(1 + u1) along x; along rows the same with the row flow of y
     (:func:`motionfx.engine.imaging.row_flow`). It is what ``cv2.warpAffine`` needs with
-    ``WARP_INVERSE_MAP``.
+    ``WARP_INVERSE_MAP``; :func:`exact_warp` applies its two scales and offsets itself.
     """
     height = shape[0]
     matrix = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
@@ -31,8 +33,8 @@ def warp_matrix(shape: tuple[int, ...], x: Flow1D | None, y: Flow1D | None) -> n
         if flow is not None:
             scale = 1.0 / (1.0 + flow.u1)
             matrix[axis, axis] = scale
-            # OpenCV's sampling breaks down for source coordinates beyond ~1e9 (NaN, or the
-            # wrong border). Any offset past ±1e9 sends every pixel of an image under 1e8
+            # Sampling breaks down for source coordinates beyond ~1e9 (NaN, or the wrong
+            # border). Any offset past ±1e9 sends every pixel of an image under 1e8
             # pixels wide (scale < 6) beyond the same border, so clipping it changes nothing.
             matrix[axis, 2] = float(np.clip(-flow.u0 * scale, -_FAR, _FAR))
     return matrix
@@ -56,14 +58,17 @@ def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = No
 
     Notes
     -----
-    8-bit, 16-bit and float32 images go through ``cv2.warpAffine`` (``INTER_LINEAR``,
-    ``BORDER_REPLICATE``) in their own dtype, which OpenCV 5 interpolates with exact weights
-    (OpenCV 4 quantises them to 1/32 pixel). For 8 and 16 bits its fixed-point arithmetic
-    rounds to within 0.53 of the exact value instead of 0.5 (measured at most 0.524 on random
-    and binary-edge images: the nearest integer except within 0.03 of a tie), for a third of
-    the cost of converting to float32 and back. OpenCV quantises float64 too, so float64
-    images go through ``scipy.ndimage.affine_transform`` (order 1, ``mode='nearest'``: the
-    same bilinear interpolation and replicated border, with exact weights).
+    Every dtype is interpolated in float64 by a compiled loop (numba, no fast-math): at each
+    output pixel the source coordinates (c', r') are clipped to the image (the replicated
+    border) and the value is the bilinear blend of the four neighbours with weights
+    w = c' − ⌊c'⌋ and the same along rows. Integers are then rounded half to even and clipped,
+    float32 is rounded once: within 0.5 of the exact bilinear value (up to float64 rounding).
+    Each step is a correctly rounded IEEE operation with no fused multiply-add, so the result
+    is the same bytes on every x86-64 CPU (tests/test_reproducible.py compiles it for the
+    baseline x86-64 and compares). ``cv2.warpAffine`` was used before: its 8- and 16-bit
+    fixed-point code gives different results on its vectorised and scalar paths (1 grey level
+    on 122–456 pixels of the validation cases' frames, ``cv2.setUseOptimized(False)``), and
+    the figures that show the exact warp changed from one CPU to another.
 
     Examples
     --------
@@ -80,29 +85,67 @@ def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = No
     if (x is None or x.is_identity) and (y is None or y.is_identity):
         return image.copy()
     matrix = warp_matrix(image.shape, x, y)
-    src = image
-    if src.dtype == np.float64:
-        # ndimage works in (row, column[, channel]) order: the 2×3 matrix's rows swapped
-        scale = [matrix[1, 1], matrix[0, 0]] + [1.0] * (src.ndim - 2)
-        offset = [matrix[1, 2], matrix[0, 2]] + [0.0] * (src.ndim - 2)
-        return affine_transform(src, scale, offset, order=1, mode="nearest")
     height, width = image.shape[:2]
     channels = 1 if image.ndim == 2 else image.shape[2]
-    # warpAffine handles at most 4 channels at once; split wider stacks.
-    if channels <= 4:
-        out = _warp(src, matrix, width, height)
+    src = np.ascontiguousarray(image).reshape(height, width * channels)
+    out = np.empty(src.shape, src.dtype)
+    # the column taps per element of a row: element c·C + k reads elements c'·C + k
+    columns = tuple(
+        np.repeat(t * channels, channels) + np.tile(np.arange(channels), width)
+        if i < 2
+        else np.repeat(t, channels)
+        for i, t in enumerate(_taps(width, matrix[0, 0], matrix[0, 2]))
+    )
+    rows = _taps(height, matrix[1, 1], matrix[1, 2])
+    if src.dtype.kind == "f":
+        lo = hi = 0.0
     else:
-        out = np.stack(
-            [_warp(src[..., k], matrix, width, height) for k in range(channels)], axis=-1
-        )
+        info = np.iinfo(src.dtype)
+        lo, hi = float(info.min), float(info.max)
+    serial = src.size < _SERIAL_SAMPLES
+    kernel: Any = _bilinear  # a numba dispatcher, untyped
+    threads.parallel_for(
+        lambda r0, r1: kernel(src, out, r0, r1, *columns, *rows, lo, hi),
+        height,
+        serial=serial,
+    )
     return out.reshape(image.shape)
 
 
-def _warp(src: np.ndarray, matrix: np.ndarray, width: int, height: int) -> np.ndarray:
-    return cv2.warpAffine(
-        src,
-        matrix,
-        (width, height),
-        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-        borderMode=cv2.BORDER_REPLICATE,
-    )
+def _taps(n: int, scale: float, offset: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For output positions i = 0 … n − 1 the source coordinate scale·i + offset, clipped to
+    [0, n − 1] (a replicated border), as its two neighbours and the weight of the upper one."""
+    source = np.clip(scale * np.arange(n, dtype=np.float64) + offset, 0.0, n - 1.0)
+    lower = np.minimum(np.floor(source), n - 1.0)
+    return lower.astype(np.int64), np.minimum(lower + 1, n - 1).astype(np.int64), source - lower
+
+
+# Below this many samples the warp runs in the calling thread (as the Green filter's passes).
+_SERIAL_SAMPLES = 1 << 20
+
+jit.claim_cache_dir()
+
+
+@numba.njit(cache=True, nogil=True)
+def _bilinear(src, out, r0, r1, c_lo, c_hi, c_w, r_lo, r_hi, r_w, lo, hi):  # pragma: no cover
+    """Rows r0…r1−1 of ``out`` (H, W·C): the bilinear blend of ``src`` (H, W·C) at the taps
+    (along rows first, into a float64 row, then along columns), in float64; rounded half to
+    even and clipped to [lo, hi] when ``out`` is an integer array (lo < hi). The column taps
+    are per element of a row (index c·C + k)."""
+    integer = lo < hi
+    n = src.shape[1]
+    row = np.empty(n, np.float64)
+    for r in range(r0, r1):
+        ra, rb, wy = r_lo[r], r_hi[r], r_w[r]
+        for j in range(n):
+            row[j] = (1.0 - wy) * np.float64(src[ra, j]) + wy * np.float64(src[rb, j])
+        for j in range(n):
+            wx = c_w[j]
+            v = (1.0 - wx) * row[c_lo[j]] + wx * row[c_hi[j]]
+            if integer:
+                v = min(max(np.rint(v), lo), hi)
+            out[r, j] = v
+
+
+jit.release_cache_dir()
+jit.announce(_bilinear)
