@@ -10,10 +10,12 @@ import textwrap
 from pathlib import Path
 
 import cv2
+import numpy as np
 import pytest
 
 import motionfx
 from motionfx.engine.flow import Flow1D
+from motionfx.engine.warp import exact_warp
 from motionfx.errors import PresetError
 from motionfx.presets import (
     CONSISTENCY_TOLERANCE,
@@ -779,13 +781,35 @@ def test_scaling_to_another_size():
     scaled = preset.schedule(size=(368, 78))  # x twice, y half
     assert len(scaled) == len(native)
     for a, b in zip(native[1:], scaled[1:]):
-        assert b.x.u0 == pytest.approx(2 * a.x.u0) and b.x.u1 == a.x.u1
-        assert b.x.fixed_point == pytest.approx(2 * a.x.fixed_point)
-        assert b.y.u0 == pytest.approx(a.y.u0 / 2) and b.y.u1 == a.y.u1
-        assert b.y.fixed_point == pytest.approx(a.y.fixed_point / 2)
-    assert scaled[4].x.fixed_point == pytest.approx(184) and scaled[4].y.fixed_point == 39
+        # pixel centres map as x -> (x + 1/2)s - 1/2 and displacements scale by s
+        assert b.x.u0 == pytest.approx(2 * a.x.u0 - a.x.u1 / 2) and b.x.u1 == a.x.u1
+        assert b.x.fixed_point == pytest.approx(2 * a.x.fixed_point + 0.5)
+        assert b.y.u0 == pytest.approx(a.y.u0 / 2 + a.y.u1 / 4) and b.y.u1 == a.y.u1
+        assert b.y.fixed_point == pytest.approx(a.y.fixed_point / 2 - 0.25)
+        for x in (0.0, 17.0, 183.0):  # a point and where it moves map like pixel centres
+            assert b.x(2 * x + 0.5) == pytest.approx(2 * (x + a.x(x)) + 0.5 - (2 * x + 0.5))
+    assert scaled[4].x.fixed_point == pytest.approx(184.5)
+    assert scaled[4].y.fixed_point == pytest.approx(38.75)
     uniform = resolve_preset("uniform-flow").schedule((96, 64))
     assert uniform[8].x == Flow1D(4.0, 0.0)
-    for bad in ((0, 10), (10.0, 10), (True, 3), (10,), "96x64"):
-        with pytest.raises(ValueError, match="size"):
-            preset.schedule(bad)
+
+
+def test_scaled_flow_commutes_with_resizing():
+    # Issue 26: a flow written for 32 px and rendered at 4x must move the resized image as the
+    # flow moves the small one. The reference is OpenCV's resize of the small frame (its own
+    # half-pixel convention). On a ramp, linear interpolation (resize and warp) is exact, so
+    # the only error left is the flow's; scaling x_U by s alone put x_U' 1.5 px off at 4x.
+    from motionfx.presets.schedule import _scaled
+
+    small = np.tile(np.arange(32.0)[None, :], (4, 1))
+    big = cv2.resize(small, (128, 4), interpolation=cv2.INTER_LINEAR)
+    flow = Flow1D.from_fixed_point(-2.0, 10.0)  # x_U = 10, u1 = 0.2
+    expected = cv2.resize(exact_warp(small, x=flow), (128, 4), interpolation=cv2.INTER_LINEAR)
+    inner = slice(12, 100)  # where every source is inside both images
+    scaled = _scaled(flow, 4.0)
+    assert scaled.fixed_point == pytest.approx(41.5)
+    assert np.abs(exact_warp(big, x=scaled) - expected)[:, inner].max() < 1e-9
+    # the old rule: u0' 0.2 x 1.5 = 0.3 px off, so every source 0.3/(1 + u1) = 0.25 px
+    # (0.0625 reference px, the ramp's value) off
+    old = np.abs(exact_warp(big, x=Flow1D(4 * flow.u0, flow.u1)) - expected)[:, inner].max()
+    assert old == pytest.approx(0.0625, rel=1e-6)

@@ -140,8 +140,8 @@ def test_fixed_point_is_drawn_where_the_preset_puts_it():
 
 
 def test_fixed_lines_are_scaled_like_the_schedule(tmp_path):
-    # written for 64x64, rendered on the 128x128 sample: x_U = 20 -> column 40; y_V = 15
-    # (y up) -> row 127 - 30 = 97
+    # written for 64x64, rendered on the 128x128 sample: x_U = 20 -> (20 + 1/2)2 - 1/2 = 40.5,
+    # drawn at column 40; y_V = 15 -> 30.5 (y up), row 127 - 30.5 = 96.5, drawn at 96
     path = preset_file(
         tmp_path, [{}, {"x": {"u0": -1, "x_U": 20}}, {"y": {"v0": 1, "y_V": 15}}], size=(64, 64)
     )
@@ -149,7 +149,7 @@ def test_fixed_lines_are_scaled_like_the_schedule(tmp_path):
     x_only, y_only = is_mark(tile(sheet, 1)), is_mark(tile(sheet, 2))
     assert np.argwhere(x_only.all(axis=0)).ravel().tolist() == [40]
     assert x_only.sum() == 128
-    assert np.argwhere(y_only.all(axis=1)).ravel().tolist() == [97]
+    assert np.argwhere(y_only.all(axis=1)).ravel().tolist() == [96]
     assert y_only.sum() == 128
     assert not is_mark(tile(sheet, 0)).any()
 

@@ -306,3 +306,20 @@ def test_a_vanishing_feather_is_no_feather(recwarn):
     thin = Region("ellipse", (4.0, 2.0, 2.0, 1.0), feather=1e-50)
     assert np.array_equal(region_mask(thin, (9, 5), (9, 5)), region_mask(eye, (9, 5), (9, 5)))
     assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+
+
+def test_a_vanishing_ellipse_is_empty_without_an_overflow_warning():
+    # issue 26: "overflow encountered in divide" from the ellipse test of a tiny radius
+    import dataclasses
+    import warnings
+
+    from motionfx.presets.regions import Region
+
+    fields = {f.name for f in dataclasses.fields(Region)}
+    for centre, inside in ((5.5, 0), (5.0, 1)):  # between pixel centres, then on one
+        values = dict(shape="ellipse", values=(centre, centre, 1e-300, 1e-300), feather=0.0)
+        region = Region(**{k: v for k, v in values.items() if k in fields})
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            mask = region_mask(region, (12, 10), (12, 10))
+        assert mask.shape == (10, 12) and mask.sum() == inside

@@ -54,8 +54,9 @@ def test_method_override_and_size_scaling():
     big = cv2.resize(image, (256, 192), interpolation=cv2.INTER_CUBIC)
     frames = list(render_frames(preset, method="exact", size=(256, 192)))
     key = preset.schedule((256, 192))[4]  # the first keyframe after the input
-    assert key.x.u0 == pytest.approx(-4.0) and key.x.fixed_point == pytest.approx(128.0)
-    assert key.y.u0 == pytest.approx(-3.0) and key.y.fixed_point == pytest.approx(96.0)
+    # x_U = y_V = 64 at 128 px: (64 + 1/2)s - 1/2 at s = 2 and 1.5; u1 = v2 = 1/32
+    assert key.x.u0 == pytest.approx(-4.015625) and key.x.fixed_point == pytest.approx(128.5)
+    assert key.y.u0 == pytest.approx(-3.0078125) and key.y.fixed_point == pytest.approx(96.25)
     np.testing.assert_array_equal(frames[4], exact_warp(big, key.x, key.y))
 
 

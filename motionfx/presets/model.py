@@ -98,9 +98,11 @@ class Preset:
         Parameters
         ----------
         size : (int, int), optional
-            (W, H) of the image to render. The offsets u0, v0 and the fixed points x_U, y_V
-            are scaled by W/W_ref and H/H_ref; the slopes u1, v2 are unchanged (so that
-            u1 = −u0/x_U is invariant). Default: ``reference_size``, no scaling.
+            (W, H) of the image to render. With s = W/W_ref (H/H_ref for y), a pixel centre
+            x of the reference image is at (x + ½)·s − ½ in the image and displacements are
+            s times as large: the fixed points become x_U' = (x_U + ½)·s − ½ (y_V the same
+            way), the offsets u0' = s·u0 − u1·(s − 1)/2, the slopes u1, v2 are unchanged.
+            Default: ``reference_size``, no scaling.
 
         Returns
         -------

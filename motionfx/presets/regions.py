@@ -117,7 +117,9 @@ def region_mask(
     mask: np.ndarray
     if region.shape == "ellipse":
         cx, cy, rx, ry = region.values
-        inside = ((x - cx * sx) / (rx * sx)) ** 2 + ((y - cy * sy) / (ry * sy)) ** 2 <= 1.0
+        # a radius far below a pixel overflows the quotient to inf: outside, as it should be
+        with np.errstate(over="ignore"):
+            inside = ((x - cx * sx) / (rx * sx)) ** 2 + ((y - cy * sy) / (ry * sy)) ** 2 <= 1.0
         mask = inside.astype(np.float32)
     elif region.shape == "rect":
         rx0, ry0, rw, rh = region.values

@@ -64,9 +64,16 @@ def _tween_flow(a: Flow1D | None, b: Flow1D | None, t: float) -> Flow1D | None:
 
 
 def _scaled(flow: Flow1D | None, scale: float) -> Flow1D | None:
+    """``flow`` written for the reference size, on an image ``scale`` times as large.
+
+    Pixel centres map as x ↦ (x + ½)·s − ½ (the resize convention: the image's edges, not
+    its first and last centres, correspond), and displacements scale by s, so
+    U'(x') = s·U(x) gives u1' = u1 and u0' = s·u0 − u1·(s − 1)/2: the fixed point
+    x_U' = (x_U + ½)·s − ½.
+    """
     if flow is None or scale == 1.0:
         return flow
-    return Flow1D(flow.u0 * scale, flow.u1)
+    return Flow1D(flow.u0 * scale - flow.u1 * (scale - 1.0) * 0.5 + 0.0, flow.u1)
 
 
 def parse_at(doc: _Doc, node: Node, field: str) -> float:
