@@ -39,6 +39,12 @@ lint: $(STAMP)
 test-browser: $(STAMP)
 	$(PY) tests/browser/run_check.py
 
+# The kernels compiled again for the baseline x86-64 (no AVX, no FMA) give this machine's bytes
+# (tests/test_reproducible.py; minutes, as every kernel is compiled once more).
+.PHONY: test-cpu
+test-cpu: $(STAMP)
+	MOTIONFX_CPU_CHECK=1 $(PY) -m pytest -q tests/test_reproducible.py
+
 bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
 	$(PY) benchmarks/bench_render.py

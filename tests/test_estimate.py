@@ -309,10 +309,10 @@ def test_green_filter_frames_validate(case, source):
             # 2e-3 moves the edge of a 100-px figure by 0.1 px (measured: at most 1.6e-3).
             assert abs(value) < 2e-3
             continue
+        # No sign is asserted: this estimator puts every Green's frame above the input, a
+        # DIS-flow affine fit puts some below (docs/validation.md). What the filter itself
+        # does to texture, its transfer function, is tested in tests/test_transfer.py.
         assert abs(value - flow.u1) <= tolerance * abs(flow.u1), (case, value, flow)
-        # The filter displaces fine texture a little more than U (phase lag ≈ exact shift
-        # + (ωU)²/6): the estimate overshoots the input, it does not fall short.
-        assert abs(value) > abs(flow.u1), (case, value, flow)
     assert abs(estimate.u2) < 2e-3 and abs(estimate.v1) < 2e-3
 
 

@@ -108,3 +108,79 @@ def test_same_bytes_when_compiled_for_baseline_x86_64(tmp_path):
         for name, image in _images().items()
     }
     assert theirs == ours
+
+
+def test_estimates_move_within_the_stated_bound_with_opencvs_code_path():
+    # docs/validation.md: the estimators (OpenCV's, and motionfx's on OpenCV primitives) give
+    # other last digits on OpenCV's scalar path; the report states this bound.
+    from motionfx.analysis.validation import (
+        _DISPATCH_ABSOLUTE,
+        _DISPATCH_RELATIVE,
+        CASES,
+        case_estimates,
+    )
+
+    case = next(c for c in CASES if c.key == "funny-eye")
+    optimized = cv2.useOptimized()
+    try:
+        cv2.setUseOptimized(True)
+        fast = case_estimates(case)
+        cv2.setUseOptimized(False)
+        slow = case_estimates(case)
+    finally:
+        cv2.setUseOptimized(optimized)
+    moved = False
+    for method in fast:
+        for name in fast[method]:
+            for key, a in fast[method][name].items():
+                b = slow[method][name][key]
+                assert abs(a - b) <= _DISPATCH_RELATIVE * abs(a) + _DISPATCH_ABSOLUTE, (
+                    method,
+                    name,
+                    key,
+                    a,
+                    b,
+                )
+                moved |= a != b
+    assert moved  # else the report's caveat (and this bound) would be void
+
+
+_GREEN_HASHES = (
+    _IMAGES
+    + """
+import hashlib
+from motionfx import Flow1D, green_filter
+from motionfx.analysis.validation import CASES
+from motionfx.io import read_image
+from motionfx.presets import DATA_DIR
+X, Y = Flow1D.from_fixed_point(2.5, 40.3), Flow1D.from_fixed_point(-1.5, 20.7)
+for name, image in IMAGES.items():
+    print(name, hashlib.sha256(green_filter(image, X, Y).tobytes()).hexdigest())
+for case in CASES:
+    out = green_filter(read_image(DATA_DIR / case.sample), case.x, case.y)
+    print(case.key, hashlib.sha256(out.tobytes()).hexdigest())
+"""
+)
+
+
+@pytest.mark.skipif(
+    platform.machine() not in ("x86_64", "AMD64") or not os.environ.get("MOTIONFX_CPU_CHECK"),
+    reason="x86-64 only; compiles every filter kernel again (minutes): make test-cpu",
+)
+def test_green_filter_same_bytes_when_compiled_for_baseline_x86_64(tmp_path):
+    env = dict(os.environ, NUMBA_CPU_NAME="x86-64", NUMBA_CACHE_DIR=str(tmp_path))
+    env.pop("NUMBA_CPU_FEATURES", None)
+    done = subprocess.run(
+        [sys.executable, "-c", _GREEN_HASHES],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=1200,
+        check=True,
+    )
+    assert any(tmp_path.rglob("*.nbc")), "the subprocess did not compile its own kernels"
+    here = subprocess.run(
+        [sys.executable, "-c", _GREEN_HASHES], capture_output=True, text=True, timeout=1200
+    )
+    assert here.returncode == 0, here.stderr
+    assert done.stdout == here.stdout and len(done.stdout.splitlines()) == 11

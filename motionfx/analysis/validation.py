@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -159,6 +160,7 @@ def ecc_affine(
     levels: int = 3,
     iterations: int = 200,
     eps: float = 1e-8,
+    masked: bool = False,
 ) -> dict[str, float]:
     """The affine flow taking ``f1`` to ``f2`` by OpenCV's ECC (``cv2.findTransformECC``).
 
@@ -168,7 +170,8 @@ def ecc_affine(
     W is the forward map itself. Both give the same flow for an affine warp; for a frame
     that is not one (a Green's frame, blurred and ringing) they differ, which is a measure of
     how far from affine it is. Coarse to fine over ``levels`` ``cv2.pyrDown`` levels (the
-    offset doubles at each finer level), no pre-blur (``gaussFiltSize=1``).
+    offset doubles at each finer level), no pre-blur (``gaussFiltSize=1``). With ``masked``
+    only the template's textured pixels count (:func:`textured_mask`, ECC's ``inputMask``).
 
     Returns
     -------
@@ -183,17 +186,53 @@ def ecc_affine(
     for _ in range(levels - 1):
         refs.append(cv2.pyrDown(refs[-1]))
         movings.append(cv2.pyrDown(movings[-1]))
+    masks: list[Any] = [textured_mask(r) if masked else None for r in refs]
     warp = np.eye(2, 3, dtype=np.float32)
     criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, iterations, eps)
     for level in range(levels - 1, -1, -1):
         if level < levels - 1:
             warp[:, 2] *= 2.0
         # OpenCV's stubs want a mask array beside gaussFiltSize; the function takes None.
-        _, warp = cv2.findTransformECC(  # type: ignore[call-overload]
-            refs[level], movings[level], warp, cv2.MOTION_AFFINE, criteria, None, 1
+        _, found = cv2.findTransformECC(
+            refs[level], movings[level], warp, cv2.MOTION_AFFINE, criteria, masks[level], 1
         )
+        warp = np.asarray(found, np.float32)
     w = np.vstack([warp.astype(np.float64), [0.0, 0.0, 1.0]])
     return _paper_parameters(np.linalg.inv(w) if template == "frame" else w, a.shape[0])
+
+
+def textured_mask(gray: np.ndarray, *, radius: int = 2, level: float = 2 / 255) -> np.ndarray:
+    """uint8 mask (255) of the pixels of ``gray`` ([0, 1]) whose (2·radius + 1)² neighbourhood
+    has a standard deviation above ``level``: texture, not flat background."""
+    size = (2 * radius + 1, 2 * radius + 1)
+    mean = cv2.blur(gray, size)
+    var = cv2.blur(gray * gray, size) - mean * mean
+    return np.where(var > level * level, 255, 0).astype(np.uint8)
+
+
+def dis_affine(f1: np.ndarray, f2: np.ndarray, *, border: int = 8) -> dict[str, float]:
+    """The affine flow taking ``f1`` to ``f2``: OpenCV's DIS optical flow (``PRESET_MEDIUM``)
+    from f1 to f2, fitted by least squares on f1's textured pixels (:func:`textured_mask`)
+    ``border`` pixels or more inside the image.
+
+    DIS assumes no motion model; the fit adds the affine one. Returns u0 … v2 of eq. (16) in
+    the paper's frame.
+    """
+    a, b = _gray(f1), _gray(f2)
+    to8 = lambda g: np.clip(np.rint(g * 255.0), 0, 255).astype(np.uint8)  # noqa: E731
+    dis: Any = cv2.DISOpticalFlow.create(cv2.DISOpticalFlow_PRESET_MEDIUM)  # stubs want a flow
+    # a(p) ≈ b(p + flow(p)), pixels (col, row)
+    flow = np.asarray(dis.calc(to8(a), to8(b), None), np.float64)
+    grid = np.indices(a.shape, dtype=np.float64)
+    rows, cols = grid[0], grid[1]
+    keep: np.ndarray = textured_mask(a) > 0
+    keep[:border] = keep[-border:] = False
+    keep[:, :border] = keep[:, -border:] = False
+    design = np.stack([cols[keep], rows[keep], np.ones(int(keep.sum()))], axis=1)
+    fx: np.ndarray = np.linalg.lstsq(design, flow[..., 0][keep], rcond=None)[0]
+    fy: np.ndarray = np.linalg.lstsq(design, flow[..., 1][keep], rcond=None)[0]
+    forward = np.array([[1.0 + fx[0], fx[1], fx[2]], [fy[0], 1.0 + fy[1], fy[2]], [0.0, 0.0, 1.0]])
+    return _paper_parameters(forward, a.shape[0])
 
 
 def _crossings(row: np.ndarray, level: float) -> tuple[float, float]:
@@ -252,11 +291,18 @@ def _signed(value: float, reference: float) -> str:
     return f"{100 * (abs(value) - abs(reference)) / abs(reference):+.1f} %"
 
 
+#: How far OpenCV's code path (``cv2.setUseOptimized``) moves an estimate: relative, absolute
+#: (tests/test_reproducible.py).
+_DISPATCH_RELATIVE = 1e-3
+_DISPATCH_ABSOLUTE = 1e-5
+
 #: The estimators of the report: column label -> function (input, frame) -> parameters.
 ESTIMATORS = {
     "motionfx": lambda f1, f2: estimate_affine(f1, f2).as_dict(),
     "ECC (frame as template)": lambda f1, f2: ecc_affine(f1, f2, template="frame"),
     "ECC (input as template)": lambda f1, f2: ecc_affine(f1, f2, template="input"),
+    "ECC, textured pixels": lambda f1, f2: ecc_affine(f1, f2, template="frame", masked=True),
+    "DIS flow, affine fit": dis_affine,
 }
 
 
@@ -314,11 +360,15 @@ def validation_report() -> str:
         ]
         for name in names
     }
-    exact_worst = max(
-        abs(results[c.key][0]["exact"][name][p] - results[c.key][1][p]) / abs(results[c.key][1][p])
-        for c, p in moving
+    control = {
+        name: [
+            100
+            * (abs(results[c.key][0]["exact"][name][p]) - abs(results[c.key][1][p]))
+            / abs(results[c.key][1][p])
+            for c, p in moving
+        ]
         for name in names
-    )
+    }
     spread = {
         c.key: max(
             max(over[n][i] for n in names) - min(over[n][i] for n in names)
@@ -327,25 +377,50 @@ def validation_report() -> str:
         )
         for c in CASES
     }
-    all_above = all(v > 0 for n in names for v in over[n])
     worst_case = max(spread, key=lambda key: spread[key])
+    above = [n for n in names if all(v > 0 for v in over[n])]
+    both = [n for n in names if n not in above]
+    # how far an estimator's exact-warp control strays: the noise a Green's bias is read against
+    noise = {n: max(abs(v) for v in control[n]) for n in names}
+    tight = [n for n in names if noise[n] < 1.0]
+
+    paper_close = max(
+        100 * abs(abs(paper_estimate(c.key)[p]) - abs(g[p])) / abs(g[p])
+        for c in CASES
+        if c.key in ("zoom-out", "zoom-in", "extra")
+        for g in [results[c.key][1]]
+        for p in ("u1", "v2")
+        if g[p] != 0.0
+    )
+    heart = results["heart"][0]
+    u0s = [heart[m][n]["u0"] for m in heart for n in names]
+    heart_u0 = f"{min(u0s):.2f} to {max(u0s):.2f}"
+    heart_v0 = max(abs(heart[m][n]["v0"]) for m in heart for n in names)
+
+    def span(values: list[float]) -> str:
+        return f"{min(values):+.1f} to {max(values):+.1f} %"
 
     lines = [
-        "# Motion validation: the paper's Tables 1–6, redone with three estimators",
+        f"# Motion validation: the paper's Tables 1–6, redone with {len(names)} estimators",
         "",
         "Generated by `make validate` (`motionfx validate-all`). For each of the paper's six",
         "validation cases, the frame is synthesized (uint8, as rendered) from the bundled sample",
         "with the Green's filter and with the exact warp (eq. 8), and the 2D affine flow of",
-        "eq. (16) from the input to that frame is estimated three ways:",
+        f"eq. (16) from the input to that frame is estimated {len(names)} ways:",
         "",
         "- **motionfx**: `motionfx.estimate_affine` (robust coarse-to-fine Gauss–Newton with a",
         "  Lorentzian norm, textured pixels only; see its docstring);",
         "- **ECC (frame as template)**: OpenCV's `cv2.findTransformECC`, `MOTION_AFFINE`, three",
         "  pyramid levels, no pre-blur, the frame as template: it finds the map from the frame's",
         "  pixels to the input's, inverted here (`motionfx.analysis.validation.ecc_affine`);",
-        "- **ECC (input as template)**: the same with the roles swapped: the forward map itself.",
+        "- **ECC (input as template)**: the same with the roles swapped: the forward map itself;",
+        "- **ECC, textured pixels**: ECC with the frame as template, counting only its pixels",
+        "  whose 5×5 neighbourhood varies (standard deviation above 2/255; `textured_mask`);",
+        "- **DIS flow, affine fit**: OpenCV's DIS optical flow (`PRESET_MEDIUM`, no motion",
+        "  model) from the input to the frame, fitted by least squares with an affine flow on the",
+        "  input's textured pixels 8 px or more inside (`dis_affine`).",
         "",
-        "ECC shares no code with motionfx (only the conversion of its 2×3 pixel matrix to the",
+        "ECC and DIS share no code with motionfx (only the conversion of their pixel maps to the",
         "paper's frame: x = column, y = H − 1 − row, so the vertical terms change sign). The",
         "paper's own estimates (Michael Black's affine regression) are copied from its Tables",
         "1–6 and converted to eq. (16) with eq. (24). Parameters are in the paper's frame (origin",
@@ -354,35 +429,60 @@ def validation_report() -> str:
         "edges move on the rows around its widest row",
         "(`motionfx.analysis.validation.edge_shifts`).",
         "",
+        "The frames are the same bytes on every x86-64 CPU: the exact warp and the filter are",
+        "compiled float loops, and tests/test_reproducible.py compiles them for the baseline",
+        "x86-64 and compares (`make test-cpu`). The estimators are OpenCV's and",
+        "motionfx's own on OpenCV primitives, whose vectorised and scalar code paths round",
+        "differently: with `cv2.setUseOptimized(False)` the estimates below move by at most",
+        f"{_DISPATCH_RELATIVE:g} of their value plus {_DISPATCH_ABSOLUTE:g} (the 5th–6th "
+        "significant digit; tests/test_reproducible.py checks this bound), so another CPU",
+        "may print other last digits.",
+        "",
         "## What the numbers say",
         "",
-        "- The exact warp's frame is recovered by all three estimators: worst relative error "
-        f"of u1 or v2 {100 * exact_worst:.2f} %. The estimators are not the limit; the "
-        "disagreements below come from the Green's frames.",
-    ]
-    rng = "; ".join(f"{n} {min(over[n]):+.1f} to {max(over[n]):+.1f} %" for n in names)
-    if all_above:
-        lines += [
-            "- On the Green's frames every estimate of |u1| and |v2| exceeds the input, in "
-            f"this run, for all three estimators ({rng}). A plausible cause, not proven "
-            "here: the filter's phase lag exceeds the exact shift by about (ωU)²/6 on "
-            "fine texture (on a smooth texture, σ = 10 px, ECC finds the Green's frames' "
-            "u1 and v2 within 0.7 % of the input: tests/test_fidelity.py); the size of "
-            "the excess depends on the estimator, and the paper's estimator put Table "
-            "1's u1 below the input."
-        ]
-    else:
-        lines += [
-            "- On the Green's frames the estimates of |u1| and |v2| fall on both sides of "
-            f"the input ({rng}): which side depends on the case and the estimator."
-        ]
-    lines += [
+        "- **Controls.** On the exact warp's frames the error of |u1| and |v2| is the "
+        "estimators' own noise: "
+        + "; ".join(f"{n} {span(control[n])}" for n in names)
+        + ". A bias on the Green's frames means something only beside its estimator's control.",
+        "- **Green's frames.** "
+        + "; ".join(f"{n} {span(over[n])}" for n in names)
+        + ". "
+        + (
+            f"Every estimate exceeds the input for {', '.join(above)}"
+            if above
+            else "No estimator puts every estimate above the input"
+        )
+        + (f"; {', '.join(both)} fall on both sides" if both else "")
+        + ". That the Green's filter moves texture further than the flow is therefore an "
+        "estimator's finding, not the filter's: what the filter does is its transfer function "
+        "H(ω) = 1/(1 + iuω − (uω)²/2) (docs/operator.md, tested on sinusoids in "
+        "tests/test_transfer.py), a delay −arg H/ω above u and a contrast loss that grow with "
+        "uω, which each estimator weighs differently with the texture it sees."
+        + (
+            f" The estimators whose controls stay within 1 % ({', '.join(tight)}) find the "
+            "Green's frames' |u1| and |v2| " + span([v for n in tight for v in over[n]]) + " off."
+            if tight
+            else ""
+        ),
         "- The estimators agree with each other within (spread of the u1/v2 errors, in "
         "points) " + ", ".join(f"{c.key} {spread[c.key]:.1f}" for c in CASES) + ". "
         f"The largest spread is {worst_case}'s: its Green's frame is not an affine warp of the "
         "input (the filter spreads the silhouette's edges over the black background and rings "
         "there), so each estimator's answer depends on which pixels it weighs and which image "
         "it resamples; for an affine warp both ECC directions coincide (exact columns).",
+        "- **Table 3 (funny eye): unexplained.** Every estimator here finds the Green's frame's "
+        "|u1| and |v2| "
+        + span(
+            [over[n][i] for n in names for i, (c, p) in enumerate(moving) if c.key == "funny-eye"]
+        )
+        + " off the input, the paper −24 % and −19 %. The input is the paper's printed one and "
+        "the exact warp's frame is recovered (controls above); the paper's Tables 1, 2 and 6 "
+        f"lie within {paper_close:.1f} % of their inputs. Why Table 3 does not is not explained "
+        "here.",
+        "- **Table 4 (pulsating heart): not reproduced.** The paper calls its own estimate "
+        "inconsistent (u0 = 16.97 and v0 = 14.34 for an input of u0 = 2, v0 = 0). No estimator "
+        f"here comes near it: u0 {heart_u0}, |v0| at most {heart_v0:.2f} px (both frames, "
+        "every estimator).",
         "",
     ]
     summary = [
