@@ -314,6 +314,42 @@ def fig_overshoot() -> tuple[str, str, dict]:
 # Image figures
 
 
+def fig_transfer() -> tuple[str, str]:
+    """The uniform-flow transfer function H(ω) = 1/(1 + iuω − (uω)²/2) against the exact warp
+    (contrast 1, delay u), as functions of the texture's period P = 2π/ω for a few |u|, and
+    checked here on one sinusoid through the filter."""
+    periods = np.geomspace(2.0, 200.0, 400)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(9.0, 3.4))
+    for u in (1.0, 3.0, 5.0, 10.0):
+        z = u * 2 * np.pi / periods
+        h = 1.0 / (1.0 + 1j * z - z * z / 2.0)
+        left.semilogx(periods, np.abs(h), label=f"|u| = {u:g} px")
+        right.semilogx(periods, -np.angle(h) / (2 * np.pi / periods) / u, label=f"|u| = {u:g} px")
+    left.axhline(0.5, color="0.5", lw=0.8, ls="--")
+    left.set(xlabel="texture period P (px)", ylabel="contrast |H| (exact warp: 1)")
+    left.set_title("contrast 1/√(1 + (uω)⁴/4)")
+    right.set(xlabel="texture period P (px)", ylabel="delay / u (exact warp: 1)")
+    right.set_title("delay atan2(uω, 1 − (uω)²/2)/ω")
+    left.legend(loc="lower right")
+    # one point checked through the filter itself: u = 3, P = 20
+    omega = 2 * np.pi / 20.0
+    x = np.arange(4000, dtype=np.float64)
+    out = green_filter_1d(np.cos(omega * x), Flow1D(3.0))[600:3400]
+    basis = np.stack([np.cos(omega * x[600:3400]), np.sin(omega * x[600:3400])], axis=1)
+    a, b = np.linalg.lstsq(basis, out - out.mean(), rcond=None)[0]
+    measured = math.hypot(a, b) / np.sinc(1 / 20.0) ** 2
+    left.plot([20.0], [measured], "ko", ms=4)
+    right.plot([20.0], [math.atan2(b, a) / omega / 3.0], "ko", ms=4)
+    note = (
+        f"The dots: a 20 px sinusoid through `green_filter_1d` with u = 3, contrast "
+        f"{measured:.4f} (after the piecewise-linear reading's sinc²) and delay "
+        f"{math.atan2(b, a) / omega:.3f} px, on the curves. At u = 3 detail under 10.1 px "
+        'loses half its contrast: the paper\'s "u0 ≤ 3 px gives negligible blur" (Fig. 9) '
+        "holds for smooth images, not for fine texture (docs/operator.md, section 5)."
+    )
+    return save_plot(fig, "transfer.png"), note
+
+
 def strip(tiles, name: str) -> str:
     return save_image(compare_grid(tiles, columns=len(tiles)), name)
 
@@ -569,7 +605,10 @@ TABLE_NOTES = (
     "warp's frames are recovered to 0.4 % by all three "
     "estimators: the black background by itself does not stop an estimator. The ball is "
     "where our estimators disagree most with each other; docs/validation.md says why (its "
-    "Green's frame is not an affine warp of the input)."
+    "Green's frame is not an affine warp of the input) and adds two estimators (ECC on "
+    "textured pixels, a DIS-flow affine fit) whose controls scatter more, the DIS fit's by "
+    "±5 %, and which do not all put the Green's frames above the input. Why the paper's "
+    "Table 3 is 19–24 % low is not explained."
 )
 
 
@@ -583,8 +622,13 @@ def main() -> int:
         "why. The plots are computed with motionfx's public API and matplotlib; the image",
         "figures are rendered from the bundled presets (`resolve_preset(name)`). Regenerating",
         "gives byte-identical files (no timestamps or software tags in the PNGs) with the same",
-        "matplotlib, FreeType and OpenCV versions; other versions may move antialiased pixels",
-        f"of the plots (made with matplotlib {matplotlib.__version__}, OpenCV {cv2.__version__}).",
+        "matplotlib, FreeType and OpenCV versions, on any x86-64 CPU for the image figures",
+        "(the filter and the exact warp are compiled float loops, checked compiled for the",
+        "baseline x86-64 by `make test-cpu`; `cv2.warpAffine`, used before, rounded differently",
+        "on its vectorised and scalar paths). The estimates of the tables use OpenCV and may",
+        "differ in the 5th–6th significant digit from one CPU to another (docs/validation.md).",
+        "Other library versions may move antialiased pixels of the plots",
+        f"(made with matplotlib {matplotlib.__version__}, OpenCV {cv2.__version__}).",
         "",
         "Fig. 1 (a sketch of expansion and contraction) has no data and is not redrawn.",
         "",
@@ -633,6 +677,17 @@ def main() -> int:
         "The Green's function is a damped sinusoid in the log-distance, so a step "
         "overshoots by e^(−|α|π/β), α = 1/2 − 1/u1, β = √(1 + u1 − u1²/4)/|u1|. "
         f"{note}",
+        "",
+    ]
+    path, note = fig_transfer()
+    doc += [
+        "## The error model: the transfer function (not in the paper)",
+        "",
+        f"![transfer function]({path})",
+        "",
+        "For uniform flow u the filter multiplies cos(ωx) by H(ω) = 1/(1 + iuω − (uω)²/2): "
+        "its contrast falls to 1/√(1 + (uω)⁴/4) and it is delayed by −arg H/ω, up to 11.8 % "
+        f"more than the exact warp's u while uω < 2.08, less beyond. {note}",
         "",
     ]
     results = {case.key: case_estimates(case) for case in CASES}

@@ -104,3 +104,34 @@ def test_separable_filter_solves_the_product_operator_not_eq_22(sigma, x, y):
     # (the finite differences' and the piecewise-linear input's floor)
     assert np.abs(eq22[inner]).max() > 0.05 * scale
     assert np.abs(product[inner]).max() < 0.003 * scale
+
+
+def test_delay_exceeds_u_up_to_11_8_percent_below_u_omega_2_08():
+    # docs/operator.md: delay/u peaks at 1.118 (uω = 1.23) and falls back to 1 at uω = 2.08
+    z = np.linspace(0.01, 3.0, 30000)
+    ratio = np.arctan2(z, 1 - z * z / 2) / z
+    assert ratio.max() == pytest.approx(1.118, abs=1e-3)
+    assert z[ratio.argmax()] == pytest.approx(1.23, abs=0.01)
+    assert np.all(ratio[z < 2.08] > 1.0) and np.all(ratio[z > 2.09] < 1.0)
+    for u, period in ((3.0, 9.0), (3.0, 20.0)):  # through the filter, either side
+        omega = 2 * math.pi / period
+        x = np.arange(4000, dtype=np.float64)
+        out = green_filter_1d(np.cos(omega * x), Flow1D(u))
+        _, delay = fitted(out[600:3400], x[600:3400], omega)
+        assert (delay > u) == (u * omega < 2.08)
+
+
+@pytest.mark.parametrize(
+    "dtype, worst, share", [(np.uint8, 0.5 + 1e-4, 1e-4), (np.uint16, 0.52, 4e-3)]
+)
+def test_integer_outputs_against_the_float64_filter(dtype, worst, share):
+    # docs/operator.md: computed in float32; uint16 within 0.51 of float64, 0.15-0.25 % of
+    # the pixels not the nearest integer (uint8: the nearest except within ~3e-5 of a tie)
+    top = np.iinfo(dtype).max
+    rng = np.random.default_rng(0)
+    image = (rng.random((128, 128, 3)) * top).astype(dtype)
+    x, y = Flow1D.from_fixed_point(3, 64), Flow1D.from_fixed_point(3, 64)
+    out = green_filter(image, x, y).astype(np.float64)
+    ref = np.clip(green_filter(image.astype(np.float64), x, y), 0, top)
+    assert np.abs(out - ref).max() <= worst
+    assert np.mean(out != np.rint(ref)) <= share

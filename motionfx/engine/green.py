@@ -557,7 +557,14 @@ def green_filter(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = 
     Notes
     -----
     The two passes commute (each is linear and acts on its own axis), so their order does not
-    matter.
+    matter. G1·G2 is the Green's function of the product operator (1 + A_x)(1 + A_y),
+    A_x = (U²/2)∂xx + U∂x, A_y = (V²/2)∂yy + V∂y, not of eq. (22) as printed (1 + A_x + A_y,
+    without the cross term A_x·A_y): on a Gaussian moved by 2–6 px the residual measured
+    7.6 % of max|f2 − f1| in eq. (22), 0.16 % in the product operator
+    (tests/test_transfer.py). Per axis the uniform-flow transfer function is
+    H(ω) = 1/(1 + iuω − (uω)²/2): contrast 1/√(1 + (uω)⁴/4) and a delay up to 11.8 %
+    above u while uω < 2.08 (docs/operator.md, section 5). uint8 and uint16 are computed in float32: uint16 results
+    are within 0.51 of the float64 value.
 
     Examples
     --------
