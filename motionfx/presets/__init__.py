@@ -11,9 +11,12 @@ resolved.
 One module per idea (``docs/architecture.md``): :mod:`.loading` reads a file within bounds
 into a YAML node tree and words errors with their line; :mod:`.fields` holds the fields'
 names, bounds and parsers; :mod:`.build` turns a document into a :class:`Preset`;
-:mod:`.model` is the preset model; :mod:`.schedule` expands keyframes into frames (tweens,
-easing, ``at`` times, layers); :mod:`.regions` parses regions and rasterises their masks;
-:mod:`.discovery` finds presets by name on the search path.
+:mod:`.model` is the preset model; :mod:`.keyframes` holds what a schedule is made of
+(:class:`Keyframe` in, :class:`FrameFlow` out); :mod:`.schedule` expands keyframes into frames
+(tweens, easing, ``at`` times, layers); :mod:`.regions` parses regions and rasterises their
+masks; :mod:`.discovery` finds presets by name on the search path; :mod:`.starter` writes the
+commented starters of ``motionfx new``. The methods' names and option bounds are the engine's
+(:mod:`motionfx.engine.options`), re-exported here.
 
 Loading is safe: the YAML is *composed* with :class:`yaml.SafeLoader` into a node tree, the tree
 is bounded (size, depth, alias expansion) before anything is built, and the values are built
