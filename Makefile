@@ -39,7 +39,8 @@ lint: $(STAMP)
 test-browser: $(STAMP)
 	$(PY) tests/browser/run_check.py
 
-# The kernels compiled again for the baseline x86-64 (no AVX, no FMA) give this machine's bytes
+# The kernels compiled again for the baseline x86-64 (no AVX, no FMA) give this machine's bytes,
+# and the estimators move within the stated bound on OpenCV's scalar path
 # (tests/test_reproducible.py; minutes, as every kernel is compiled once more).
 .PHONY: test-cpu
 test-cpu: $(STAMP)
@@ -51,6 +52,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_formats.py
 	$(PY) benchmarks/bench_batch.py
 	$(PY) benchmarks/bench_chunked.py
+	$(PY) benchmarks/bench_warp.py
 
 presets: $(STAMP)
 	$(PY) -m motionfx render-all --out out

@@ -89,7 +89,16 @@ def test_opencv_dispatch_does_not_change_the_warp():
         cv2.setUseOptimized(optimized)
 
 
-@pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="x86-64 only")
+#: The checks that compile kernels again or run the estimators twice (a minute or more on a
+#: loaded machine) run in `make test-cpu`, which .ci/run calls, not in `make test`.
+CPU_CHECK = pytest.mark.skipif(
+    not os.environ.get("MOTIONFX_CPU_CHECK"), reason="slow: make test-cpu (MOTIONFX_CPU_CHECK=1)"
+)
+X86 = pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="x86-64 only")
+
+
+@CPU_CHECK
+@X86
 def test_same_bytes_when_compiled_for_baseline_x86_64(tmp_path):
     env = dict(os.environ, NUMBA_CPU_NAME="x86-64", NUMBA_CACHE_DIR=str(tmp_path))
     env.pop("NUMBA_CPU_FEATURES", None)
@@ -110,6 +119,7 @@ def test_same_bytes_when_compiled_for_baseline_x86_64(tmp_path):
     assert theirs == ours
 
 
+@CPU_CHECK
 def test_estimates_move_within_the_stated_bound_with_opencvs_code_path():
     # docs/validation.md: the estimators (OpenCV's, and motionfx's on OpenCV primitives) give
     # other last digits on OpenCV's scalar path; the report states this bound.
@@ -163,10 +173,8 @@ for case in CASES:
 )
 
 
-@pytest.mark.skipif(
-    platform.machine() not in ("x86_64", "AMD64") or not os.environ.get("MOTIONFX_CPU_CHECK"),
-    reason="x86-64 only; compiles every filter kernel again (minutes): make test-cpu",
-)
+@CPU_CHECK
+@X86
 def test_green_filter_same_bytes_when_compiled_for_baseline_x86_64(tmp_path):
     env = dict(os.environ, NUMBA_CPU_NAME="x86-64", NUMBA_CACHE_DIR=str(tmp_path))
     env.pop("NUMBA_CPU_FEATURES", None)

@@ -563,8 +563,8 @@ def green_filter(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = 
     7.6 % of max|f2 − f1| in eq. (22), 0.16 % in the product operator
     (tests/test_transfer.py). Per axis the uniform-flow transfer function is
     H(ω) = 1/(1 + iuω − (uω)²/2): contrast 1/√(1 + (uω)⁴/4) and a delay up to 11.8 %
-    above u while uω < 2.08 (docs/operator.md, section 5). uint8 and uint16 are computed in float32: uint16 results
-    are within 0.51 of the float64 value.
+    above u while uω < 2.08 (docs/operator.md, section 5). uint8 and uint16 are computed
+    in float32: uint16 results are within 0.51 of the float64 value.
 
     Examples
     --------

@@ -91,7 +91,8 @@ def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = No
     out = np.empty(src.shape, src.dtype)
     # the column taps per element of a row: element c·C + k reads elements c'·C + k
     columns = tuple(
-        np.repeat(t * channels, channels) + np.tile(np.arange(channels), width)
+        np.repeat(t * np.uint64(channels), channels)
+        + np.tile(np.arange(channels, dtype=np.uint64), width)
         if i < 2
         else np.repeat(t, channels)
         for i, t in enumerate(_taps(width, matrix[0, 0], matrix[0, 2]))
@@ -117,8 +118,10 @@ def _taps(n: int, scale: float, offset: float) -> tuple[np.ndarray, np.ndarray, 
     [0, n − 1] (a replicated border), as its two neighbours and the weight of the upper one."""
     source = np.clip(scale * np.arange(n, dtype=np.float64) + offset, 0.0, n - 1.0)
     lower = np.minimum(np.floor(source), n - 1.0)
-    return lower.astype(np.int64), np.minimum(lower + 1, n - 1).astype(np.int64), source - lower
+    return lower.astype(np.uint64), np.minimum(lower + 1, n - 1).astype(np.uint64), source - lower
 
+
+_ROUND = 6755399441055744.0  # 1.5·2^52
 
 # Below this many samples the warp runs in the calling thread (as the Green filter's passes).
 _SERIAL_SAMPLES = 1 << 20
@@ -131,7 +134,7 @@ def _bilinear(src, out, r0, r1, c_lo, c_hi, c_w, r_lo, r_hi, r_w, lo, hi):  # pr
     """Rows r0…r1−1 of ``out`` (H, W·C): the bilinear blend of ``src`` (H, W·C) at the taps
     (along rows first, into a float64 row, then along columns), in float64; rounded half to
     even and clipped to [lo, hi] when ``out`` is an integer array (lo < hi). The column taps
-    are per element of a row (index c·C + k)."""
+    are per element of a row (index c·C + k), unsigned (no negative-index checks)."""
     integer = lo < hi
     n = src.shape[1]
     row = np.empty(n, np.float64)
@@ -139,12 +142,18 @@ def _bilinear(src, out, r0, r1, c_lo, c_hi, c_w, r_lo, r_hi, r_w, lo, hi):  # pr
         ra, rb, wy = r_lo[r], r_hi[r], r_w[r]
         for j in range(n):
             row[j] = (1.0 - wy) * np.float64(src[ra, j]) + wy * np.float64(src[rb, j])
-        for j in range(n):
-            wx = c_w[j]
-            v = (1.0 - wx) * row[c_lo[j]] + wx * row[c_hi[j]]
-            if integer:
-                v = min(max(np.rint(v), lo), hi)
-            out[r, j] = v
+        if integer:
+            for j in range(n):
+                wx = c_w[j]
+                v = (1.0 - wx) * row[c_lo[j]] + wx * row[c_hi[j]]
+                # round half to even: adding and removing 1.5·2^52 leaves the nearest integer
+                # (IEEE round-to-nearest-even; exact for |v| < 2^51, no fast-math to fold it)
+                v = (v + _ROUND) - _ROUND
+                out[r, j] = min(max(v, lo), hi)
+        else:
+            for j in range(n):
+                wx = c_w[j]
+                out[r, j] = (1.0 - wx) * row[c_lo[j]] + wx * row[c_hi[j]]
 
 
 jit.release_cache_dir()
