@@ -73,9 +73,9 @@ def test_presets_and_show(capsys):
     out = capsys.readouterr().out.splitlines()
     rows = [line.split() for line in out[3:]]
     assert len(rows) == 16
-    # keyframe 1 at frame 4: (-2, x_U 64) scaled by 2 -> (-4, 0.03125, 128) on both axes
-    # frame 4 is shown at 4/12 s
-    assert rows[4] == ["4", "0.333s", "1", "-4", "0.03125", "128", "-4", "0.03125", "128"]
+    # keyframe 1 at frame 4: (-2, x_U 64) scaled by 2 -> x_U (64 + 1/2)2 - 1/2 = 128.5,
+    # u0 = -4 - u1/2 = -4.015625, on both axes; frame 4 is shown at 4/12 s
+    assert rows[4] == ["4", "0.333s", "1"] + ["-4.016", "0.03125", "128.5"] * 2
     assert rows[0][3:] == ["-"] * 6  # the input itself
 
 
