@@ -34,6 +34,12 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check motionfx tests benchmarks docs
 	$(VENV)/bin/mypy motionfx
 
+# The long end-to-end checks of motion capture and motion maps (issue 25): 64-frame clips
+# rendered from known camera paths, captured back (tests/test_capture.py).
+.PHONY: test-capture
+test-capture: $(STAMP)
+	MOTIONFX_LONG_TESTS=1 $(PY) -m pytest -q tests/test_capture.py
+
 # Plays the rendered .mp4/.webm/.gif (and controls) in headless Chromium: tests/browser/.
 .PHONY: test-browser
 test-browser: $(STAMP)

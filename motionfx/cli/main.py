@@ -14,6 +14,7 @@ import sys
 
 from ..errors import MotionfxError
 from ..presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
+from . import capture as _capture
 from .analysis import cmd_validate, cmd_validate_all
 from .plumbing import (
     EXIT_IOERR,
@@ -281,6 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-pixels", type=_positive_int, default=None)
     _batch_options(p)
 
+    _capture.add_parsers(sub, METHOD_NAMES)  # capture, motionmap
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
     return parser
@@ -393,10 +395,6 @@ def cmd_warmup(args) -> int:
     return 0
 
 
-#: The paper's Fig. 8 case: (u0, u1, x_U) = (v0, v2, y_V) = (−4, 0.0625, 64) on the zoom
-#: sample, Acha–Peleg with σ = 5, Martinsen with γ = 7 about c = (64, 64).
-
-
 _COMMANDS = {
     "render": cmd_render,
     "presets": cmd_presets,
@@ -411,6 +409,7 @@ _COMMANDS = {
     "new": cmd_new,
     "batch": cmd_batch,
     "dataset": cmd_dataset,
+    **_capture.COMMANDS,
 }
 
 
