@@ -71,6 +71,12 @@ figures: $(STAMP)
 	$(PY) -c "import matplotlib" 2>/dev/null || $(PY) -m pip install --quiet -e '.[docs]'
 	$(PY) docs/make_figures.py
 
+# docs/capture.png: the README's picture of motion capture (needs the docs extra).
+.PHONY: capture-figure
+capture-figure: $(STAMP)
+	$(PY) -c "import matplotlib" 2>/dev/null || $(PY) -m pip install --quiet -e '.[docs]'
+	$(PY) docs/make_capture_figure.py
+
 clean:
 	rm -rf $(VENV) out build motionfx.egg-info
 

@@ -185,7 +185,7 @@ def test_the_written_preset_renders_the_clip_on_its_still_and_scales(clips, tmp_
 
 @long
 def test_a_moving_object_does_not_drag_the_camera(tmp_path):
-    """A textured block covering 14 % of the frame moves against the pan: RANSAC leaves it out."""
+    """A textured block covering 11 % of the frame moves against the pan: RANSAC leaves it out."""
     source = big_still()
     block = cv2.resize(source[100:200, 300:400], (64, 48))[:, ::-1]
     path = [diag(1, 1.0 * k, 1, 0.3 * k) for k in range(40)]
@@ -464,3 +464,21 @@ def test_motion_map_separates_two_regions(tmp_path):
     coarse = motion_map(clip, tiles=(5,)).scales[0]
     residual = coarse.residual.mean(0).mean(0)  # per column
     assert residual[2] > 3 * np.median(np.delete(residual, 2))
+
+
+def test_a_blank_frame_is_said_and_held_without_drift(tmp_path, caplog):
+    """Frame 8 of a pan is a flat grey frame (a dropped frame): one warning, the step held,
+    the frames after it back on the path."""
+    source = big_still(384)
+    size = (128, 96)
+    path = [diag(1, 1.0 * k, 1, 0.5 * k) for k in range(16)]
+    images = [frame_of(source, m, size) for m in path]
+    images[8] = np.full_like(images[8], 120)
+    clip = write_clip(tmp_path / "dropped.mp4", images)
+    notes = []
+    result = capture(clip, model="translation", on_note=notes.append)
+    assert len(notes) == 1 and "frame 8 (0.33 s): the fit failed" in notes[0]
+    assert [f.index for f in result.fits if f.held] == [8]
+    np.testing.assert_allclose(result.matrices[8][:2, 2], [8, 4], atol=0.5)  # the step held
+    for k in (9, 12, 15):
+        np.testing.assert_allclose(result.matrices[k][:2, 2], [k, 0.5 * k], atol=0.3)
