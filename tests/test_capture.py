@@ -121,13 +121,18 @@ SLOPE_FLOOR = 0.05
 
 
 @pytest.mark.parametrize(
-    "model",
-    [pytest.param("translation", marks=long), "zoom", pytest.param("separable", marks=long)],
+    "model, frames",
+    [
+        ("zoom", 25),  # the default suite's quick check: the first second
+        pytest.param("translation", FRAMES, marks=long),
+        pytest.param("zoom", FRAMES, marks=long),
+        pytest.param("separable", FRAMES, marks=long),
+    ],
 )
-def test_a_path_rendered_from_a_known_schedule_is_recovered(clips, model, tmp_path):
-    result = capture(clips[model], model=model)
-    truth = PATHS[model]
-    assert len(result.matrices) == FRAMES and result.size == (W, H) and result.fps == FPS
+def test_a_path_rendered_from_a_known_schedule_is_recovered(clips, model, frames, tmp_path):
+    result = capture(clips[model], model=model, time_range=(0.0, (frames - 1) / FPS))
+    truth = PATHS[model][:frames]
+    assert len(result.matrices) == frames and result.size == (W, H) and result.fps == FPS
     # no drift: the still's corners land within 1 px of where the path puts them, every frame
     drift = max(
         float(np.abs((e @ CORNERS - m @ CORNERS)[:2]).max()) for e, m in zip(result.matrices, truth)
@@ -147,14 +152,14 @@ def test_a_path_rendered_from_a_known_schedule_is_recovered(clips, model, tmp_pa
                 checked += 1
             if abs(want[1]) >= SLOPE_FLOOR:
                 assert abs(got.u1 - want[1]) <= 0.03 * abs(want[1]), (k, got, want)
-    assert checked >= FRAMES  # most frames and axes are checked, not a handful
+    assert checked >= frames  # most frames and axes are checked, not a handful
     # every fit is reported, none failed on these clips
-    assert [f.index for f in result.fits] == list(range(1, FRAMES))
+    assert [f.index for f in result.fits] == list(range(1, frames))
     assert all(not f.held and f.inlier_fraction > 0.5 for f in result.fits)
     # the written preset's schedule (keyframes + tweens) is the path within 0.06 px at the edges
     preset = result.write(tmp_path / "motion.yaml")
     assert preset.reference_size == (W, H) and preset.fps == FPS
-    assert len(preset.keyframes) < FRAMES  # tweens where they follow the path
+    assert len(preset.keyframes) < frames  # tweens where they follow the path
     for frame, (x, y) in zip(preset.schedule(), result.flows()):
         for written, captured, n in ((frame.x, x, W), (frame.y, y, H)):
             for at in (0, n - 1):  # both edges of the frame
@@ -338,7 +343,8 @@ def test_bad_clips_are_one_line_and_nothing_is_written(small, case, words, capsy
 def test_the_cut_message_names_the_shots(small, capsys, tmp_path):
     line = one_error(capsys, ["capture", str(small["cut"]), "-o", str(tmp_path / "m.yaml")])
     assert "--range 0-0.38 or 0.42-" in line
-    # each shot alone captures
+    # each shot alone captures; -q: nothing printed
+    capsys.readouterr()
     assert (
         main(
             [
@@ -353,7 +359,12 @@ def test_the_cut_message_names_the_shots(small, capsys, tmp_path):
         )
         == 0
     )
+    assert capsys.readouterr() == ("", "")
     assert load_preset(tmp_path / "a.yaml").schedule()[-1].x.u0 == pytest.approx(9, abs=0.3)
+    # --help
+    with pytest.raises(SystemExit) as exit:
+        main(["motionmap", "--help"])
+    assert exit.value.code == 0 and capsys.readouterr().out.startswith("usage: motionfx motionmap")
 
 
 def test_cli_options_and_refusals(clips, capsys, tmp_path):
@@ -362,7 +373,7 @@ def test_cli_options_and_refusals(clips, capsys, tmp_path):
         main(
             [
                 "capture",
-                str(clips["translation"]),
+                str(clips["zoom"]),
                 "-o",
                 str(out),
                 "--json",
@@ -379,7 +390,7 @@ def test_cli_options_and_refusals(clips, capsys, tmp_path):
     assert {"residual_px", "inlier_fraction", "held"} <= set(report["fits"][0])
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.still.png", "m.yaml"]
     before = out.read_bytes()
-    line = one_error(capsys, ["capture", str(clips["translation"]), "-o", str(out)])
+    line = one_error(capsys, ["capture", str(clips["zoom"]), "-o", str(out)])
     assert "already exists" in line and out.read_bytes() == before
     line = one_error(
         capsys, ["capture", str(clips["zoom"]), "-o", str(tmp_path / "a.yaml"), "--model", "affine"]
@@ -390,6 +401,11 @@ def test_cli_options_and_refusals(clips, capsys, tmp_path):
     with pytest.raises(SystemExit) as exit:  # argparse's usage and one error line
         main(["capture", str(clips["zoom"]), "-o", str(tmp_path / "a.yaml"), "--range", "3-1"])
     assert exit.value.code == 2 and "the end must be after the start" in capsys.readouterr().err
+    # the Python API captures an affine path, but no flows or preset can hold it yet
+    affine = capture(clips["zoom"], model="affine", time_range=(0.0, 0.5))
+    assert np.allclose(affine.matrices[-1][:2, :2], affine.matrices[-1][:2, :2].T, atol=0.01)
+    with pytest.raises(MotionfxError, match="rotation"):
+        affine.flows()
     with pytest.raises(InputError, match="--scale"):
         capture(clips["zoom"], scale=0.0)
     assert issubclass(InputError, MotionfxError)

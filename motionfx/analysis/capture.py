@@ -152,8 +152,11 @@ class Capture:
         ------
         EstimationError
             If a frame's scale is outside what a flow allows (u1 in (2 − 2√2, 2): the path
-            zooms out below 0.17× or in beyond 3× of the still).
+            zooms out below 0.17× or in beyond 3× of the still), or the model is ``affine``
+            (its maps are in :attr:`matrices`; presets cannot hold rotation yet).
         """
+        if self.model == "affine":  # its rotation and shear have no 1D flows to go in
+            raise EstimationError(_AFFINE_NEEDS)
         height = self.size[1]
         out = []
         for k, m in enumerate(self.matrices):
