@@ -498,3 +498,30 @@ def test_a_blank_frame_is_said_and_held_without_drift(tmp_path, caplog):
     np.testing.assert_allclose(result.matrices[8][:2, 2], [8, 4], atol=0.5)  # the step held
     for k in (9, 12, 15):
         np.testing.assert_allclose(result.matrices[k][:2, 2], [k, 0.5 * k], atol=0.3)
+
+
+@long
+def test_a_large_clip_is_tracked_reduced_and_its_path_is_in_its_own_pixels(tmp_path):
+    """1280x720 is tracked at 640x360: the path comes back in the clip's pixels."""
+    source = cv2.resize(big_still(), (1920, 1440), interpolation=cv2.INTER_CUBIC)
+    path = [diag(1 + 0.004 * k, -2.0 * k, 1 + 0.004 * k, 1.5 * k) for k in range(10)]
+    images = [frame_of(source, m, (1280, 720)) for m in path]
+    clip = write_clip(tmp_path / "large.mp4", images, noise=0, quality=18)
+    result = capture(clip, model="zoom")
+    assert result.size == (1280, 720)
+    corners = np.array([[0, 0, 1], [1279, 0, 1], [0, 719, 1], [1279, 719, 1.0]]).T
+    for e, m in zip(result.matrices, path):
+        assert np.abs((e @ corners - m @ corners)[:2]).max() < 1.5  # 1.5 px of 1280
+
+
+def test_an_image_sequence_is_captured_at_its_given_rate(tmp_path):
+    source = big_still(384)
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for k in range(8):
+        cv2.imwrite(str(folder / f"f{k}.png"), frame_of(source, diag(1, 1.5 * k, 1, 0), (128, 96)))
+    result = capture(folder, model="translation", fps=12)
+    assert result.fps == 12 and len(result.matrices) == 8
+    np.testing.assert_allclose(result.matrices[:, 0, 2], 1.5 * np.arange(8), atol=0.1)
+    with pytest.raises(InputError, match="is one image"):
+        capture(folder / "f0.png")
