@@ -334,7 +334,11 @@ def test_bad_clips_are_one_line_and_nothing_is_written(small, case, words, capsy
     line = one_error(capsys, ["capture", str(small[case]), "-o", str(out)])
     assert words in line and str(small[case]) in line
     assert not (tmp_path / "out").exists()
-    if case != "cut":  # a map is per pair: a cut's pair is mapped with the others
+    if case == "cut":  # a map is per pair: the pairs across a cut are mapped, with a warning
+        assert main(["motionmap", str(small[case]), "-o", str(tmp_path / "m.npz")]) == 0
+        err = capsys.readouterr().err
+        assert "warning" in err and "a cut at 0.42 s (frame 10 of the range)" in err
+    else:
         line = one_error(capsys, ["motionmap", str(small[case]), "-o", str(tmp_path / "m.npz")])
         assert str(small[case]) in line
         assert not (tmp_path / "m.npz").exists()
@@ -416,7 +420,9 @@ def test_cli_options_and_refusals(clips, capsys, tmp_path):
 
 @long
 def test_motion_map_of_a_zoom_has_one_focus_of_expansion_at_the_right_place(clips, tmp_path):
-    m = motion_map(clips["zoom"], tiles=(12, 6))
+    notes = []
+    m = motion_map(clips["zoom"], tiles=(12, 6), on_note=notes.append)
+    assert notes == []
     fine = m.scales[0]
     assert fine.tile == 16 and fine.u.shape == (FRAMES - 1, 9, 12)
     speed = np.hypot(fine.u.mean(0), fine.v.mean(0))
@@ -463,7 +469,9 @@ def test_motion_map_separates_two_regions(tmp_path):
         right = frame_of(other, diag(1, 0, 1, -1.0 * k))
         images.append(np.concatenate([left[:, : W // 2], right[:, W // 2 :]], axis=1))
     clip = write_clip(tmp_path / "two.mp4", images)
-    fine = motion_map(clip, tiles=(12, 6)).scales[0]
+    notes = []
+    fine = motion_map(clip, tiles=(12, 6), on_note=notes.append).scales[0]
+    assert notes == []  # two motions are no cut
     u, v = fine.u.mean(0), fine.v.mean(0)
     # tiles two tiles or more from the boundary (DIS's patches and smoothing spread it)
     left, right = fine.x < W / 2 - 2 * fine.tile, fine.x > W / 2 + 2 * fine.tile

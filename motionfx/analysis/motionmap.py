@@ -33,7 +33,7 @@ from ..errors import InputError, OutputError
 from ..io import write_image
 from ..io.atomic import write_file
 from ..io.formats import DEFAULT_MAX_PIXELS, IMAGE_EXTENSIONS
-from .capture import _MIN_TRACKS, TRACK_SIDE, _frames, _texture
+from .capture import _MIN_TRACKS, TRACK_SIDE, _frames, _texture, _track
 
 #: The default tile counts across the frame's width, one per scale.
 DEFAULT_TILES = (12, 6)
@@ -174,6 +174,7 @@ def motion_map(
     time_range: tuple[float, float | None] = (0.0, None),
     fps: float | None = None,
     max_pixels: int | None = DEFAULT_MAX_PIXELS,
+    on_note=None,
 ) -> MotionMap:
     """The paper's motion coefficients of a clip: per tile, at each scale, the 1D affine fit
     (eq. 6) of the optical flow between frame pairs (module notes give the coordinate frame).
@@ -193,6 +194,10 @@ def motion_map(
         An image sequence's frame rate (default 25), for the times.
     max_pixels : int, optional
         Refuse frames larger than this.
+    on_note : callable, optional
+        Called with a one-line warning for each cut found (frame k − 1 tracks to neither
+        frame k nor k + 1, which track to each other): the pairs across it are mapped with
+        the others, and ``time_range`` maps one shot.
 
     Returns
     -------
@@ -252,6 +257,8 @@ def motion_map(
     times: list[float] = []
     fits: list[list[dict[str, np.ndarray]]] = [[] for _ in tiles]
     first = None
+    last3: list[np.ndarray] = []  # the last three frames, for the cuts
+    matched: list[bool] = []  # matched[k]: frame k - 1 tracks to frame k
     for k, (image, t) in enumerate(frames):
         if first is None:
             first = image
@@ -263,7 +270,16 @@ def motion_map(
                 f"{clip}: frame 0 has no texture (a flat colour?): it has no optical flow to map"
             )
         recent = (recent + [g])[-(step + 1) :]
+        last3 = (last3 + [g])[-3:]
         times.append(t)
+        if k:
+            matched.append(_track(last3[-2], g, "affine").matrix is not None)
+            if len(matched) >= 2 and not matched[-2] and matched[-1] and len(last3) == 3:
+                if _track(last3[0], g, "affine").matrix is None and on_note is not None:
+                    on_note(
+                        f"{clip}: a cut at {times[k - 1]:.2f} s (frame {k - 1} of the range): "
+                        "the pairs across it are mapped with the others; --range maps one shot"
+                    )
         if len(recent) <= step:
             continue
         if k - step >= MAX_PAIRS:

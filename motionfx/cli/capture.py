@@ -192,6 +192,7 @@ def cmd_motionmap(args) -> int:
         time_range=args.time_range,
         fps=args.fps,
         max_pixels=_max_pixels(args),
+        on_note=_log.warning,
     )
     for out in args.output:
         result.write(out, overwrite=not args.no_clobber)
