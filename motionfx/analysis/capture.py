@@ -59,6 +59,8 @@ SEQUENCE_FPS = 25.0
 #: the captured path; keyframes are dropped where a tween stays within it.
 KEYFRAME_TOLERANCE = 0.05
 _MIN_TRACKS = 12
+#: The longest tween written (frames): bounds the search for keyframes, O(n·this²) at worst.
+_MAX_TWEEN = 120
 _MIN_INLIER_FRACTION = 0.3
 _RANSAC_PX = 1.0
 _FB_PX = 0.5
@@ -328,30 +330,52 @@ def _flow_corners(x: Flow1D | None, y: Flow1D | None, size: tuple[int, int]) -> 
     return np.stack([px, py], axis=1)
 
 
+def _edges(flow: Flow1D | None, n: int) -> tuple[float, float]:
+    """Where the axis' first and last samples go under ``flow`` (plain floats: the keyframe
+    search evaluates this for every tweened frame of every candidate)."""
+    if flow is None:
+        return 0.0, n - 1.0
+    return flow.u0, flow.u0 + (1.0 + flow.u1) * (n - 1)
+
+
 def _keyframes(flows: list[tuple[Flow1D, Flow1D]], size) -> list[int]:
-    """Greedy: from each keyframe, the furthest next keyframe whose tween (the schedule's own
-    rule, :func:`motionfx.presets.schedule._tween_flow`) keeps every frame in between within
-    :data:`KEYFRAME_TOLERANCE` px of the path at the corners."""
+    """Greedy: from each keyframe, the furthest next keyframe (at most :data:`_MAX_TWEEN`
+    frames on) whose tween (the schedule's own rule,
+    :func:`motionfx.presets.schedule._tween_flow`) keeps every frame in between within
+    :data:`KEYFRAME_TOLERANCE` px of the path at the frame's edges (hence its corners)."""
     n = len(flows)
-    target = [_flow_corners(x, y, size) for x, y in flows]
+    width, height = size
+    target = [_edges(x, width) + _edges(y, height) for x, y in flows]
+
+    def holds(k: int, j: int) -> bool:
+        for i in range(k + 1, j):
+            t = (i - k) / (j - k)
+            got = _edges(_tween_flow(flows[k][0], flows[j][0], t), width) + _edges(
+                _tween_flow(flows[k][1], flows[j][1], t), height
+            )
+            if max(abs(a - b) for a, b in zip(got, target[i])) > KEYFRAME_TOLERANCE:
+                return False
+        return True
+
     keys = [0]
     k = 0
     while k < n - 1:
-        best = k + 1
-        for j in range(k + 2, min(n, k + 1002)):  # a tween holds at most 1000 frames
-            ok = True
-            for i in range(k + 1, j):
-                t = (i - k) / (j - k)
-                x = _tween_flow(flows[k][0], flows[j][0], t)
-                y = _tween_flow(flows[k][1], flows[j][1], t)
-                if np.abs(_flow_corners(x, y, size) - target[i]).max() > KEYFRAME_TOLERANCE:
-                    ok = False
-                    break
-            if not ok:
-                break
-            best = j
-        keys.append(best)
-        k = best
+        # galloping, then bisection: O(L log L) checks a keyframe; every segment kept is
+        # checked frame by frame, so the result holds whatever the search skipped
+        last = min(n - 1, k + 1 + _MAX_TWEEN)
+        good, step = k + 1, 1
+        while good < last and holds(k, min(last, good + step)):
+            good = min(last, good + step)
+            step *= 2
+        bad = min(last, good + step)
+        while bad - good > 1 and good < last:
+            mid = (good + bad) // 2
+            if holds(k, mid):
+                good = mid
+            else:
+                bad = mid
+        keys.append(good)
+        k = good
     return keys
 
 
