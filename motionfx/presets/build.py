@@ -8,6 +8,15 @@ from types import MappingProxyType
 
 from yaml.nodes import Node, SequenceNode
 
+from ..engine.camera import FITS
+from .camera import (
+    BLURS,
+    duration_frames,
+    parse_camera,
+    parse_output_size,
+    parse_repeat,
+    parse_shutter,
+)
 from .fields import (
     _AXIS_KEYS,
     _FRAME_KEYS,
@@ -154,6 +163,8 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
     loop = _choice(doc, top["loop"][1], "loop", LOOPS) if "loop" in top else "loop"
     method = _choice(doc, top["method"][1], "method", METHODS) if "method" in top else "green"
     options = _options(doc, top["options"][1]) if "options" in top else MappingProxyType({})
+    camera = _camera_fields(doc, top, fps)
+    end = None if camera["length"] is None else camera["length"] - 1
     if "layers" in top:
         for key in ("frames", "region"):
             if key in top:
@@ -172,7 +183,13 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
             (width, height),
             path.parent,
         )
-        layers = (Layer("", region, _frames(doc, top["frames"][1], loop, fps)),)
+        layers = (
+            Layer(
+                "",
+                region,
+                _frames(doc, top["frames"][1], loop, fps, reference_size=(width, height), end=end),
+            ),
+        )
     keyframes = layers[0].keyframes
     every = tuple(key for layer in layers for key in layer.keyframes)
     _check_martinsen_length(doc, top, options, every)
@@ -188,11 +205,36 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
         options=options,
         keyframes=keyframes,
         layers=layers,
+        **camera,
     )
 
 
+def _camera_fields(doc: _Doc, top, fps: float) -> dict:
+    """The camera-move fields (:mod:`motionfx.presets.camera`), with their defaults."""
+    out: dict = {
+        "blur": _choice(doc, top["blur"][1], "blur", BLURS) if "blur" in top else "from-input",
+        "shutter": parse_shutter(doc, top["shutter"][1]) if "shutter" in top else 0.5,
+        "output_size": parse_output_size(doc, top["output_size"][1])
+        if "output_size" in top
+        else None,
+        "fit": _choice(doc, top["fit"][1], "fit", FITS) if "fit" in top else "cover",
+        "repeat": parse_repeat(doc, top["repeat"][1]) if "repeat" in top else 1,
+        "length": None,
+    }
+    if "duration" in top:
+        node = top["duration"][1]
+        out["length"] = duration_frames(doc, node, parse_at(doc, node, "duration"), fps, MAX_FRAMES)
+    return out
+
+
 def _frames(
-    doc: _Doc, node: Node, loop: str, fps: float, field: str = "frames"
+    doc: _Doc,
+    node: Node,
+    loop: str,
+    fps: float,
+    field: str = "frames",
+    reference_size: tuple[int, int] = (1, 1),
+    end: int | None = None,
 ) -> tuple[Keyframe, ...]:
     """A ``frames`` list (the preset's or a layer's, named ``field``): its keyframes with
     their tweens resolved from ``tween`` counts and ``at`` times
@@ -206,7 +248,7 @@ def _frames(
             "the schedule is empty: give at least one frame (an empty frame {} is the input image)",
         )
     last = len(node.value) - 1
-    entries = []
+    entries: list[tuple] = []
     tweens: list[int | None] = []
     tween_nodes: list[Node | None] = []
     ats: list[float | None] = []
@@ -223,6 +265,10 @@ def _frames(
             axis: _axis(doc, keys[axis][1], f"{name}.{axis}", axis) if axis in keys else None
             for axis in _AXIS_KEYS
         }
+        first = entries[0][0]["camera"] is not None if entries else None
+        flows["camera"] = _keyframe_camera(
+            doc, keys, name, field, first, reference_size, frame_node
+        )
         tween: int | None = None
         if "tween" in keys:
             tween_node = keys["tween"][1]
@@ -254,6 +300,8 @@ def _frames(
         ats.append(parse_at(doc, keys["at"][1], f"{name}.at") if "at" in keys else None)
         at_nodes.append(keys["at"][1] if "at" in keys else None)
         entries.append((flows, line, ease, keys.get("ease")))
+    if end is not None:
+        _place_end(doc, node, field, fps, end, tweens, ats, at_nodes)
     resolved = place_keyframes(doc, node.value, field, fps, tweens, tween_nodes, ats, at_nodes)
     first_ease = entries[0][3]
     if first_ease is not None and not (loop == "loop" and resolved[last] > 0):
@@ -264,10 +312,17 @@ def _frames(
             f"keyframe; {field}[0] has one only with loop: loop and a tween on the last frame)",
         )
     keyframes = tuple(
-        Keyframe(flows["x"], flows["y"], tween, line, ease or "linear", at)
+        Keyframe(flows["x"], flows["y"], tween, line, ease or "linear", at, flows["camera"])
         for (flows, line, ease, _), tween, at in zip(entries, resolved, ats)
     )
     total = sum(1 + k.tween for k in keyframes)
+    if end is not None and total > end + 1:
+        raise doc.error(
+            node,
+            field,
+            f"the keyframes make {total} frames, more than duration's {end + 1} (allowed: "
+            f"at most duration x fps frames)",
+        )
     if loop == "pingpong":
         total += max(0, total - 2)  # the way back, without the two end frames
     if total > MAX_FRAMES:
@@ -324,3 +379,49 @@ def _layers(
             f"{MAX_FRAMES} frames)",
         )
     return tuple(layers)
+
+
+def _keyframe_camera(doc: _Doc, keys, name, field, first, reference_size, frame_node):
+    """A keyframe's ``camera:`` view, None without one; refused beside ``x``/``y``, in a
+    layer, or on some keyframes only (``first``: whether frames[0] has one, None for
+    frames[0] itself)."""
+    if "camera" not in keys:
+        if first:
+            raise doc.error(
+                frame_node, name, f"every keyframe needs camera: once {field}[0] has one"
+            )
+        return None
+    key_node, value_node = keys["camera"]
+    if field != "frames":
+        raise doc.error(key_node, f"{name}.camera", "camera moves are for presets without layers")
+    for axis in ("x", "y"):
+        if axis in keys:
+            raise doc.error(
+                keys[axis][0],
+                f"{name}.{axis}",
+                "a keyframe gives camera: or flows (x, y), not both",
+            )
+    if first is False:
+        raise doc.error(key_node, f"{name}.camera", f"{field}[0] has no camera: (give all or none)")
+    return parse_camera(doc, value_node, f"{name}.camera", reference_size)
+
+
+def _place_end(doc, node, field, fps, end, tweens, ats, at_nodes) -> None:
+    """With ``duration``: an ``at`` equal to the duration means the last frame (frame
+    duration × fps − 1, shown until the duration ends); a later one is refused; a last
+    keyframe placed neither by ``at`` nor by a ``tween`` goes to the last frame."""
+    duration = (end + 1) / fps
+    for i, at in enumerate(ats):
+        if at is None:
+            continue
+        if abs(at - duration) <= 0.5 / fps:
+            ats[i] = end / fps
+        elif at > duration:
+            raise doc.error(
+                at_nodes[i],
+                f"{field}[{i}].at",
+                f"{at:g} s is after the duration, {duration:g} s (allowed: 0 to {duration:g} s)",
+            )
+    last = len(ats) - 1
+    if last and ats[last] is None and tweens[last - 1] is None:
+        ats[last] = end / fps

@@ -80,13 +80,20 @@ _TOP_KEYS = (
     "frames",
     "region",
     "layers",
+    # camera moves (presets/camera.py)
+    "blur",
+    "shutter",
+    "output_size",
+    "fit",
+    "duration",
+    "repeat",
 )
 
 
 _REQUIRED = ("name", "sample", "reference_size", "fps", "frames")
 
 
-_FRAME_KEYS = ("x", "y", "tween", "at", "ease")
+_FRAME_KEYS = ("x", "y", "tween", "at", "ease", "camera")
 _LAYER_KEYS = ("name", "region", "frames")
 #: Most layers of a preset: each one filters every output frame.
 MAX_LAYERS = 16

@@ -7,6 +7,10 @@ from dataclasses import dataclass
 
 from ..engine.flow import Flow1D
 
+#: A camera view: (zoom, (cx, cy)), the zoom over the fitted view and the source point at the
+#: centre of the output as fractions of the source's width and height (y down).
+View = tuple[float, tuple[float, float]]
+
 
 @dataclass(frozen=True, slots=True)
 class Keyframe:
@@ -17,7 +21,9 @@ class Keyframe:
     frames interpolated from this frame to the next (given, or resolved from the next
     keyframe's ``at``); ``line`` is its 1-based line in the file; ``ease`` the easing of the
     tween that leads *to* this keyframe (:data:`motionfx.presets.schedule.EASES`); ``at`` the
-    time in seconds the file gave it, None when placed by the previous keyframe's ``tween``.
+    time in seconds the file gave it, None when placed by the previous keyframe's ``tween``;
+    ``camera`` its view (:data:`View`) when the frame is given as ``camera:`` (then ``x`` and
+    ``y`` are None).
     """
 
     x: Flow1D | None
@@ -26,6 +32,7 @@ class Keyframe:
     line: int = 0
     ease: str = "linear"
     at: float | None = None
+    camera: View | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,6 +54,9 @@ class FrameFlow:
         in-between (or a layer's last frame held).
     time : float
         When the frame is shown, in seconds from the first: ``index / fps``.
+    camera : (zoom, (cx, cy)) or None
+        The frame's camera view (:data:`View`) in a preset of ``camera:`` keyframes, eased
+        between them (zoom geometrically, centre linearly); None otherwise.
 
     Examples
     --------
@@ -61,8 +71,11 @@ class FrameFlow:
     index: int
     keyframe: int | None = None
     time: float = 0.0
+    camera: View | None = None
 
     @property
     def is_identity(self) -> bool:
         """True when neither axis moves: the frame is the input image itself."""
-        return all(flow is None or flow.is_identity for flow in (self.x, self.y))
+        return self.camera is None and all(
+            flow is None or flow.is_identity for flow in (self.x, self.y)
+        )

@@ -55,6 +55,19 @@ class Preset:
     layers : tuple of Layer
         Every layer, composited in order; a preset without ``layers`` is one layer holding its
         ``frames`` and ``region``.
+    blur : {'from-input', 'shutter'}
+        ``from-input``: frame k is the filter of its whole flow applied to the input (the
+        paper's); ``shutter``: the exact warp to where the shutter opens, then the filter of
+        the motion while it is open (``docs/camera.md``).
+    shutter : float
+        The fraction of a frame interval the shutter is open (180° is 0.5).
+    output_size : (int, int) or None
+        (W, H) of the frames, framing the source by ``fit``; None: the input's size.
+    fit : {'cover', 'contain', 'stretch'}
+    length : int or None
+        Frames of the schedule (``duration`` × fps), before ``repeat``; None: as the keyframes.
+    repeat : int
+        How many times the schedule plays.
 
     Examples
     --------
@@ -78,10 +91,28 @@ class Preset:
     options: Mapping[str, Mapping[str, float | int]]
     keyframes: tuple[Keyframe, ...]
     layers: tuple[Layer, ...] = ()
+    blur: str = "from-input"
+    shutter: float = 0.5
+    output_size: tuple[int, int] | None = None
+    fit: str = "cover"
+    length: int | None = None
+    repeat: int = 1
 
     def __post_init__(self) -> None:
         if not self.layers:  # built from keyframes alone: one layer over the whole frame
             object.__setattr__(self, "layers", (Layer("", None, self.keyframes),))
+
+    @property
+    def has_camera(self) -> bool:
+        """Its keyframes are ``camera:`` views (zoom, centre) rather than flows."""
+        return any(key.camera is not None for key in self.keyframes)
+
+    @property
+    def uses_viewport(self) -> bool:
+        """Rendered as views of the full-resolution input (``motionfx.rendering.camera``):
+        with ``blur: shutter``, ``camera:`` keyframes or an ``output_size``. Otherwise the
+        input is resized to the output first and filtered as the paper does."""
+        return self.blur == "shutter" or self.has_camera or self.output_size is not None
 
     @property
     def is_plain(self) -> bool:
@@ -129,7 +160,7 @@ class Preset:
         ``pingpong`` the way back is added after the layers are brought to one length, so
         that they all return together."""
         layers = [layer.keyframes for layer in self.layers]
-        return expand(layers, self.loop, self.fps, self._scales(size))
+        return expand(layers, self.loop, self.fps, self._scales(size), self.length, self.repeat)
 
     def _scales(self, size) -> tuple[float, float]:
         if size is None:

@@ -18,6 +18,7 @@ from types import MappingProxyType
 
 from yaml.nodes import Node, ScalarNode
 
+from ..engine.camera import interpolate_view
 from ..engine.flow import Flow1D
 from .fields import _TAG, MAX_FRAMES, _describe, _number, _shown
 from .keyframes import FrameFlow, Keyframe
@@ -159,39 +160,47 @@ def expand(
     loop: str,
     fps: float,
     scales: tuple[float, float] = (1.0, 1.0),
+    length: int | None = None,
+    repeat: int = 1,
 ) -> list[list[FrameFlow]]:
-    """The per-frame flows of every layer (its keyframes), all of one length, scaled by
-    ``scales`` (x, y) (:meth:`Preset.schedule` and :meth:`Preset.layer_schedules` document
-    the rules)."""
+    """The per-frame flows of every layer (its keyframes), all of one length (at least
+    ``length``: a ``duration``), scaled by ``scales`` (x, y), the whole ``repeat`` times
+    (:meth:`Preset.schedule` and :meth:`Preset.layer_schedules` document the rules)."""
     scale_x, scale_y = scales
     layers = [_frames(keyframes) for keyframes in layer_keyframes]
-    length = max(len(frames) for frames in layers)
+    length = max([len(frames) for frames in layers] + [length or 0])
     schedules = []
     for frames in layers:
-        held = frames + [(frames[-1][0], frames[-1][1], None)] * (length - len(frames))
+        last = frames[-1]
+        held = frames + [(last[0], last[1], None, last[3])] * (length - len(frames))
         if loop == "pingpong":
             held = held + held[-2:0:-1]
+        held = held * repeat
         schedules.append(
             [
-                FrameFlow(_scaled(x, scale_x), _scaled(y, scale_y), i, k, i / fps)
-                for i, (x, y, k) in enumerate(held)
+                FrameFlow(_scaled(x, scale_x), _scaled(y, scale_y), i, k, i / fps, view)
+                for i, (x, y, k, view) in enumerate(held)
             ]
         )
     return schedules
 
 
-def _frames(
-    keyframes: tuple[Keyframe, ...],
-) -> list[tuple[Flow1D | None, Flow1D | None, int | None]]:
-    """One layer's (x, y, keyframe index) per frame, tweens eased, before scaling."""
-    frames: list[tuple[Flow1D | None, Flow1D | None, int | None]] = []
+def _frames(keyframes: tuple[Keyframe, ...]) -> list[tuple]:
+    """One layer's (x, y, keyframe index, camera view) per frame, tweens eased, before
+    scaling."""
+    frames: list[tuple] = []
     count = len(keyframes)
     for k, key in enumerate(keyframes):
-        frames.append((key.x, key.y, k))
+        frames.append((key.x, key.y, k, key.camera))
         if key.tween:
             nxt = keyframes[(k + 1) % count]
             ease = EASES[nxt.ease]
             for j in range(1, key.tween + 1):
                 t = ease(j / (key.tween + 1))
-                frames.append((_tween_flow(key.x, nxt.x, t), _tween_flow(key.y, nxt.y, t), None))
+                view = None
+                if key.camera is not None and nxt.camera is not None:
+                    view = interpolate_view(key.camera, nxt.camera, t)
+                frames.append(
+                    (_tween_flow(key.x, nxt.x, t), _tween_flow(key.y, nxt.y, t), None, view)
+                )
     return frames

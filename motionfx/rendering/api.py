@@ -8,11 +8,14 @@ exists and the chunked render can build on the pipeline's per-frame functions.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from ..errors import MotionfxError
 from ..io import DEFAULT_MAX_PIXELS
 from ..presets import Preset
 from .chunked import render_chunked
@@ -43,6 +46,10 @@ def render(
     frame: int | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
+    blur: str | None = None,
+    shutter: float | None = None,
+    duration: float | None = None,
+    repeat: int | None = None,
 ) -> RenderSummary:
     """Render ``preset`` to ``output`` (format from its extension) and return a summary.
 
@@ -56,7 +63,8 @@ def render(
     ``quiet``. ``workers`` (local Dask worker processes) or ``scheduler`` (a Dask scheduler's
     address): a video input is rendered in time ranges on those workers and joined into the
     .mp4 or .webm output (:func:`motionfx.rendering.chunked.render_chunked`); other inputs
-    ignore them.
+    ignore them. ``blur``, ``shutter`` (a fraction, 0 to 1), ``duration`` (seconds) and
+    ``repeat`` override the preset's fields of the same names (:func:`with_overrides`).
 
     Examples
     --------
@@ -68,7 +76,7 @@ def render(
     >>> summary.frames, summary.size, summary.output.name
     (16, (128, 128), 'zoom-in.gif')
     """
-    preset = as_preset(preset)
+    preset = with_overrides(as_preset(preset), blur, shutter, duration, repeat)
     method = method or preset.method
     if frame is not None:
         return _render_still(preset, input, output, frame, method, size, overwrite, max_pixels)
@@ -98,4 +106,52 @@ def render(
         max_pixels,
         lambda source: _frames(preset, source, method),
         encoding,
+        viewport=preset.uses_viewport,
     )
+
+
+def with_overrides(
+    preset: Preset,
+    blur: str | None = None,
+    shutter: float | None = None,
+    duration: float | None = None,
+    repeat: int | None = None,
+) -> Preset:
+    """``preset`` with its ``blur``, ``shutter`` (fraction 0 to 1), ``duration`` (seconds:
+    round(duration × fps) frames, the last keyframe held to the end; fewer frames than the
+    keyframes make are refused) and ``repeat`` replaced where given.
+
+    Examples
+    --------
+    >>> from motionfx import resolve_preset
+    >>> from motionfx.rendering.api import with_overrides
+    >>> preset = with_overrides(resolve_preset("zoom-in"), blur="shutter", repeat=2)
+    >>> preset.blur, len(preset.schedule())      # its 16 frames, twice
+    ('shutter', 32)
+    """
+    changes: dict = {}
+    if blur is not None:
+        if blur not in ("from-input", "shutter"):
+            raise MotionfxError(f"blur {blur!r} is not one of from-input, shutter")
+        changes["blur"] = blur
+    if shutter is not None:
+        if not 0.0 <= shutter <= 1.0:
+            raise MotionfxError(f"shutter {shutter:g} is outside 0 to 1 (a fraction of a frame)")
+        changes["shutter"] = float(shutter)
+    if duration is not None:
+        frames = duration * preset.fps
+        if not (math.isfinite(frames) and 0.5 <= frames <= 100_000):
+            raise MotionfxError(f"duration {duration:g} s is not 1 to 100000 frames")
+        length = math.floor(frames + 0.5)
+        made = max(sum(1 + k.tween for k in layer.keyframes) for layer in preset.layers)
+        if length < made:
+            raise MotionfxError(
+                f"duration {duration:g} s is {length} frames, fewer than the {made} the "
+                f"keyframes of {preset.name!r} make"
+            )
+        changes["length"] = length
+    if repeat is not None:
+        if not 1 <= repeat <= 1000:
+            raise MotionfxError(f"repeat {repeat} is outside 1 to 1000")
+        changes["repeat"] = int(repeat)
+    return dataclasses.replace(preset, **changes) if changes else preset

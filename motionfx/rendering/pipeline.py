@@ -129,11 +129,21 @@ class _Source:
     audio: media.AudioTrack | None = None
     time_base: Fraction | None = None  # of a video's timestamps (kept in the output)
     duration: Fraction | None = None
+    view_size: tuple[int, int] | None = None  # a viewport preset's requested size (--size)
 
 
-def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
+def _open_source(
+    input, size, max_pixels, fps: float | None = None, viewport: bool = False
+) -> _Source:
     """The input as a frame source. ``fps`` resamples a video to that rate, keeping its
-    duration (FFmpeg's ``-r``); for stills and sequences it is only the output's rate."""
+    duration (FFmpeg's ``-r``); for stills and sequences it is only the output's rate. With
+    ``viewport`` the frames keep their full resolution and ``size`` is the view's."""
+    if viewport:
+        if size is not None:
+            _open_source(np.zeros((1, 1), np.uint8), size, max_pixels)  # the pixel limit
+        source = _open_source(input, None, max_pixels, fps)
+        source.view_size = size
+        return source
     # The pixel limit bounds the frames filtered, so it holds for a requested size too.
     if size is not None and max_pixels is not None and size[0] * size[1] > max_pixels:
         raise InputError(
@@ -229,7 +239,9 @@ def render_frames(
     16
     """
     preset = as_preset(preset)
-    source = _open_source(preset.sample if input is None else input, size, max_pixels)
+    source = _open_source(
+        preset.sample if input is None else input, size, max_pixels, viewport=preset.uses_viewport
+    )
     try:
         for image, _ in _frames(preset, source, method or preset.method):
             yield image
@@ -259,6 +271,13 @@ def _scheduled(
 def _frames(
     preset: Preset, source: _Source, method: str, only: int | None = None
 ) -> Iterator[tuple[np.ndarray, Fraction | None]]:
+    if preset.uses_viewport:  # camera moves: views of the full-resolution input
+        from .camera import camera_frames
+
+        n = len(preset.schedule())
+        frames = itertools.islice(source.frames, n) if source.still else source.frames
+        yield from camera_frames(preset, frames, method, source.view_size, render_frame, only)
+        return
     options = preset.method_options(method)
     if preset.is_plain:
         for image, frame, n, t in _scheduled(preset, source, only):
@@ -416,7 +435,9 @@ def _render_still(preset, input, output, frame, method, size, overwrite, max_pix
         raise OutputError("a single frame (--frame) goes to one image file")
     media.check_image_output(output, overwrite=overwrite)  # before computing
     t0 = time.perf_counter()
-    source = _open_source(preset.sample if input is None else input, size, max_pixels)
+    source = _open_source(
+        preset.sample if input is None else input, size, max_pixels, viewport=preset.uses_viewport
+    )
     try:
         media.check_not_input(output, list(source.paths))
         if source.still and not 0 <= frame < len(preset.schedule(source.size)):
@@ -471,7 +492,17 @@ def render_comparison(
 
 
 def _render_stream(
-    preset, input, output, fps, size, quiet, overwrite, max_pixels, make_frames, encoding=Encoding()
+    preset,
+    input,
+    output,
+    fps,
+    size,
+    quiet,
+    overwrite,
+    max_pixels,
+    make_frames,
+    encoding=Encoding(),
+    viewport=False,
 ):
     if fps is not None and not (fps > 0 and np.isfinite(fps)):
         raise MotionfxError(f"fps must be a positive number, got {fps}")
@@ -485,7 +516,9 @@ def _render_stream(
     for path in outputs:
         media.output_kind(path)  # an unsupported extension fails before the input is read
     t0 = time.perf_counter()
-    source = _open_source(preset.sample if input is None else input, size, max_pixels, fps)
+    source = _open_source(
+        preset.sample if input is None else input, size, max_pixels, fps, viewport=viewport
+    )
     notes = []
     try:
         for path in outputs:
@@ -532,6 +565,11 @@ def comparison_frames(
     its time or None."""
     from .compare import compare_grid, method_tiles
 
+    if preset.uses_viewport:
+        raise MotionfxError(
+            f"{preset.name}: comparisons of camera moves (blur: shutter, camera:, output_size) "
+            "are not available yet; render each method instead"
+        )
     options = {m: preset.method_options(m) for m in methods}
     schedules = preset.layer_schedules(source.size)
     for image, frame, n, t in _scheduled(preset, source):

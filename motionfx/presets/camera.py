@@ -1,0 +1,162 @@
+"""The fields of camera moves: ``blur``, ``shutter``, ``output_size``, ``fit``, ``duration``,
+``repeat`` and the ``camera:`` of a keyframe, parsed from composed YAML nodes with one-line
+errors naming file, line and field (``motionfx/data/presets/README.md`` documents them).
+
+``camera: {zoom: Z, center: [x, y]}``: ``zoom`` is the magnification over the fitted view
+(1: the whole source framed by ``fit``), ``center`` the source point at the centre of the
+output, in pixels of the ``reference_size`` image (x right, y down, (0, 0) the top-left corner
+of the image, as image editors show it) or, when both values lie within [0, 1], as fractions
+of its width and height. Both are stored as fractions, so the same preset frames any input of
+the same aspect. ``rotate`` is refused until the 2D affine filter exists.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+from yaml.nodes import Node, ScalarNode, SequenceNode
+
+from .fields import _TAG, MAX_REFERENCE_SIDE, _describe, _integer, _keys, _number, _shown
+from .keyframes import View
+from .loading import _Doc
+
+BLURS = ("from-input", "shutter")
+#: Largest zoom of a camera keyframe (and smallest, 1/MAX_ZOOM): a typo cannot ask for a view
+#: a million times the source.
+MAX_ZOOM = 1000.0
+#: Largest ``repeat``.
+MAX_REPEAT = 1000
+CAMERA_KEYS = ("zoom", "center", "rotate")
+_FRACTION_RE = re.compile(r"\s*(\d+(\.\d*)?)\s*(/\s*(\d+(\.\d*)?)|%)\s*$")
+_DEGREES_RE = re.compile(r"\s*(\d+(\.\d*)?)\s*(deg|°)\s*$")
+
+
+def parse_shutter(doc: _Doc, node: Node, field: str = "shutter") -> float:
+    """``shutter``: an angle in degrees, 0 to 360 (``180``, ``180deg``), or a fraction of the
+    frame interval (``1/2``, ``50%``). Returns the fraction, 0 to 1.
+
+    A bare number between 0 and 1 (exclusive) is refused: ``0.5`` would be half a degree, which
+    is not what anyone writing it means.
+    """
+    allowed = "an angle 0 to 360 (180, 180deg) or a fraction (1/2, 50%)"
+    if isinstance(node, ScalarNode) and node.tag == _TAG + "str":
+        degrees = _DEGREES_RE.fullmatch(node.value)
+        fraction = _FRACTION_RE.fullmatch(node.value)
+        if degrees:
+            value = float(degrees.group(1)) / 360.0
+        elif fraction and fraction.group(3) == "%":
+            value = float(fraction.group(1)) / 100.0
+        elif fraction:
+            den = float(fraction.group(4))
+            if den == 0:
+                raise doc.error(node, field, f"{_shown(node.value)!r} divides by 0 ({allowed})")
+            value = float(fraction.group(1)) / den
+        else:
+            raise doc.error(node, field, f"{_shown(node.value)!r} is not {allowed}")
+    else:
+        try:
+            angle = _number(doc, node, field)
+        except Exception:
+            raise doc.error(node, field, f"must be {allowed}, got {_describe(node)}") from None
+        if 0.0 < angle < 1.0:
+            raise doc.error(
+                node,
+                field,
+                f"{angle:g} is read as {angle:g} degrees; write a fraction as 1/2 or 50% "
+                f"(or the angle, 180)",
+            )
+        value = angle / 360.0
+    if not 0.0 <= value <= 1.0:
+        raise doc.error(
+            node, field, f"{_shown(node.value)} is outside 0 to 360 degrees (0 to 1): {allowed}"
+        )
+    return value + 0.0
+
+
+def parse_output_size(doc: _Doc, node: Node, field: str = "output_size") -> tuple[int, int]:
+    """``output_size: [W, H]``, two positive integers."""
+    if not (isinstance(node, SequenceNode) and len(node.value) == 2):
+        raise doc.error(
+            node, field, f"must be [W, H], two positive integers, got {_describe(node)}"
+        )
+    width, height = (
+        _integer(doc, n, f"{field}[{i}]", minimum=1, what="a positive integer (pixels)")
+        for i, n in enumerate(node.value)
+    )
+    for i, (n, side) in enumerate(zip(node.value, (width, height))):
+        if side > MAX_REFERENCE_SIDE:
+            raise doc.error(
+                n,
+                f"{field}[{i}]",
+                f"{side} pixels is too large (allowed: 1 to {MAX_REFERENCE_SIDE})",
+            )
+    return width, height
+
+
+def parse_repeat(doc: _Doc, node: Node, field: str = "repeat") -> int:
+    """``repeat: N``: the schedule played N times (1 to :data:`MAX_REPEAT`)."""
+    value = _integer(doc, node, field, minimum=1, what=f"an integer 1 to {MAX_REPEAT}")
+    if value > MAX_REPEAT:
+        raise doc.error(
+            node, field, f"{value} is more than {MAX_REPEAT} (allowed: 1 to {MAX_REPEAT})"
+        )
+    return value
+
+
+def parse_camera(doc: _Doc, node: Node, field: str, reference_size: tuple[int, int]) -> View:
+    """A keyframe's ``camera: {zoom, center}`` as a :data:`View` (centre in fractions)."""
+    keys = _keys(doc, node, field, CAMERA_KEYS, what="a camera: a mapping")
+    if "rotate" in keys:
+        raise doc.error(
+            keys["rotate"][0],
+            f"{field}.rotate",
+            "rotation is not available yet: it needs the 2D affine filter (allowed: zoom, center)",
+        )
+    zoom = 1.0
+    if "zoom" in keys:
+        zoom = _number(doc, keys["zoom"][1], f"{field}.zoom")
+        if not 1.0 / MAX_ZOOM <= zoom <= MAX_ZOOM:
+            raise doc.error(
+                keys["zoom"][1],
+                f"{field}.zoom",
+                f"{zoom:g} is not a zoom factor (allowed: {1 / MAX_ZOOM:g} to {MAX_ZOOM:g}; "
+                "1 shows the whole fitted source)",
+            )
+    center = (0.5, 0.5)
+    if "center" in keys:
+        cnode = keys["center"][1]
+        if not (isinstance(cnode, SequenceNode) and len(cnode.value) == 2):
+            raise doc.error(
+                cnode,
+                f"{field}.center",
+                f"must be [x, y] in image pixels (y down) or fractions, got {_describe(cnode)}",
+            )
+        values = [_number(doc, n, f"{field}.center[{i}]") for i, n in enumerate(cnode.value)]
+        width, height = reference_size
+        if all(0.0 <= v <= 1.0 for v in values):
+            center = (values[0], values[1])
+        else:
+            for i, (v, side) in enumerate(zip(values, (width, height))):
+                if not -side <= v <= 2 * side:
+                    raise doc.error(
+                        cnode.value[i],
+                        f"{field}.center[{i}]",
+                        f"{v:g} pixels is far outside the {width}x{height} reference image "
+                        f"(allowed: -{side} to {2 * side}, or fractions 0 to 1)",
+                    )
+            center = (values[0] / width, values[1] / height)
+    return zoom + 0.0, (center[0] + 0.0, center[1] + 0.0)
+
+
+def duration_frames(doc: _Doc, node: Node, seconds: float, fps: float, maximum: int) -> int:
+    """The frame count of ``duration``: round(duration × fps), at least 1 and at most
+    ``maximum``."""
+    frames = seconds * fps
+    if not 0.5 <= frames <= maximum:
+        raise doc.error(
+            node,
+            "duration",
+            f"{seconds:g} s is {frames:.6g} frames at {fps:g} fps (allowed: 1 to {maximum} frames)",
+        )
+    return int(math.floor(frames + 0.5))

@@ -1,0 +1,328 @@
+"""Camera moves (issue 21): the affine maps, the viewport, the shutter model against physics.
+
+The physics reference is the time integral of exact views across the open shutter
+(:mod:`tests.camera_physics`, written without motionfx's camera code): 64 bilinear warps by
+``cv2.warpAffine`` along the path the keyframes describe. Frames are 160×120 so that the
+default suite stays fast; ``docs/make_camera.py`` makes the docs' table the same way at 320×240.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+from motionfx.engine.camera import (
+    affine,
+    fit_scales,
+    flows_matrix,
+    power,
+    shutter_maps,
+    step_matrix,
+    to_flows,
+    view_matrix,
+)
+from motionfx.engine.flow import Flow1D
+from motionfx.engine.sampling import Viewport
+from motionfx.errors import PresetError
+from motionfx.presets import load_preset
+from motionfx.rendering.camera import camera_frames
+from motionfx.rendering.pipeline import render_frame
+
+from . import camera_physics as phys
+
+OUT = (160, 120)
+
+
+# ------------------------------------------------------------------ the maps
+
+
+def test_view_puts_the_centre_pixel_at_the_output_centre():
+    # 4000x3000 into 1920x1080, cover: 0.48 px per source px, zoom 1.25 on (2600, 1100)
+    m = view_matrix(1.25, (2600 / 4000, 1100 / 3000), (4000, 3000), (1920, 1080))
+    centre = m @ [2600 - 0.5, 1100 - 0.5, 1]  # the source point (editor coordinates)
+    assert np.allclose(centre[:2], [1920 / 2 - 0.5, 1080 / 2 - 0.5])
+    assert m[0, 0] == pytest.approx(0.48 * 1.25) and m[1, 1] == pytest.approx(0.48 * 1.25)
+
+
+def test_fit_is_css_object_fit():
+    assert fit_scales((4000, 3000), (1920, 1080), "cover") == (0.48, 0.48)  # crop, same aspect
+    assert fit_scales((4000, 3000), (1920, 1080), "contain") == (0.36, 0.36)
+    assert fit_scales((4000, 3000), (1920, 1080), "stretch") == (0.48, 0.36)
+
+
+def test_flows_round_trip_and_match_eq8():
+    x, y = Flow1D(-4.0, 0.0625), Flow1D(3.0, -0.1)
+    m = flows_matrix(x, y, 100)
+    back = to_flows(m, 100)
+    assert back[0].u0 == pytest.approx(x.u0) and back[0].u1 == pytest.approx(x.u1)
+    assert back[1].u0 == pytest.approx(y.u0) and back[1].u1 == pytest.approx(y.u1)
+    # eq. (8) along x: content at column c goes to (1 + u1) c + u0
+    assert (m @ [10.0, 0, 1])[0] == pytest.approx(x(10.0) + 10.0)
+    # along y, up: a point at row r is at y = H - 1 - r, and moves to y + V(y)
+    r = 30.0
+    y_up = 99 - r
+    assert 99 - (m @ [0, r, 1])[1] == pytest.approx(y_up + y(y_up))
+
+
+def test_power_is_a_fraction_of_the_move():
+    m = view_matrix(1.3, (0.6, 0.4), (400, 300), (400, 300)) @ np.linalg.inv(
+        view_matrix(1.1, (0.5, 0.5), (400, 300), (400, 300))
+    )
+    assert np.allclose(power(m, 0.3) @ power(m, 0.7), m)
+    assert np.allclose(power(m, 0.0), np.eye(3))
+    # the fixed point stays where it is at any fraction
+    p = np.linalg.solve(np.eye(2) - m[:2, :2], m[:2, 2])
+    assert np.allclose((power(m, 0.37) @ [*p, 1])[:2], p)
+
+
+def test_shutter_maps_end_on_the_frame():
+    a0 = view_matrix(1.0, (0.4, 0.5), (400, 300), (200, 150))
+    a1 = view_matrix(1.02, (0.41, 0.5), (400, 300), (200, 150))
+    opened, move = shutter_maps(a0, a1, 0.5)
+    assert np.allclose(move @ opened, a1)
+    assert np.allclose(move @ move, power(step_matrix(a0, a1), 0.5))  # a quarter step each
+
+
+def test_rotation_is_refused_by_the_separable_flows():
+    c, s = math.cos(0.1), math.sin(0.1)
+    with pytest.raises(ValueError, match="rotates or shears"):
+        to_flows(np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]), 100)
+
+
+# ------------------------------------------------------------------ the viewport
+
+
+def test_zoom_out_aliasing_falls_tenfold():
+    # unit-amplitude 0.3 cycles/px shrunk to 0.4x lands at 0.75 cycles/px, past Nyquist:
+    # the band-limited result is flat, so the residual pattern is the error.
+    x = np.arange(1000)
+    shrink = affine(0.4, 0.4, 0.0, 0.0)
+    inner = np.s_[10:-10, 10:-10]
+    for phase in (0.0, 0.125, 0.25):
+        pattern = np.repeat(np.sin(2 * np.pi * (0.3 * x + phase))[None], 400, 0).astype(np.float32)
+        exact = cv2.warpAffine(
+            pattern,
+            np.linalg.inv(shrink)[:2],
+            (400, 160),
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+        )
+        ours = Viewport(pattern).render(shrink, (400, 160))
+        rms_exact = float(np.sqrt(np.mean(exact[inner] ** 2)))
+        rms_ours = float(np.sqrt(np.mean(ours[inner] ** 2)))
+        assert rms_exact > 0.3  # the plain warp aliases at (nearly) full strength
+        assert rms_ours <= rms_exact / 10, (phase, rms_exact, rms_ours)
+
+
+def test_zooming_in_reads_the_full_resolution_source():
+    # fine detail (0.35 cycles/px) in a 4x source: seen at zoom 4 from the full source, lost
+    # when the source is resized to the output first (the old pipeline)
+    rng = np.random.default_rng(1)
+    big = cv2.GaussianBlur(rng.integers(0, 256, (480, 640), np.uint8), (0, 0), 0.6)
+    m = view_matrix(4.0, (0.5, 0.5), (640, 480), OUT)
+    ours = Viewport(big).render(m, OUT).astype(float)
+    small = cv2.resize(big, OUT, interpolation=cv2.INTER_AREA)
+    resized = Viewport(small).render(view_matrix(4.0, (0.5, 0.5), OUT, OUT), OUT).astype(float)
+    truth = big[180:300, 240:400].astype(float)  # zoom 4 of 640 at 160 out: 1:1 pixels
+    assert np.abs(ours - truth).mean() < 1.0
+    assert np.abs(resized - truth).mean() > 10 * np.abs(ours - truth).mean()
+
+
+def test_the_pyramid_is_built_once():
+    view = Viewport(np.zeros((800, 1200, 3), np.uint8))
+    for zoom in (1.0, 1.1, 1.2):
+        view.render(view_matrix(zoom, (0.5, 0.5), (1200, 800), (300, 200)), (300, 200))
+    level = view.level(2)
+    view.render(view_matrix(1.0, (0.5, 0.5), (1200, 800), (300, 200)), (300, 200))
+    assert view.level(2) is level and len(view._levels) == 3
+
+
+# ------------------------------------------------------------------ the shutter model
+
+
+@pytest.fixture(scope="module")
+def strip(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("camera")
+    image = phys.source()
+    path = folder / "strip.png"
+    cv2.imwrite(str(path), image)
+    return folder, path, image
+
+
+def _frame(folder, sample, image, case, blur, k, shutter="180"):
+    path = folder / f"{case.replace(' ', '-')}-{blur}-{shutter.replace('/', '_')}.yaml"
+    path.write_text(phys.preset_text(case, sample, OUT, blur, shutter))
+    preset = load_preset(path)
+    frames = itertools.repeat((image, None), phys.FRAMES)
+    return next(camera_frames(preset, frames, "green", None, render_frame, only=k))[0]
+
+
+def test_shutter_zero_is_the_exact_view(strip):
+    folder, sample, image = strip
+    for k in (0, 150, 299):
+        ours = _frame(folder, sample, image, "zoom-pan fast", "shutter", k, shutter="0")
+        exact = phys.warp(
+            image,
+            phys.view_map(*phys.view_at("zoom-pan fast", k / phys.FPS), (1200, 120), OUT),
+            OUT,
+        )
+        assert np.abs(ours.astype(float) - exact).max() <= 1.0, k
+
+
+@pytest.mark.parametrize("case", list(phys.CASES))
+def test_shutter_is_closer_to_the_time_integral_than_from_input(strip, case):
+    folder, sample, image = strip
+    for k in (150, 299):
+        reference = phys.reference(image, case, k, OUT)
+        shutter = _frame(folder, sample, image, case, "shutter", k)
+        paper = _frame(folder, sample, image, case, "from-input", k)
+        ps, pp = phys.psnr(shutter, reference), phys.psnr(paper, reference)
+        ss, sp = phys.ssim(shutter, reference), phys.ssim(paper, reference)
+        # measured at 160x120: shutter 41.1 to 112 dB, SSIM >= 0.992; from-input 9.9 to 23 dB
+        assert ps > pp and ss > sp, (k, ps, pp, ss, sp)
+        assert ps >= 38.0 and ss >= 0.98, (k, ps, ss)
+
+
+def _edges(width=5200):
+    src = np.full((120, width, 3), 40, np.uint8)
+    for x0 in range(100, width, 200):
+        src[:, x0 : x0 + 100] = 220
+    return src
+
+
+def _rise(row, lo=40.0, hi=220.0):
+    """Mean 10 %-90 % rise (px) of the edges of a bar profile, walking out from each edge."""
+    r = (np.asarray(row, float) - lo) / (hi - lo)
+    d = np.abs(np.diff(r))
+    widths = []
+    for i in range(15, len(d) - 15):
+        if d[i] > 0.05 and d[i] == d[i - 12 : i + 13].max():
+            w = r[i - 12 : i + 14]
+            w = w[::-1] if w[-1] < w[0] else w
+            j = 12
+            while j > 0 and w[j] > 0.1:
+                j -= 1
+            low = j + (0.1 - w[j]) / (w[j + 1] - w[j])
+            j = 13
+            while j < len(w) - 1 and w[j] < 0.9:
+                j += 1
+            high = j - 1 + (0.9 - w[j - 1]) / (w[j] - w[j - 1])
+            widths.append(high - low)
+    return float(np.mean(widths))
+
+
+def test_blur_width_is_constant_and_proportional_to_speed_times_shutter(tmp_path):
+    src = _edges()
+    sample = tmp_path / "edges.png"
+    cv2.imwrite(str(sample), src)
+
+    def widths(speed, shutter):
+        path = tmp_path / "pan.yaml"
+        path.write_text(
+            f"name: pan\nsample: {sample}\nreference_size: [{src.shape[1]}, 120]\nfps: 30\n"
+            f"blur: shutter\nshutter: {shutter}\noutput_size: [160, 120]\nframes:\n"
+            f"  - camera: {{center: [80, 60]}}\n    tween: 298\n"
+            f"  - camera: {{center: [{80 + speed * 299}, 60]}}\n"
+        )
+        preset = load_preset(path)
+        out = []
+        for k in (20, 150, 280):
+            frame = next(
+                camera_frames(
+                    preset, itertools.repeat((src, None)), "green", None, render_frame, only=k
+                )
+            )[0]
+            out.append(_rise(frame[60, :, 1]))
+        return out
+
+    w8, w16, w16q = widths(8, "1/2"), widths(16, "1/2"), widths(16, "1/4")
+    for ws in (w8, w16, w16q):
+        assert max(ws) <= 1.1 * min(ws), ws  # constant across the move
+    # speed x shutter: 4 px and 8 px of motion during the exposure
+    assert np.mean(w16q) == pytest.approx(np.mean(w8), rel=0.1)
+    assert np.mean(w16) / np.mean(w8) == pytest.approx(2.0, rel=0.1)
+
+
+# ------------------------------------------------------------------ presets
+
+
+def _preset(tmp_path, body: str, name="p.yaml"):
+    path = tmp_path / name
+    sample = tmp_path / "s.png"
+    if not sample.exists():
+        cv2.imwrite(str(sample), np.zeros((300, 400, 3), np.uint8))
+    path.write_text(f"name: p\nsample: s.png\nreference_size: [400, 300]\nfps: 30\n{body}")
+    return path
+
+
+def test_duration_makes_exactly_duration_times_fps_frames(tmp_path):
+    preset = load_preset(
+        _preset(
+            tmp_path,
+            "loop: none\nduration: 10s\nframes:\n  - camera: {zoom: 1}\n"
+            "  - camera: {zoom: 1.25, center: [260, 110]}\n    at: 10s\n    ease: in-out\n",
+        )
+    )
+    schedule = preset.schedule()
+    assert len(schedule) == 300 and schedule[-1].keyframe == 1
+    assert schedule[-1].camera == (1.25, (0.65, 110 / 300))
+    assert preset.blur == "from-input" and preset.shutter == 0.5  # the defaults
+
+
+def test_repeat_and_a_held_end(tmp_path):
+    preset = load_preset(
+        _preset(
+            tmp_path,
+            "loop: loop\nrepeat: 3\nduration: 1s\nframes:\n  - camera: {zoom: 1}\n    tween: 8\n"
+            "  - camera: {zoom: 2}\n",
+        )
+    )
+    schedule = preset.schedule()
+    assert len(schedule) == 90
+    assert schedule[9].camera == schedule[29].camera == (2.0, (0.5, 0.5))  # held to the end
+
+
+@pytest.mark.parametrize(
+    "body, needle",
+    [
+        ("blur: sharp\nframes: [{}]\n", "'sharp' is not one of from-input, shutter"),
+        ("shutter: 0.5\nframes: [{}]\n", "write a fraction as 1/2 or 50%"),
+        ("shutter: 400\nframes: [{}]\n", "outside 0 to 360 degrees"),
+        ("shutter: 1/0\nframes: [{}]\n", "divides by 0"),
+        ("fit: fill\nframes: [{}]\n", "not one of cover, contain, stretch"),
+        ("output_size: [0, 10]\nframes: [{}]\n", "output_size[0]"),
+        ("frames:\n  - camera: {rotate: 10}\n", "rotation is not available yet"),
+        ("frames:\n  - camera: {zoom: 0}\n", "is not a zoom factor"),
+        ("frames:\n  - camera: {zoom: 2}\n    x: {u0: 1}\n", "camera: or flows"),
+        ("frames:\n  - camera: {zoom: 2}\n  - x: {u0: 1}\n", "every keyframe needs camera"),
+        ("frames:\n  - camera: {center: [9000, 0]}\n", "far outside the 400x300"),
+        ("duration: 1s\nframes:\n  - tween: 40\n  - {}\n", "more than duration's 30"),
+        ("duration: 1s\nframes:\n  - {}\n  - at: 2s\n", "after the duration"),
+        ("repeat: 0\nframes: [{}]\n", "repeat"),
+    ],
+)
+def test_bad_camera_fields_are_one_line_errors(tmp_path, body, needle):
+    path = _preset(tmp_path, body)
+    with pytest.raises(PresetError) as info:
+        load_preset(path)
+    message = str(info.value)
+    assert "\n" not in message and needle in message and str(path) in message
+
+
+def test_cli_refuses_rotation_in_one_line(tmp_path):
+    from .test_media import one_error_line
+
+    path = _preset(tmp_path, "frames:\n  - camera: {rotate: 10}\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "motionfx", "render", str(path), "-o", str(tmp_path / "o.mp4")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    one_error_line(proc, "rotate", "rotation is not available yet")
+    assert not (tmp_path / "o.mp4").exists()
