@@ -326,3 +326,51 @@ def test_cli_refuses_rotation_in_one_line(tmp_path):
     )
     one_error_line(proc, "rotate", "rotation is not available yet")
     assert not (tmp_path / "o.mp4").exists()
+
+
+# ------------------------------------------------------------------ the command and the sheet
+
+
+def test_show_prints_each_view_beside_its_flows(capsys):
+    from motionfx.cli import main
+
+    assert main(["show", "ken-burns"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[2] == "blur shutter, shutter 180 deg, fit cover"
+    assert out[3].split() == "frame time key zoom cx cy u0 u1 x_U v0 v2 y_V".split()
+    rows = [line.split() for line in out[4:]]
+    assert len(rows) == 300 and rows[0][:6] == ["0", "0.000s", "0", "1.1", "1900.0", "1600.0"]
+    last = rows[-1]
+    assert last[:6] == ["299", "9.967s", "1", "1.6", "2400.0", "1250.0"]
+    # zoom 1.6 over the first frame's 1.1: u1 = v2 = 1.6/1.1 - 1
+    assert float(last[7]) == pytest.approx(1.6 / 1.1 - 1, rel=1e-3)
+    assert float(last[10]) == pytest.approx(1.6 / 1.1 - 1, rel=1e-3)
+
+
+def test_render_flags_and_their_errors(tmp_path):
+    from .test_media import one_error_line
+
+    still = tmp_path / "f.png"
+    ok = subprocess.run(
+        [sys.executable, "-m", "motionfx", "render", "zoom-in", "--blur", "shutter",
+         "--shutter", "1/2", "--repeat", "2", "--frame", "20", "-o", str(still)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert ok.returncode == 0, ok.stderr
+    assert cv2.imread(str(still)).shape == (128, 128, 3)  # frame 20 exists only repeated
+    bad = subprocess.run(
+        [sys.executable, "-m", "motionfx", "render", "zoom-in", "--shutter", "0.5",
+         "-o", str(tmp_path / "o.mp4")],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    one_error_line(bad, "--shutter", "write a fraction as 1/2")
+    assert not (tmp_path / "o.mp4").exists()
+
+
+def test_a_contact_sheet_of_a_camera_move_shows_its_views():
+    from motionfx.rendering.preview import contact_sheet
+
+    sheet = contact_sheet("dolly-in", frames=3, thumbnail=160)
+    assert sheet.size == (160, 90)  # the output's 16:9, not the photo's 4:3
+    tiles = [sheet.image[y : y + 90, x : x + 160] for x, y in map(sheet.tile, range(3))]
+    assert np.abs(tiles[0].astype(int) - tiles[2].astype(int)).mean() > 5  # it moved

@@ -62,12 +62,16 @@ def test_render_subprocess_summary_and_default_output(tmp_path):
     assert count_frames(tmp_path / "out" / "zoom-in.mp4") == (16, (128, 128))
 
 
+#: the camera moves (issue 21), bundled in presets/camera/: found by name, not in render-all
+CAMERA_PRESETS = ("dolly-in", "ken-burns", "pan-across")
+
+
 def test_presets_and_show(capsys):
     assert main(["presets"]) == 0
     listing = capsys.readouterr().out.splitlines()
     # the bundled presets and the Fig. 8 case (bundled extra/, found by name too)
     assert [line.split()[0] for line in listing] == sorted(
-        [p.name for p in list_presets()] + ["fig8"]
+        [p.name for p in list_presets()] + ["fig8", *CAMERA_PRESETS]
     )
     assert main(["show", "zoom-in", "--size", "256x256"]) == 0
     out = capsys.readouterr().out.splitlines()

@@ -30,6 +30,7 @@ from motionfx.presets import (
     resolve_preset,
 )
 
+from .test_cli import CAMERA_PRESETS
 from .test_render import count_frames
 
 PYPROJECT = Path(__file__).resolve().parent.parent / "pyproject.toml"
@@ -108,7 +109,7 @@ def test_find_presets_gives_every_file_with_its_origin(library):
         ("zoom-in", PRESETS_DIR / "zoom-in.yaml", BUNDLED, files["a_zoom"]),
     ]
     bundled = {row[0] for row in found if row[2] == BUNDLED}
-    assert bundled == {p.name for p in list_presets()} | {"fig8"}
+    assert bundled == {p.name for p in list_presets()} | {"fig8", *CAMERA_PRESETS}
 
 
 def test_presets_lists_origins_and_warns_about_a_broken_file(library, capsys):
@@ -143,7 +144,7 @@ def test_presets_json(library, capsys):
     assert mine["origin"] == str(b) and mine["shadowed_by"] == str(files["a_my"])
     assert mine["summary"] == "A user's zoom." and mine["frames"] == 2
     bundled = {row["name"]: row for row in rows if row["origin"] == BUNDLED}
-    assert set(bundled) == {p.name for p in list_presets()} | {"fig8"}
+    assert set(bundled) == {p.name for p in list_presets()} | {"fig8", *CAMERA_PRESETS}
     assert bundled["zoom-in"]["frames"] == 16 and bundled["zoom-in"]["shadowed_by"] == str(
         files["a_zoom"]
     )
@@ -171,7 +172,7 @@ def test_presets_shows_whole_first_sentences(monkeypatch, capsys):
     assert main(["presets"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in lines] == sorted(
-        [p.name for p in list_presets()] + ["fig8"]
+        [p.name for p in list_presets()] + ["fig8", *CAMERA_PRESETS]
     )
     for line in lines:
         name, origin, summary = (cell for cell in line.split("  ") if cell)
@@ -181,7 +182,7 @@ def test_presets_shows_whole_first_sentences(monkeypatch, capsys):
         # a whole sentence: ends with its full stop, starts the description, goes past "Fig."
         # (the old listing cut every one at "Fig"), and is followed by the next sentence
         assert summary.endswith(".") and description.startswith(summary), name
-        assert "Fig. " in summary, name
+        assert "Fig. " in summary or name in CAMERA_PRESETS, name  # the paper's, or a camera move
         rest = description[len(summary) :]
         assert rest == "" or rest[0] == " " and rest[1].isupper(), name
 

@@ -47,7 +47,11 @@ SCHEMA_PATH = PRESETS_DIR / "schema.json"
 SCHEMA = json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
 VALIDATOR = Draft202012Validator(SCHEMA)
 #: Every bundled preset, whatever fields it uses: new presets are covered as they are added.
-BUNDLED = sorted(PRESETS_DIR.glob("*.yaml")) + sorted((PRESETS_DIR / "extra").glob("*.yaml"))
+BUNDLED = (
+    sorted(PRESETS_DIR.glob("*.yaml"))
+    + sorted((PRESETS_DIR / "extra").glob("*.yaml"))
+    + sorted((PRESETS_DIR / "camera").glob("*.yaml"))
+)
 MODELINE = re.compile(r"# yaml-language-server: \$schema=(\S+)\n")
 
 PROPERTY = settings(

@@ -18,6 +18,7 @@ from .analysis import cmd_validate, cmd_validate_all
 from .plumbing import (
     EXIT_IOERR,
     EXIT_PIPE,
+    _camera_options,
     _configure_output,
     _has_fd,
     _log,
@@ -116,6 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="write only output frame N, as a still image (-o still.png)",
     )
+    _camera_options(p)
     p.add_argument(
         "--workers",
         type=_positive_int,

@@ -306,6 +306,27 @@ def _whole_number(minimum: int):
 _positive_int, _non_negative_int = _whole_number(1), _whole_number(0)
 
 
+def _shutter(text: str) -> float:
+    from ..presets.camera import shutter_fraction
+
+    try:
+        return shutter_fraction(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _seconds(text: str) -> float:
+    """Seconds: ``10`` or ``10s``, positive."""
+    value = text[:-1] if text.endswith("s") else text
+    try:
+        seconds = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a time (10 or 10s)") from None
+    if not 0 < seconds < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive time")
+    return seconds
+
+
 def _size(text: str) -> tuple[int, int]:
     from ..rendering.pipeline import parse_size
 
@@ -349,3 +370,27 @@ def _detail_preset(preset, args) -> None:
         f"{preset.name}: preset {preset.path}; input {args.input or preset.sample}; "
         f"method {getattr(args, 'method', None) or preset.method}"
     )
+
+
+def _camera_options(p) -> None:
+    """The flags of camera moves (issue 21) that override a preset's fields."""
+    p.add_argument(
+        "--blur",
+        choices=("from-input", "shutter"),
+        help="from-input: the paper's (each frame filtered from the input); shutter: "
+        "each frame's own motion while the shutter is open",
+    )
+    p.add_argument(
+        "--shutter",
+        type=_shutter,
+        metavar="ANGLE",
+        help="shutter angle in degrees, 0-360 (180: half the frame interval), or a "
+        "fraction: 1/2, 50%%",
+    )
+    p.add_argument(
+        "--duration",
+        type=_seconds,
+        metavar="SECONDS",
+        help="exactly SECONDS x fps frames (10 or 10s); the last keyframe is held",
+    )
+    p.add_argument("--repeat", type=_positive_int, metavar="N", help="play the schedule N times")

@@ -108,7 +108,7 @@ def cmd_show(args) -> int:
     from ..rendering.pipeline import as_preset
 
     preset = as_preset(args.preset)
-    w, h = args.size or preset.reference_size
+    w, h = args.size or preset.output_size or preset.reference_size
     print(f"{preset.name}: {preset.description}")
     print(
         f"size {w}x{h} (reference {preset.reference_size[0]}x{preset.reference_size[1]}), "
@@ -122,6 +122,18 @@ def cmd_show(args) -> int:
         fp = flow.fixed_point
         return [f"{flow.u0:.4g}", f"{flow.u1:.4g}", "inf" if fp is None else f"{fp:.4g}"]
 
+    if preset.has_camera:  # the views beside the flows they convert to
+        from ..rendering.camera import camera_table
+
+        print(f"blur {preset.blur}, shutter {preset.shutter * 360:g} deg, fit {preset.fit}")
+        columns = ("frame", "time", "key", "zoom", "cx", "cy", *header[3:])
+        print("".join(f"{c:>10}" for c in columns))
+        for frame, zoom, cx, cy, x, y in camera_table(preset, args.size):
+            key = "" if frame.keyframe is None else str(frame.keyframe)
+            view = [f"{zoom:.4g}", f"{cx:.1f}", f"{cy:.1f}"]
+            row = [str(frame.index), f"{frame.time:.3f}s", key, *view, *cells(x), *cells(y)]
+            print("".join(f"{c:>10}" for c in row))
+        return 0
     schedules = preset.layer_schedules((w, h))
     for layer, schedule in zip(preset.layers, schedules):
         if not preset.is_plain:  # one line per layer: its name and region

@@ -54,6 +54,10 @@ def cmd_render(args) -> int:
         frame=args.frame,
         workers=args.workers,
         scheduler=scheduler_address(args.scheduler),
+        blur=args.blur,
+        shutter=args.shutter,
+        duration=args.duration,
+        repeat=args.repeat,
         **_render_kwargs(args),
     )
     _notes(summary)

@@ -30,48 +30,65 @@ MAX_REPEAT = 1000
 CAMERA_KEYS = ("zoom", "center", "rotate")
 _FRACTION_RE = re.compile(r"\s*(\d+(\.\d*)?)\s*(/\s*(\d+(\.\d*)?)|%)\s*$")
 _DEGREES_RE = re.compile(r"\s*(\d+(\.\d*)?)\s*(deg|°)\s*$")
+_NUMBER = re.compile(r"\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*")
+
+
+SHUTTER_ALLOWED = "an angle 0 to 360 (180, 180deg) or a fraction (1/2, 50%)"
+
+
+def shutter_fraction(text: str) -> float:
+    """A shutter written as text, ``180``, ``180deg``, ``1/2`` or ``50%``, as the fraction of
+    the frame interval it is open (0 to 1). A bare number is an angle in degrees; one between
+    0 and 1 (exclusive) is refused, since ``0.5`` would be half a degree, which is not what
+    anyone writing it means.
+
+    Raises
+    ------
+    ValueError
+        With the reason, in words.
+
+    Examples
+    --------
+    >>> shutter_fraction("180"), shutter_fraction("1/4"), shutter_fraction("50%")
+    (0.5, 0.25, 0.5)
+    """
+    text = str(text)
+    degrees = _DEGREES_RE.fullmatch(text)
+    fraction = _FRACTION_RE.fullmatch(text)
+    if degrees:
+        value = float(degrees.group(1)) / 360.0
+    elif fraction and fraction.group(3) == "%":
+        value = float(fraction.group(1)) / 100.0
+    elif fraction:
+        den = float(fraction.group(4))
+        if den == 0:
+            raise ValueError(f"{_shown(text)!r} divides by 0 ({SHUTTER_ALLOWED})")
+        value = float(fraction.group(1)) / den
+    elif _NUMBER.fullmatch(text):
+        angle = float(text)
+        if 0.0 < angle < 1.0:
+            raise ValueError(
+                f"{angle:g} is read as {angle:g} degrees; write a fraction as 1/2 or 50% "
+                "(or the angle, 180)"
+            )
+        value = angle / 360.0
+    else:
+        raise ValueError(f"{_shown(text)!r} is not {SHUTTER_ALLOWED}")
+    if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+        raise ValueError(f"{_shown(text)} is outside 0 to 360 degrees (0 to 1): {SHUTTER_ALLOWED}")
+    return value + 0.0
 
 
 def parse_shutter(doc: _Doc, node: Node, field: str = "shutter") -> float:
-    """``shutter``: an angle in degrees, 0 to 360 (``180``, ``180deg``), or a fraction of the
-    frame interval (``1/2``, ``50%``). Returns the fraction, 0 to 1.
-
-    A bare number between 0 and 1 (exclusive) is refused: ``0.5`` would be half a degree, which
-    is not what anyone writing it means.
-    """
-    allowed = "an angle 0 to 360 (180, 180deg) or a fraction (1/2, 50%)"
+    """``shutter``: :func:`shutter_fraction` of a number or a string node."""
     if isinstance(node, ScalarNode) and node.tag == _TAG + "str":
-        degrees = _DEGREES_RE.fullmatch(node.value)
-        fraction = _FRACTION_RE.fullmatch(node.value)
-        if degrees:
-            value = float(degrees.group(1)) / 360.0
-        elif fraction and fraction.group(3) == "%":
-            value = float(fraction.group(1)) / 100.0
-        elif fraction:
-            den = float(fraction.group(4))
-            if den == 0:
-                raise doc.error(node, field, f"{_shown(node.value)!r} divides by 0 ({allowed})")
-            value = float(fraction.group(1)) / den
-        else:
-            raise doc.error(node, field, f"{_shown(node.value)!r} is not {allowed}")
+        text = node.value
     else:
-        try:
-            angle = _number(doc, node, field)
-        except Exception:
-            raise doc.error(node, field, f"must be {allowed}, got {_describe(node)}") from None
-        if 0.0 < angle < 1.0:
-            raise doc.error(
-                node,
-                field,
-                f"{angle:g} is read as {angle:g} degrees; write a fraction as 1/2 or 50% "
-                f"(or the angle, 180)",
-            )
-        value = angle / 360.0
-    if not 0.0 <= value <= 1.0:
-        raise doc.error(
-            node, field, f"{_shown(node.value)} is outside 0 to 360 degrees (0 to 1): {allowed}"
-        )
-    return value + 0.0
+        text = repr(_number(doc, node, field))  # a number (bool, list... refused there)
+    try:
+        return shutter_fraction(text)
+    except ValueError as exc:
+        raise doc.error(node, field, str(exc)) from None
 
 
 def parse_output_size(doc: _Doc, node: Node, field: str = "output_size") -> tuple[int, int]:

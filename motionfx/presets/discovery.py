@@ -65,13 +65,18 @@ def preset_search_path() -> list[tuple[Path, str]]:
 
     First the folders of ``MOTIONFX_PRESET_PATH`` (:data:`PRESET_PATH_VAR`) in the order
     given, their origin the folder as written; empty entries are skipped (unlike ``PATH``,
-    an empty entry does not mean the current folder). Then the bundled presets and the
-    bundled ``extra/`` case (Fig. 8's comparison), origin :data:`BUNDLED`. Folders that do not
-    exist are kept: they simply hold nothing.
+    an empty entry does not mean the current folder). Then the bundled presets, the bundled
+    ``extra/`` case (Fig. 8's comparison) and the ``camera/`` moves (ken-burns, dolly-in,
+    pan-across), origin :data:`BUNDLED`. Folders that do not exist are kept: they simply hold
+    nothing.
     """
     entries = os.environ.get(PRESET_PATH_VAR, "").split(os.pathsep)
     folders = [(Path(entry).expanduser(), entry) for entry in entries if entry]
-    return folders + [(PRESETS_DIR, BUNDLED), (PRESETS_DIR / "extra", BUNDLED)]
+    return folders + [
+        (PRESETS_DIR, BUNDLED),
+        (PRESETS_DIR / "extra", BUNDLED),
+        (PRESETS_DIR / "camera", BUNDLED),
+    ]
 
 
 @dataclass(frozen=True, slots=True)

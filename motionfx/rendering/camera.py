@@ -25,6 +25,7 @@ from fractions import Fraction
 import numpy as np
 
 from ..engine.camera import flows_matrix, shutter_maps, to_flows, view_matrix
+from ..engine.flow import Flow1D
 from ..engine.sampling import Viewport
 from ..errors import MotionfxError
 from ..presets import FrameFlow, Preset
@@ -188,3 +189,35 @@ def camera_frames(
         yield frame, t
         if only is not None:
             return
+
+
+def camera_table(preset: Preset, size: tuple[int, int] | None = None) -> list[tuple]:
+    """Each frame of a ``camera:`` preset beside the paper's flows it converts to: (frame,
+    zoom, centre x and y in pixels of the reference image (y down), the x flow and the y flow
+    (y up) of A_k·A_0⁻¹ in pixels of the output, or None where a zoom is beyond the range of
+    eq. 9), the output being ``size``, else ``output_size``, else ``reference_size``.
+
+    Examples
+    --------
+    >>> from motionfx import resolve_preset
+    >>> rows = camera_table(resolve_preset("dolly-in"), (640, 360))
+    >>> frame, zoom, cx, cy, x, y = rows[-1]
+    >>> round(zoom, 3), round(cx), round(cy), round(x.u1, 3), round(y.u1, 3)
+    (2.0, 2400, 1000, 1.0, 1.0)
+    """
+    out = output_size_of(preset, preset.reference_size, size)
+    schedule = preset.schedule(out)
+    maps = frame_maps(preset, schedule, preset.reference_size, out)
+    first = np.linalg.inv(maps[0])
+    w, h = preset.reference_size
+    rows: list[tuple] = []
+    for frame, current in zip(schedule, maps):
+        zoom, (cx, cy) = frame.camera or (1.0, (0.5, 0.5))
+        composed = current @ first
+        composed[np.abs(composed) < 1e-9] = 0.0  # the rounding of an identity
+        try:
+            flows: tuple[Flow1D, Flow1D] | tuple[None, None] = to_flows(composed, out[1])
+        except ValueError:
+            flows = (None, None)
+        rows.append((frame, zoom, cx * w, cy * h, *flows))
+    return rows

@@ -20,6 +20,7 @@ Overlays are drawn by :func:`_overlays`, one function per kind of mark.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 from dataclasses import dataclass
@@ -41,7 +42,7 @@ from ..io import (
 )
 from ..io.images import bgr8_frame
 from ..presets import FrameFlow, Preset, resolve_preset
-from .pipeline import layer_masks, render_layers
+from .pipeline import layer_masks, render_frame, render_layers
 
 #: Longest side of a thumbnail, pixels (frames are rendered at this size): the default and
 #: largest, and the smallest that can be asked for.
@@ -371,7 +372,10 @@ def contact_sheet(
                 "image (take one out first, e.g. ffmpeg -i clip.mp4 -frames:v 1 still.png)"
             )
         source = read_image(path, max_pixels=max_pixels)
-    size = thumbnail_size(source.shape[1], source.shape[0], thumbnail)
+    full = source  # a camera move's tiles are views of the full-resolution input
+    framed = preset.output_size if preset.uses_viewport else None
+    fw, fh = framed or (source.shape[1], source.shape[0])
+    size = thumbnail_size(fw, fh, thumbnail)
     if size != (source.shape[1], source.shape[0]):
         source = cv2.resize(source, size, interpolation=cv2.INTER_AREA)
     schedules = preset.layer_schedules(size)
@@ -404,7 +408,15 @@ def contact_sheet(
         x, y = layout.tile(i)
         frames_now = [s[frame.index] for s in schedules]
         layers = list(zip(frames_now, masks))
-        rendered = render_layers(source, frames_now, masks, method, len(schedule), options)
+        if preset.uses_viewport:
+            from .camera import camera_frames
+
+            views = camera_frames(
+                preset, itertools.repeat((full, None)), method, size, render_frame, frame.index
+            )
+            rendered = next(views)[0]
+        else:
+            rendered = render_layers(source, frames_now, masks, method, len(schedule), options)
         sheet[y : y + h, x : x + w] = _overlays(_display(rendered), layers)
         if base is not None:
             below = y + h + _GAP

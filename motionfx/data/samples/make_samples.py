@@ -5,7 +5,8 @@ script for sources and licences).
 
 The photographs are crops of scikit-image's bundled data (public domain / CC0), resized with
 OpenCV's area interpolation to the paper's image sizes; the heart and the ball are drawn here
-(seeded, so the output is reproducible). Not imported by the package; scikit-image is not a
+(seeded, so the output is reproducible), and so is the 4000×3000 valley of the camera-move
+presets (``--landscape-only`` rebuilds it alone). Not imported by the package; scikit-image is not a
 dependency: only its data folder is read.
 """
 
@@ -19,6 +20,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 PNG = [cv2.IMWRITE_PNG_COMPRESSION, 9]
+JPEG = [cv2.IMWRITE_JPEG_QUALITY, 85]
 SUPERSAMPLE = 4  # drawn figures are rendered 4x larger and area-averaged: smooth edges
 
 # file: (skimage file, crop box x0, y0, x1, y1 in the source, output (W, H))
@@ -131,15 +133,87 @@ def ball(size=(113, 101), seed=5) -> np.ndarray:
     return np.clip(image + 6.0, 0, 255).astype(np.uint8)
 
 
+def landscape(size=(4000, 3000), seed=21) -> np.ndarray:
+    """A detailed, photo-like valley drawn procedurally (for the camera-move presets): layered
+    fractal ridges under a graded sky with a sun and clouds, a lake reflecting them, grass and
+    rock texture down to single pixels, so that a zoom into the full 4000×3000 image shows
+    detail that a 1080p downscale does not have."""
+    w, h = size
+    rng = np.random.default_rng(seed)
+    ys, xs = np.mgrid[0:h, 0:w].astype(np.float32)
+    v = ys / h
+    sky = np.dstack([255 - 90 * v, 200 - 80 * v, 130 + 60 * v]).astype(np.float32)  # BGR
+    sun = np.exp(-(((xs - 0.72 * w) ** 2 + (ys - 0.22 * h) ** 2) / (0.03 * w) ** 2))
+    sky += np.array([120, 200, 255], np.float32) * sun[..., None]
+    clouds = smooth_noise(rng, (h // 4, w // 4), scales=(8, 24, 60))
+    clouds = cv2.resize(clouds, (w, h), interpolation=cv2.INTER_CUBIC)
+    cloud = np.clip((clouds - 0.15) * 3.0, 0, 1) * np.clip(1.4 - 2.5 * v, 0, 1)
+    image = sky * (1 - 0.7 * cloud[..., None]) + 245 * 0.7 * cloud[..., None]
+
+    def ridge(base, amp, rough, colour, texture_scale):
+        # a 1D fractal profile (sum of octaves), the land below it textured
+        profile = np.zeros(w, np.float32)
+        for octave in range(9):
+            n = 2 ** (octave + 2)
+            knots = rng.standard_normal(n + 1).astype(np.float32)
+            profile += np.interp(np.linspace(0, n, w), np.arange(n + 1), knots) * rough**octave
+        top = (base - amp * profile / 2.0) * h
+        land = ys >= top[None, :]
+        tex = smooth_noise(rng, (h, w), scales=texture_scale)
+        grain = rng.standard_normal((h, w)).astype(np.float32)
+        depth = np.clip((ys - top[None, :]) / (0.25 * h), 0, 1)
+        shade = (0.75 + 0.25 * tex + 0.06 * grain)[..., None] * (1 - 0.35 * depth[..., None])
+        colour = np.asarray(colour, np.float32) * shade
+        return land, colour
+
+    for base, amp, rough, colour, scales in (
+        (0.42, 0.12, 0.62, (150, 135, 125), (3, 12, 40)),  # far, bluish range
+        (0.52, 0.10, 0.60, (80, 110, 95), (2, 8, 30)),  # wooded hills
+        (0.62, 0.08, 0.58, (50, 120, 70), (1, 4, 16)),  # grass slopes
+    ):
+        land, colour = ridge(base, amp, rough, colour, scales)
+        image = np.where(land[..., None], colour, image)
+    # a lake in the foreground reflecting what is above it, with ripples
+    shore = int(0.74 * h)
+    mirror = image[2 * shore - h : shore][::-1].copy()
+    ripples = smooth_noise(rng, (h - shore, w), scales=(1, 3))
+    shift = (ripples * 6).astype(np.int32)
+    cols = np.clip(np.arange(w)[None, :] + shift, 0, w - 1)
+    rows = np.arange(h - shore)[:, None]
+    image[shore:] = mirror[rows, cols] * np.array([0.85, 0.8, 0.7], np.float32) + 15
+    # trees along the shore: dark cones with needle texture
+    for _ in range(160):
+        x0 = rng.uniform(0, w)
+        tall = rng.uniform(0.04, 0.11) * h
+        half = tall * rng.uniform(0.18, 0.26)
+        y1 = shore + rng.uniform(-0.01, 0.005) * h
+        y0 = int(max(0, y1 - tall))
+        for y in range(y0, int(y1)):
+            span = half * (y - y0) / tall
+            a, b = int(max(0, x0 - span)), int(min(w, x0 + span + 1))
+            if b > a:
+                needles = rng.uniform(0.6, 1.0, b - a)[:, None]
+                image[y, a:b] = np.array([40, 70, 35], np.float32) * needles
+    return np.clip(image, 0, 255).astype(np.uint8)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--skimage-data",
         type=Path,
-        required=True,
         help="scikit-image's data folder (site-packages/skimage/data)",
     )
+    parser.add_argument(
+        "--landscape-only", action="store_true", help="rebuild valley.jpg alone (no scikit-image)"
+    )
     args = parser.parse_args()
+    cv2.imwrite(str(HERE / "valley.jpg"), landscape(), JPEG)
+    print(f"valley.jpg: 4000x3000, {(HERE / 'valley.jpg').stat().st_size} bytes")
+    if args.landscape_only:
+        return
+    if args.skimage_data is None:
+        parser.error("--skimage-data is required (or --landscape-only)")
     for name, (source, box, size) in PHOTOS.items():
         cv2.imwrite(str(HERE / name), photo(args.skimage_data, source, box, size), PNG)
     cv2.imwrite(str(HERE / "heart.png"), heart(), PNG)
