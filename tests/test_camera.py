@@ -30,7 +30,7 @@ from motionfx.engine.camera import (
 from motionfx.engine.flow import Flow1D
 from motionfx.engine.sampling import Viewport
 from motionfx.errors import PresetError
-from motionfx.presets import load_preset
+from motionfx.presets import PRESETS_DIR, load_preset
 from motionfx.rendering.camera import camera_frames
 from motionfx.rendering.pipeline import render_frame
 
@@ -336,7 +336,8 @@ def test_show_prints_each_view_beside_its_flows(capsys):
 
     assert main(["show", "ken-burns"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert out[2] == "blur shutter, shutter 180 deg, fit cover"
+    assert out[1].endswith(", blur shutter 180 deg")
+    assert out[2] == "views (fit cover) and the flows of A_k A_0^-1 they convert to"
     assert out[3].split() == "frame time key zoom cx cy u0 u1 x_U v0 v2 y_V".split()
     rows = [line.split() for line in out[4:]]
     assert len(rows) == 300 and rows[0][:6] == ["0", "0.000s", "0", "1.1", "1900.0", "1600.0"]
@@ -374,3 +375,13 @@ def test_a_contact_sheet_of_a_camera_move_shows_its_views():
     assert sheet.size == (160, 90)  # the output's 16:9, not the photo's 4:3
     tiles = [sheet.image[y : y + 90, x : x + 160] for x, y in map(sheet.tile, range(3))]
     assert np.abs(tiles[0].astype(int) - tiles[2].astype(int)).mean() > 5  # it moved
+
+
+def test_motionfx_new_writes_blur_shutter(tmp_path):
+    from motionfx.presets.starter import write_starter
+
+    path = write_starter("mine", "zoom-in", tmp_path)
+    assert "\nblur: shutter " in path.read_text()
+    preset, paper = load_preset(path), load_preset(PRESETS_DIR / "zoom-in.yaml")
+    assert preset.blur == "shutter" and paper.blur == "from-input"
+    assert preset.keyframes[0].x == paper.keyframes[0].x

@@ -113,6 +113,7 @@ def cmd_show(args) -> int:
     print(
         f"size {w}x{h} (reference {preset.reference_size[0]}x{preset.reference_size[1]}), "
         f"fps {preset.fps:g}, loop {preset.loop}, method {preset.method}"
+        + (f", blur shutter {preset.shutter * 360:g} deg" if preset.blur == "shutter" else "")
     )
     header = ("frame", "time", "key", "u0", "u1", "x_U", "v0", "v2", "y_V")
 
@@ -125,7 +126,7 @@ def cmd_show(args) -> int:
     if preset.has_camera:  # the views beside the flows they convert to
         from ..rendering.camera import camera_table
 
-        print(f"blur {preset.blur}, shutter {preset.shutter * 360:g} deg, fit {preset.fit}")
+        print(f"views (fit {preset.fit}) and the flows of A_k A_0^-1 they convert to")
         columns = ("frame", "time", "key", "zoom", "cx", "cy", *header[3:])
         print("".join(f"{c:>10}" for c in columns))
         for frame, zoom, cx, cy, x, y in camera_table(preset, args.size):

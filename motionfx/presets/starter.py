@@ -44,6 +44,13 @@ HEADER = """\
 #   loop            none | loop (default) | pingpong
 #   method          green (default, the paper's filter) | exact | acha-peleg | martinsen | freeman
 #   options         per method, e.g. {{acha-peleg: {{sigma: 5}}, martinsen: {{length: 7}}}}
+#   blur            shutter (written here): each frame blurred by its own motion while the
+#                   shutter is open | from-input: the paper's, each frame filtered from the input
+#   shutter         the shutter angle, 0-360 degrees (default 180), or a fraction: 1/2, 50%
+#   output_size     [W, H] of the frames, a view of the input framed by fit: cover (default,
+#                   crop to the aspect) | contain | stretch
+#   duration        exactly duration x fps frames (10s); at: 10s is then the last frame
+#   repeat          play the schedule N times
 #   frames          the keyframes, each filtered from the input; {{}} is the input itself:
 #     x: {{u0, u1, x_U}}  horizontal flow U(x) = u0 + u1*x (eq. 6), pixels per frame: give u0
 #                       alone (uniform) or two of u0, u1, x_U (x_U = -u0/u1, the fixed point);
@@ -52,6 +59,9 @@ HEADER = """\
 #     tween: N          N in-between frames interpolated to the next keyframe (at most 1000)
 #     at: 1.5s          or place the keyframe in time (seconds; frame round(at * fps))
 #     ease: in-out      the tween leading here: linear (default) | in | out | in-out | sine
+#     camera: {{zoom: 1.25, center: [x, y]}}  instead of x and y: a view of the input, zoomed
+#                       over the fitted view, centred on pixel (x, y) of the reference image
+#                       (y down, top-left origin) or on fractions [0.5, 0.5]
 #   region          where the motion applies, the rest is the input exactly:
 #                   {{ellipse: [cx, cy, rx, ry]}} | {{rect: [x, y, w, h]}} |
 #                   {{polygon: [[x, y], ...]}} | {{mask: file.png}}, plus feather: PX
@@ -78,6 +88,11 @@ def _top_value(text: str, key: str) -> tuple[int, int]:
             if key_node.value == key and isinstance(value_node, ScalarNode):
                 return value_node.start_mark.index, value_node.end_mark.index
     raise InputError(f"the source preset has no top-level '{key}:' value to replace")
+
+
+def _has_top_key(text: str, key: str) -> bool:
+    root = yaml.compose(text, Loader=yaml.SafeLoader)
+    return isinstance(root, MappingNode) and any(k.value == key for k, _ in root.value)
 
 
 def _replace(text: str, key: str, value: str) -> str:
@@ -126,6 +141,14 @@ def starter_text(name: str, source: str | os.PathLike = DEFAULT_SOURCE) -> str:
     text = _MODELINE.sub("", text, count=1) if _MODELINE.match(text) else text
     text = _replace(text, "sample", json.dumps(str(preset.sample)))
     text = _replace(text, "name", _plain_name(name))
+    if preset.blur == "from-input" and not _has_top_key(text, "blur"):
+        # a new preset blurs by each frame's own motion (the bundled paper presets keep theirs)
+        end = text.index("\n", _top_value(text, "fps")[1]) + 1
+        text = (
+            text[:end]
+            + "blur: shutter                         # each frame's own motion\n"
+            + text[end:]
+        )
     modeline = f"# yaml-language-server: $schema={SCHEMA_PATH.resolve().as_uri()}\n"
     return modeline + HEADER.format(source=preset.name, name=name) + text
 
