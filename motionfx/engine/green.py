@@ -395,8 +395,95 @@ def _sweep_outer(f, out, t0, t1, chunk, order, coef, start, ends, sweep, copy): 
                         out[ub, uk, c] = row[uk, d + c]
 
 
+@numba.njit(cache=True, nogil=True, fastmath={"contract"})
+def _sweep_lines(f, out, t0, t1, runs, coef):  # pragma: no cover
+    """Per-line uniform flows (eq. 4, u0 varying from line to line): runs t0…t1−1 of ``runs``.
+
+    ``f`` and ``out`` are (outer, N, inner); run t is ``runs[t] = (o0, o1, lo, hi, back)``:
+    lanes lo…hi−1 of lines o0…o1−1, gathered into one block of (o1 − o0)·(hi − lo)
+    contiguous lanes (an in-cache transpose when the inner axis is short, as in
+    ``_sweep_outer``), swept over N upstream to downstream (backwards for ``back``, a flow
+    towards lower indices). ``coef`` is (outer or 1, 6, inner or 1): (Re p, Im p, Re c0,
+    Im c0, Re c1, Im c1) per line and lane, broadcast over an axis of length 1. Identity
+    lanes have p = c0 = 0 and c1 = i. Every sweep starts from the steady state of the edge
+    value, Z_0 = (1 + i)·f_0, which does not depend on u. ``out`` may be ``f``.
+    """
+    n = f.shape[1]
+    dt = coef.dtype
+    per_outer = coef.shape[0] > 1
+    per_lane = coef.shape[2] > 1
+    for t in range(t0, t1):
+        o0 = np.uint64(runs[t, 0])
+        nb = np.uint64(runs[t, 1]) - o0
+        lo = np.uint64(runs[t, 2])
+        width = np.uint64(runs[t, 3]) - lo
+        back = runs[t, 4] != 0
+        lanes = nb * width
+        zr = np.empty(lanes, dt)
+        zi = np.empty(lanes, dt)
+        prev = np.empty(lanes, dt)
+        cur = np.empty(lanes, dt)
+        res = np.empty(lanes, dt)
+        lc = np.empty((6, lanes), dt)
+        for b in range(nb):
+            co = o0 + b if per_outer else np.uint64(0)
+            for c in range(6):
+                for q in range(width):
+                    lc[c, b * width + q] = coef[co, c, lo + q] if per_lane else coef[co, c, 0]
+        pr, pi, c0r, c0i, c1r, c1i = lc[0], lc[1], lc[2], lc[3], lc[4], lc[5]
+        for j in range(n):
+            kk = np.uint64(n - 1 - j) if back else np.uint64(j)
+            for b in range(nb):  # unrolled for 1, 3, 4 lanes a line (see _sweep_outer)
+                d, ob = b * width, o0 + b
+                if width == 3:
+                    cur[d] = f[ob, kk, lo]
+                    cur[d + 1] = f[ob, kk, lo + 1]
+                    cur[d + 2] = f[ob, kk, lo + 2]
+                elif width == 1:
+                    cur[d] = f[ob, kk, lo]
+                elif width == 4:
+                    cur[d] = f[ob, kk, lo]
+                    cur[d + 1] = f[ob, kk, lo + 1]
+                    cur[d + 2] = f[ob, kk, lo + 2]
+                    cur[d + 3] = f[ob, kk, lo + 3]
+                else:
+                    for q in range(width):
+                        cur[d + q] = f[ob, kk, lo + q]
+            if j == 0:
+                for q in range(lanes):
+                    prev[q] = cur[q]
+                    zr[q] = cur[q]
+                    zi[q] = cur[q]
+                    res[q] = cur[q]
+            else:
+                for q in range(lanes):
+                    r = zr[q]
+                    i = zi[q]
+                    zr[q] = pr[q] * r - pi[q] * i + c0r[q] * prev[q] + c1r[q] * cur[q]
+                    ni = pr[q] * i + pi[q] * r + c0i[q] * prev[q] + c1i[q] * cur[q]
+                    zi[q] = ni
+                    res[q] = ni
+                prev, cur = cur, prev
+            for b in range(nb):
+                d, ob = b * width, o0 + b
+                if width == 3:
+                    out[ob, kk, lo] = _cast(res[d], out)
+                    out[ob, kk, lo + 1] = _cast(res[d + 1], out)
+                    out[ob, kk, lo + 2] = _cast(res[d + 2], out)
+                elif width == 1:
+                    out[ob, kk, lo] = _cast(res[d], out)
+                elif width == 4:
+                    out[ob, kk, lo] = _cast(res[d], out)
+                    out[ob, kk, lo + 1] = _cast(res[d + 1], out)
+                    out[ob, kk, lo + 2] = _cast(res[d + 2], out)
+                    out[ob, kk, lo + 3] = _cast(res[d + 3], out)
+                else:
+                    for q in range(width):
+                        out[ob, kk, lo + q] = _cast(res[d + q], out)
+
+
 jit.release_cache_dir()
-jit.announce(_sweep_inner, _sweep_outer)
+jit.announce(_sweep_inner, _sweep_outer, _sweep_lines)
 
 #: The (input, output) dtypes the kernels are compiled for, and the dtype they compute in.
 #: A first pass reads the image into the working float type, a last pass writes the image's
@@ -472,17 +559,29 @@ def _lane_chunk(n_outer: int, n_inner: int, n_threads: int) -> int:
     return chunk
 
 
-def green_filter_1d(a: np.ndarray, flow: Flow1D, axis: int = -1) -> np.ndarray:
+def green_filter_1d(
+    a: np.ndarray,
+    flow: Flow1D | tuple[Any, Any],
+    axis: int = -1,
+    line_axis: int | None = None,
+) -> np.ndarray:
     """Apply the 1D affine Green's operator (eq. 10 with the kernel of eq. 12) along ``axis``.
 
     Parameters
     ----------
     a : array_like
         Real samples; sample i along ``axis`` is at coordinate x = i.
-    flow : Flow1D
-        U(x) = u0 + u1·x, in pixels along ``axis``.
+    flow : Flow1D or (u0, u1)
+        U(x) = u0 + u1·x, in pixels along ``axis``: one flow for every line, or per-line
+        flows, a pair of numbers or arrays (one value per line along ``line_axis``), so that
+        line i is filtered with U_i(x) = u0[i] + u1[i]·x. Uniform per-line flows (u1 = 0)
+        cost what a constant flow costs; per-line u1 ≠ 0 costs a coefficient table per
+        distinct flow.
     axis : int, optional
         The axis to filter along.
+    line_axis : int, optional
+        For per-line flows, the axis along which they vary (default: the other of axes 0
+        and 1).
 
     Returns
     -------
@@ -505,13 +604,179 @@ def green_filter_1d(a: np.ndarray, flow: Flow1D, axis: int = -1) -> np.ndarray:
     (1.0, 10.0)
     >>> bool(np.all(g[:8] == 0))         # causal: nothing moves against the flow
     True
+
+    Per-line flows: each row of a 2D array moves by its own amount (a shear).
+
+    >>> rows = np.zeros((3, 40))
+    >>> rows[:, 20] = 1.0
+    >>> g = green_filter_1d(rows, (np.array([0.0, 2.0, -3.0]), 0.0), axis=1)
+    >>> [round(float((np.arange(40) * r).sum() / r.sum()), 1) for r in g]
+    [20.0, 22.0, 17.0]
     """
     a = np.asarray(a)
     dt = np.float64 if a.dtype == np.float64 else np.float32
     if a.ndim == 0:
         raise ValueError("green_filter_1d needs at least one axis")
     a = a.astype(dt, copy=False)
-    return _filter_axis(a, flow, axis % a.ndim, np.empty(a.shape, dt))
+    axis = axis % a.ndim
+    if isinstance(flow, Flow1D):
+        return _filter_axis(a, flow, axis, np.empty(a.shape, dt))
+    if line_axis is None:
+        if a.ndim < 2 or axis > 1:
+            raise ValueError("per-line flows need line_axis (the axis the lines vary along)")
+        line_axis = 1 - axis
+    line_axis = line_axis % a.ndim
+    if line_axis == axis:
+        raise ValueError("line_axis must differ from the axis filtered along")
+    try:
+        u0, u1 = flow
+    except (TypeError, ValueError):
+        raise ValueError("flow must be a Flow1D or a pair (u0, u1) of per-line values") from None
+    u0, u1 = line_flows(u0, u1, a.shape[line_axis])
+    return _filter_lines(a, u0, u1, axis, line_axis, np.empty(a.shape, dt))
+
+
+def _uniform_coefficients(u: np.ndarray, dtype: np.dtype) -> tuple[np.ndarray, np.ndarray]:
+    """(6, L) coefficients of the uniform-flow recursion of eq. (4) for the flows ``u`` (one
+    per line, in pixels), and whether each line sweeps backwards (u < 0).
+
+    The same closed forms as the constant-flow plan (p = e^m, c0 = 2(φ1 − φ2)/|u|,
+    c1 = 2φ2/|u|, m = (−1 + i)/|u|), vectorised; a line whose |u| is below
+    ``_NEGLIGIBLE_FLOW`` is the identity (p = c0 = 0, c1 = i)."""
+    u = np.asarray(u, np.float64)
+    moving = np.abs(u) >= _NEGLIGIBLE_FLOW
+    au = np.where(moving, np.abs(u), 1.0)
+    m = complex(-1.0, 1.0) / au
+    small = np.abs(m) < 1e-2
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        ms = np.where(small, 1.0, m)
+        phi1 = (np.exp(ms) - 1.0) / ms
+        phi2 = (phi1 - 1.0) / ms
+    if small.any():  # the Taylor series of _phi12 where |m| is small
+        ts1 = np.zeros(m.shape, np.complex128)
+        ts2 = np.zeros(m.shape, np.complex128)
+        term = np.ones(m.shape, np.complex128)
+        for k in range(1, 9):
+            ts1 += term / math.factorial(k)
+            ts2 += term / math.factorial(k + 1)
+            term = term * m
+        phi1 = np.where(small, ts1, phi1)
+        phi2 = np.where(small, ts2, phi2)
+    p = np.where(moving, np.exp(m), 0.0)
+    c0 = np.where(moving, 2.0 * (phi1 - phi2) / au, 0.0)
+    c1 = np.where(moving, 2.0 * phi2 / au, 1j)
+    coef = np.stack([p.real, p.imag, c0.real, c0.imag, c1.real, c1.imag]).astype(dtype)
+    if not np.isfinite(coef).all():
+        raise ArithmeticError("non-finite Green coefficients for a per-line flow")
+    return coef, u < 0
+
+
+def _line_index(shape: tuple[int, ...], line_axis: int, lo: int, hi: int) -> np.ndarray:
+    """For a flattened block of axes ``lo…hi−1`` of ``shape``, the index along ``line_axis``
+    (one of them) of each flat position."""
+    block = shape[lo:hi]
+    stride = int(np.prod(shape[line_axis + 1 : hi], dtype=np.int64))
+    flat = np.arange(int(np.prod(block, dtype=np.int64)), dtype=np.int64)
+    return (flat // stride) % shape[line_axis]
+
+
+def _filter_lines_uniform(
+    a: np.ndarray, u: np.ndarray, axis: int, line_axis: int, out: np.ndarray
+) -> np.ndarray:
+    """Per-line uniform flows u[i] (line i along ``line_axis``) along ``axis`` of ``a``."""
+    n = a.shape[axis]
+    if a.size == 0:
+        return out
+    outer = int(np.prod(a.shape[:axis], dtype=np.int64))
+    inner = int(np.prod(a.shape[axis + 1 :], dtype=np.int64))
+    f3 = _kernel_input(a).reshape(outer, n, inner)
+    work = np.dtype(np.float64 if np.float64 in (a.dtype, out.dtype) else np.float32)
+    coef, back = _uniform_coefficients(u, work)
+    runs: list[tuple[int, int, int, int, int]] = []
+    if line_axis < axis:  # a line per outer index: its coefficients broadcast over the lanes
+        idx = _line_index(a.shape, line_axis, 0, axis)
+        table = np.ascontiguousarray(coef[:, idx].T[:, :, None])  # (outer, 6, 1)
+        outer_back = back[idx]
+        # blocks of lines of one direction, gathered into _BLOCK·inner lanes when short
+        block = max(1, min(_BLOCK, _CHUNK // max(inner, 1)))
+        for o in range(0, outer, block):
+            stop = min(o + block, outer)
+            while o < stop:
+                end = o + 1
+                while end < stop and outer_back[end] == outer_back[o]:
+                    end += 1
+                for lo in range(0, inner, _CHUNK):
+                    runs.append((o, end, lo, min(lo + _CHUNK, inner), int(outer_back[o])))
+                o = end
+    else:  # lanes belong to lines: a coefficient per lane, runs of one direction
+        idx = _line_index(a.shape, line_axis, axis + 1, a.ndim)
+        table = np.ascontiguousarray(coef[:, idx][None])  # (1, 6, inner)
+        lane_back = back[idx]
+        cuts = np.flatnonzero(np.diff(lane_back.astype(np.int8))) + 1
+        edges = [0, *cuts.tolist(), inner]
+        for o in range(outer):
+            for s0, s1 in zip(edges[:-1], edges[1:]):
+                for lo in range(s0, s1, _CHUNK):
+                    runs.append((o, o + 1, lo, min(lo + _CHUNK, s1), int(lane_back[s0])))
+    run_table = np.array(runs, np.int64).reshape(-1, 5)
+    serial = f3.size < _SERIAL_SAMPLES
+    o3 = out.reshape(f3.shape)
+    threads.parallel_for(
+        lambda t0, t1: _sweep_lines(f3, o3, t0, t1, run_table, table),
+        len(runs),
+        serial=serial,
+    )
+    return out
+
+
+def _filter_lines(
+    a: np.ndarray, u0: np.ndarray, u1: np.ndarray, axis: int, line_axis: int, out: np.ndarray
+) -> np.ndarray:
+    """Per-line affine flows U_i(x) = u0[i] + u1[i]·x (line i along ``line_axis``) along
+    ``axis`` of ``a``, into ``out``.
+
+    Uniform lines (all u1 = 0) run in one compiled sweep at the constant flow's per-sample
+    cost. Otherwise each distinct flow gets its own coefficient tables (the log-distance
+    plan), and its lines are filtered together: exact, but the plan is computed per distinct
+    flow (O(N) transcendental functions per line when every line differs)."""
+    if not (u1 == 0.0).all():
+        for flow_u0, flow_u1 in dict.fromkeys(zip(u0.tolist(), u1.tolist())):
+            sel = np.flatnonzero((u0 == flow_u0) & (u1 == flow_u1))
+            index: list[Any] = [slice(None)] * a.ndim
+            index[line_axis] = sel
+            part = np.ascontiguousarray(a[tuple(index)])
+            res = np.empty(part.shape, out.dtype)
+            out[tuple(index)] = _filter_axis(part, Flow1D(flow_u0, flow_u1), axis, res)
+        return out
+    return _filter_lines_uniform(a, u0, axis, line_axis, out)
+
+
+def line_flows(u0, u1, n_lines: int, n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Per-line flow parameters as two float64 arrays of ``n_lines``, checked.
+
+    ``u0`` and ``u1`` are scalars or arrays of length ``n_lines`` (broadcast); every u1 must be
+    in Flow1D's range (2 − 2√2, 2) and everything finite. ``n`` (the line length) is only
+    used in the message.
+
+    Raises
+    ------
+    ValueError
+        On a non-finite value, a wrong length or a u1 out of range, naming the first bad line.
+    """
+    try:
+        a0 = np.broadcast_to(np.asarray(u0, np.float64), (n_lines,))
+        a1 = np.broadcast_to(np.asarray(u1, np.float64), (n_lines,))
+    except (ValueError, TypeError):
+        raise ValueError(
+            f"per-line flows need u0 and u1 as numbers or arrays of {n_lines} (one per line)"
+        ) from None
+    for name, arr in (("u0", a0), ("u1", a1)):
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise ValueError(f"{name} of line {bad[0]} must be finite, got {arr[bad[0]]}")
+    for i in np.flatnonzero(a1 != 0.0):
+        Flow1D(float(a0[i]), float(a1[i]))  # raises with the range; first bad line wins
+    return np.ascontiguousarray(a0), np.ascontiguousarray(a1)
 
 
 def _kernel_input(a: np.ndarray) -> np.ndarray:
@@ -714,7 +979,7 @@ def warmup(quiet: bool = False) -> dict:
     (True, ['cache', 'compiled', 'seconds', 'signatures'])
     """
     # Dispatchers' per-signature counters (numba's own, not in its type hints).
-    kernels: tuple[Any, ...] = (_sweep_inner, _sweep_outer)
+    kernels: tuple[Any, ...] = (_sweep_inner, _sweep_outer, _sweep_lines)
     misses_before = sum(sum(k._cache_misses.values()) for k in kernels)
     t0 = time.perf_counter()
     flow = Flow1D.from_fixed_point(-1.5, 3.5)
@@ -722,6 +987,15 @@ def warmup(quiet: bool = False) -> dict:
         tables = _tables(9, flow, work)
         for shape in ((2, 9, 1), (1, 9, 64)):  # a short inner axis, then a long one
             _run(np.zeros(shape, src), tables, np.zeros(shape, dst))
+        # per-line uniform flows: coefficients per line (outer) and per lane (inner)
+        for line_axis in (0, 2):
+            _filter_lines_uniform(
+                np.zeros((2, 9, 2), src),
+                np.array([1.0, -1.0]),
+                1,
+                line_axis,
+                np.zeros((2, 9, 2), dst),
+            )
     seconds = time.perf_counter() - t0
     misses = sum(sum(k._cache_misses.values()) for k in kernels) - misses_before
     return dict(
