@@ -41,6 +41,7 @@ test-browser: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
+	$(PY) benchmarks/bench_affine.py
 	$(PY) benchmarks/bench_render.py
 	$(PY) benchmarks/bench_formats.py
 	$(PY) benchmarks/bench_batch.py

@@ -5,11 +5,11 @@ p to T(p) = M·p + b with M = I + A. The separable filter of eq. (22) covers u2 
 other M with det M > 0 and a rotation part within ±90° is factored, in image coordinates
 (column c, row r), as
 
-    M = Sx(a)·Sy(s)·Sx(a + t)·D,    a = −tan(θ/2), s = sin θ, t = k/sy,
+    M = Sy(a)·Sx(−sin θ)·Sy(a + k/sx)·D,    a = tan(θ/2),
 
 with Sx(h) = [[1, h], [0, 1]] a shear along rows, Sy(h) = [[1, 0], [h, 1]] one along columns,
-D = diag(sx, sy), and M = R(θ)·[[sx, k], [0, sy]] its QR factorisation with a positive
-diagonal (Paeth's three shears for R(θ)). Applied right to left, D is the separable filter
+D = diag(sx, sy), and M = R(θ)·[[sx, 0], [k, sy]] with a positive diagonal (Paeth's three
+shears for R(θ), two of them along columns). Applied right to left, D is the separable filter
 (constant flows), and each shear moves every line by its own uniform amount, u0 varying
 linearly from line to line and u1 = 0: the per-line uniform pass of
 :func:`motionfx.engine.green.green_filter_1d`, which costs what a constant flow costs. No
@@ -30,8 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .flow import Flow1D
-from .green import green_filter_1d
-from .imaging import check_image, restore_dtype, to_float
+from .green import _filter_axis, _filter_lines_uniform
+from .imaging import check_image, restore_dtype, work_dtype
 
 #: The largest rotation per frame (degrees) the three-shear factorisation takes: beyond it
 #: |tan(θ/2)| > 1 and the shears grow without bound (a quarter turn or more per frame).
@@ -106,16 +106,18 @@ def decompose(shape: tuple[int, ...], A, b=(0.0, 0.0)) -> list[AffinePass]:
             f"the affine map is singular or mirrors the image (det(I + A) = {det:.6g}); "
             "allowed: det(I + A) > 0"
         )
-    theta = math.atan2(mi[1, 0], mi[0, 0])
+    # M = R(θ)·L, L = [[sx, 0], [k, sy]] with a positive diagonal: (R^T M)[0, 1] = 0
+    rho = math.hypot(mi[0, 1], mi[1, 1])
+    theta = math.atan2(-mi[0, 1], mi[1, 1])
     if abs(math.degrees(theta)) > MAX_ROTATION + 1e-9:
         raise ValueError(
             f"the affine map rotates by {-math.degrees(theta):.6g}° per frame; "
             f"allowed: at most ±{MAX_ROTATION:g}°"
         )
-    sx = math.hypot(mi[0, 0], mi[1, 0])
     c, s = math.cos(theta), math.sin(theta)
-    k = c * mi[0, 1] + s * mi[1, 1]  # (R^T M)[0, 1]
-    sy = det / sx  # (R^T M)[1, 1]
+    sy = rho  # L[1, 1]
+    sx = det / rho  # L[0, 0]
+    k = -s * mi[0, 0] + c * mi[1, 0]  # L[1, 0]
     for name, scale in (("x", sx), ("y", sy)):
         u1 = _clean(scale - 1.0)
         if u1 != 0.0:
@@ -125,9 +127,10 @@ def decompose(shape: tuple[int, ...], A, b=(0.0, 0.0)) -> list[AffinePass]:
                 raise ValueError(
                     f"the affine map's scale along {name} is {scale:.6g}: {exc}"
                 ) from None
-    a = _clean(-math.tan(0.5 * theta))
-    shear_y = _clean(s)
-    shear_x = _clean(a + k / sy)
+    # R(θ) = Sy(a)·Sx(−sin θ)·Sy(a), a = tan(θ/2); L = Sy(k/sx)·D
+    a = _clean(math.tan(0.5 * theta))
+    shear_x = _clean(-s)
+    shear_y = _clean(a + k / sx)
     # the centre: T's fixed point when it has one near the frame
     height, width = shape[:2]
     middle = np.array([(width - 1) / 2.0, (height - 1) / 2.0])
@@ -139,9 +142,9 @@ def decompose(shape: tuple[int, ...], A, b=(0.0, 0.0)) -> list[AffinePass]:
             centre = fixed
     t = mi @ centre + bi - centre  # T(q) = Mi·q + t for q = p − c0
     shears = (
-        np.array([[1.0, a], [0.0, 1.0]])
-        @ np.array([[1.0, 0.0], [shear_y, 1.0]])
+        np.array([[1.0, 0.0], [a, 1.0]])
         @ np.array([[1.0, shear_x], [0.0, 1.0]])
+        @ np.array([[1.0, 0.0], [shear_y, 1.0]])
     )
     t_d = np.linalg.solve(shears, t)
     passes: list[AffinePass] = []
@@ -150,7 +153,9 @@ def decompose(shape: tuple[int, ...], A, b=(0.0, 0.0)) -> list[AffinePass]:
         flow = Flow1D(_clean(cen * (1.0 - scale) + off, ref=max(height, width)), u1)
         if not flow.is_identity:
             passes.append(AffinePass("scale", axis, flow))
-    for axis, h, origin in ((1, shear_x, centre[1]), (0, shear_y, centre[0]), (1, a, centre[1])):
+    # a shear along columns (axis 0) moves column c by h·(c − c0x); along rows, row r by
+    # h·(r − c0y)
+    for axis, h, origin in ((0, shear_y, centre[0]), (1, shear_x, centre[1]), (0, a, centre[0])):
         if h != 0.0:
             passes.append(AffinePass("shear", axis, shear=h, origin=float(origin)))
     return passes
@@ -206,19 +211,20 @@ def affine_green_filter(image: np.ndarray, A, b=(0.0, 0.0)) -> np.ndarray:
     passes = decompose(image.shape, A, b)
     if not passes:
         return image.copy()
-    work = to_float(image)
+    work = np.array(image, dtype=work_dtype(image.dtype), order="C")  # a copy, filtered in place
     for p in passes:
         work = _apply(work, p)
     return restore_dtype(work, image.dtype, overwrite=True)
 
 
 def _apply(work: np.ndarray, p: AffinePass) -> np.ndarray:
+    """One pass, in place in the float frame ``work``."""
     if p.kind == "scale":
         assert p.flow is not None
-        return green_filter_1d(work, p.flow, axis=p.axis)
+        return _filter_axis(work, p.flow, p.axis, work)
     n_lines = work.shape[1 - p.axis]
     u0 = p.shear * (np.arange(n_lines, dtype=np.float64) - p.origin)
-    return green_filter_1d(work, (u0, 0.0), axis=p.axis, line_axis=1 - p.axis)
+    return _filter_lines_uniform(work, u0, p.axis, 1 - p.axis, work)
 
 
 def exact_affine_warp(image: np.ndarray, A, b=(0.0, 0.0)) -> np.ndarray:
