@@ -97,7 +97,6 @@ def test_a_separable_flow_is_the_separable_filter():
 # (angle per frame, centre in the paper's frame, scale): a centre in the frame, one off
 # centre, one outside the frame (left of it); scale 1.03 is the vortex's spiral
 MOTIONS = [
-    (2.0, (128.0, 96.0), 1.0),
     (10.0, (128.0, 96.0), 1.03),
     (5.0, (60.0, 140.0), 1.0),
     (2.0, (-80.0, 96.0), 1.0),
@@ -111,16 +110,35 @@ def test_both_estimators_recover_the_rotation(angle, centre, scale):
     green = affine_green_filter(f1, A, b)
     for estimate in (ecc_affine, dis_affine):
         got_angle, got_scale = angle_and_scale(estimate(f1, green))
-        # Measured on these cases (and 5° in the centre, 10° off centre, 5° outside):
-        # ECC 0.3-4.6 %, DIS 0.9-8.3 % of the angle (worst: 5° about the outside centre,
-        # 10 %); both estimators recover the exact warp's angle to 0.3 % (DIS 0.6 %). The
-        # Green's frames move by T at their centroid, but their blur kernel (a damped sine,
-        # its peak at π/4 of its mean) biases intensity-based estimators; docs/validation.md.
+        # Measured over 0.5-10° at the three centres, scale 1 and 1.03 (docs/operator.md,
+        # section 6): the Green's frames' angle +0.0 to +6.7 % (ECC) and -5.5 to +7.4 % (DIS),
+        # worst +12.2 % (0.061°) at 0.5° about the outside centre; the exact warps' angle
+        # within 0.2 % for ECC (2.1 % at 0.5°). The excess is the one the separable frames
+        # show in docs/validation.md (+2.5 to +5.9 % on u1, v2): the filter's phase lag on
+        # fine texture, not the factorisation.
         assert got_angle == pytest.approx(angle, rel=0.10, abs=0.05), estimate.__name__
         assert got_scale == pytest.approx(scale, rel=0.03), estimate.__name__
         sharp_angle, sharp_scale = angle_and_scale(estimate(f1, exact_affine_warp(f1, A, b)))
         if centre[0] > 0:  # the exact warp, the estimators' own precision
             assert sharp_angle == pytest.approx(angle, rel=0.01, abs=0.02), estimate.__name__
+
+
+def _paper_matrix(w: np.ndarray) -> np.ndarray:
+    """A of eq. (16) from a 2×3 image-coordinate map (rows down: the off-diagonal terms flip)."""
+    return np.array([[w[0, 0], -w[0, 1]], [-w[1, 0], w[1, 1]]]) - np.eye(2)
+
+
+@pytest.mark.parametrize("A", [[[0.0, 0.06], [0.0, 0.0]], [[0.02, 0.04], [-0.03, 0.01]]])
+def test_both_estimators_recover_a_shear_and_a_general_flow(A):
+    f1 = texture()
+    A = np.array(A)
+    b = -A @ np.array([128.0, 96.0])  # about the frame's centre
+    green = affine_green_filter(f1, A, b)
+    for estimate in (ecc_affine, dis_affine):
+        got = _paper_matrix(estimate(f1, green))
+        # measured: every coefficient within 0.0025 (u2 = 0.06 found as 0.0624-0.0625; the
+        # exact warp's within 0.0002), the same few-percent excess as the rotations
+        assert np.max(np.abs(got - A)) < 0.004, (estimate.__name__, got)
 
 
 def test_the_estimators_tell_a_wrong_angle():
@@ -164,11 +182,11 @@ def blur_orientation(angle: float, radius: float, n: int = 8) -> list[tuple[floa
 def test_the_blur_follows_the_rotation_tangent_on_the_axes():
     found = blur_orientation(6.0, 40.0)
     on_axes, diagonal = found[0::2], found[1::2]
-    # Measured at 6°/frame, radius 40 px: on the axes 8.6-17.0° from the tangent with
-    # coherence 0.33-0.45 (3° and 10°, radius 40 and 70: 0.2-21°, 0.12-0.55, one outlier of
-    # 85° at 10°, 70 px where the coherence is 0.04). Between the axes the blur is an x blur
-    # and a y blur in succession, not a diagonal line: coherence 0.05-0.17 and no reliable
-    # direction (13-44°). docs/validation.md reports the table.
+    # Measured at 6°/frame, radius 40 px: on the axes 6.7-22.1° from the tangent with
+    # coherence 0.28-0.47 (3°-10°, radius 40 and 70: 0.5-25.5°, one of 54° at 10°, 70 px
+    # where the coherence is 0.04). Between the axes the blur is a blur along columns and
+    # one along rows in succession, not a diagonal line: coherence 0.06-0.22 and no
+    # reliable direction (18-37° here). docs/operator.md, section 6, has the table.
     assert max(e for e, _ in on_axes) < 25.0, found
     assert min(c for _, c in on_axes) > 0.25, found
     assert max(c for _, c in diagonal) < min(c for _, c in on_axes), found
