@@ -573,6 +573,110 @@ TABLE_NOTES = (
 )
 
 
+# --------------------------------------------------------------------------------------------
+# Beyond the paper: 2D affine motion (issue 22)
+
+AFFINE_TEXT = (
+    "The paper's conclusions name the extension to 2D affine matching as future work; its "
+    "eq. (16) writes the flow, [U, V] = b + A·[x, y]. `motionfx.affine_green_filter` factors "
+    "I + A into a separable scale and three shears (docs/operator.md, section 6), each an "
+    "exact 1D Green's pass with its own uniform flow per line, so that nothing is "
+    "resampled. A rotation about a point is a roll; with a zoom it is a spiral."
+)
+
+
+def fig_affine_rotation() -> tuple[str, str]:
+    from motionfx.engine.affine import affine_green_filter, exact_affine_warp, rotation_flow
+
+    image = motionfx.read_image(resolve_preset("zoom-in").sample)
+    h, w = image.shape[:2]
+    centre = ((w - 1) / 2, (h - 1) / 2)
+    tiles = [("input", image)]
+    for angle, scale in ((4.0, 1.0), (10.0, 1.0), (10.0, 1.08)):
+        A, b = rotation_flow(angle, centre, scale)
+        name = f"{angle:g}°" + (f", ×{scale:g}" if scale != 1.0 else "")
+        tiles += [(f"exact {name}", exact_affine_warp(image, A, b))]
+        tiles += [(f"Green {name}", affine_green_filter(image, A, b))]
+    note = (
+        "Rotations by 4° and 10° per frame, and 10° with a zoom of 1.08 (a vortex), about the "
+        "centre: the exact warp beside the Green's frame. The blur grows with the distance "
+        "from the centre, which stays sharp."
+    )
+    return strip(tiles, "affine-rotation.png"), note
+
+
+def _blur_orientation(angle: float, radius: float, n: int = 16) -> list[tuple[float, float]]:
+    from motionfx.engine.affine import affine_green_filter, exact_affine_warp, rotation_flow
+
+    rng = np.random.default_rng(1)
+    f1 = cv2.GaussianBlur(rng.random((192, 256)), (0, 0), 1.2) * 255.0
+    h, w = f1.shape
+    cr, cc = (h - 1) / 2, (w - 1) / 2
+    A, b = rotation_flow(angle, (cc, h - 1 - cr))
+    gy, gx = np.gradient(affine_green_filter(f1, A, b) - exact_affine_warp(f1, A, b))
+    found = []
+    for k in range(n):
+        phi = 2 * math.pi * k / n
+        r, c = int(round(cr - radius * math.sin(phi))), int(round(cc + radius * math.cos(phi)))
+        tangent = math.degrees(math.atan2(-math.cos(phi), -math.sin(phi))) % 180.0
+        win = (slice(r - 12, r + 13), slice(c - 12, c + 13))
+        jxx, jyy, jxy = (gx[win] ** 2).sum(), (gy[win] ** 2).sum(), (gx[win] * gy[win]).sum()
+        got = math.degrees(0.5 * math.atan2(2 * jxy, jxx - jyy)) % 180.0
+        found.append(
+            (
+                abs((got - tangent + 90.0) % 180.0 - 90.0),
+                math.hypot(jxx - jyy, 2 * jxy) / (jxx + jyy),
+            )
+        )
+    return found
+
+
+def fig_affine_blur() -> tuple[str, str]:
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(8.0, 3.0))
+    positions = [360.0 * k / 16 for k in range(16)]
+    worst_axes = 0.0
+    for angle in (3.0, 6.0, 10.0):
+        found = _blur_orientation(angle, 40.0)
+        ax1.plot(positions, [e for e, _ in found], "o-", label=f"{angle:g}°/frame")
+        ax2.plot(positions, [c for _, c in found], "o-", label=f"{angle:g}°/frame")
+        worst_axes = max(worst_axes, max(found[k][0] for k in range(0, 16, 4)))
+    ax1.set_xlabel("position around the centre, degrees")
+    ax1.set_ylabel("blur direction − tangent, degrees")
+    ax2.set_xlabel("position around the centre, degrees")
+    ax2.set_ylabel("coherence of the blur")
+    for ax in (ax1, ax2):
+        ax.set_xticks(range(0, 361, 45))
+    ax1.legend(loc="upper right")
+    note = (
+        "Blur orientation from the structure tensor of (Green − exact warp) on a fine "
+        "isotropic texture, 25×25 windows at 16 positions on a circle of radius 40 px. On "
+        f"the axes (0°, 90°, 180°, 270°) the blur is within {worst_axes:.0f}° of the "
+        "rotation's tangent and line-like; between them it is a blur along columns followed "
+        "by one along rows, not a diagonal line: the coherence drops and the direction is "
+        "not reliable. This is the price of axis-wise passes without resampling."
+    )
+    return save_plot(fig, "affine-blur.png"), note
+
+
+def affine_section() -> list[str]:
+    rot, rot_note = fig_affine_rotation()
+    blur, blur_note = fig_affine_blur()
+    return [
+        "## Beyond the paper: 2D affine",
+        "",
+        AFFINE_TEXT,
+        "",
+        f"![rotation]({rot})",
+        "",
+        rot_note,
+        "",
+        f"![blur orientation]({blur})",
+        "",
+        blur_note,
+        "",
+    ]
+
+
 def main() -> int:
     OUT.mkdir(parents=True, exist_ok=True)
     doc = [
@@ -635,6 +739,7 @@ def main() -> int:
         f"{note}",
         "",
     ]
+    doc += affine_section()
     results = {case.key: case_estimates(case) for case in CASES}
     doc += ["## Tables 1–6", "", TABLE_NOTES, ""] + tables_summary(results)
     for case in CASES:
