@@ -252,9 +252,10 @@ def test_a_malformed_scheduler_address_is_one_line(items, tmp_path):
         "batch", str(preset), str(inputs[0]), "-o", str(tmp_path / "o"), "--scheduler", "bad"
     )
     assert done.returncode == 2
-    assert done.stderr.splitlines() == [
-        "motionfx: error: --scheduler: 'bad' is not an address like tcp://host:8786"
-    ]
+    [line] = done.stderr.splitlines()
+    assert line.startswith(
+        "motionfx: error: --scheduler: 'bad' is not an address like tcp://host:8786 ("
+    ), line
 
 
 # ------------------------------------------------------------------ bad items, reruns
