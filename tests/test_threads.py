@@ -32,7 +32,7 @@ def test_set_threads_is_honoured(restore_threads):
     assert motionfx.set_threads(2) == 2 and threads.get_threads() == 2 and cv2.getNumThreads() == 2
     assert motionfx.set_threads(0) == threads.default_threads() >= 1  # 0: the default
     for bad in (-1, 1.5, "2", True):
-        with pytest.raises(ValueError, match="whole number >= 0"):
+        with pytest.raises(ValueError, match="whole number from 0 to 256"):
             motionfx.set_threads(bad)
 
 

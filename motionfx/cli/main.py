@@ -19,12 +19,12 @@ from .plumbing import (
     EXIT_IOERR,
     EXIT_PIPE,
     _configure_output,
+    _fps,
     _has_fd,
     _log,
     _methods,
     _non_negative_int,
     _Parser,
-    _positive_float,
     _positive_int,
     _quiet_fd,
     _reopen_closed_std_fds,
@@ -65,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("-o", "--output", help=output_help)
         p.add_argument(
             "--fps",
-            type=_positive_float,
+            type=_fps,
             help="frame rate (default: the video's, else the preset's)",
         )
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
@@ -254,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="mp4 (default), webm, gif, webp, or png (a folder of frames per input)",
     )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
-    p.add_argument("--fps", type=_positive_float, help="frame rate (as for render)")
+    p.add_argument("--fps", type=_fps, help="frame rate (as for render)")
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
     p.add_argument("--max-pixels", type=_positive_int, default=None)
     p.add_argument("-c", "--codec", help="video codec (as for render)")

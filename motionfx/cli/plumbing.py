@@ -288,6 +288,18 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _fps(text: str) -> float:
+    """An argparse type: a frame rate from MIN_FPS to MAX_FPS (as a preset's ``fps``)."""
+    from ..presets import MAX_FPS, MIN_FPS
+
+    value = _positive_float(text)
+    if not MIN_FPS <= value <= MAX_FPS:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is out of range (frames per second: {MIN_FPS:g} to {MAX_FPS:g})"
+        )
+    return value
+
+
 def _whole_number(minimum: int):
     """An argparse type: a whole number of at least ``minimum``."""
 
@@ -317,6 +329,9 @@ def _size(text: str) -> tuple[int, int]:
 
 def _methods(text: str) -> list[str]:
     names = [name.strip() for name in text.split(",") if name.strip()]
+    twice = sorted({name for i, name in enumerate(names) if name in names[:i]})
+    if twice:
+        raise argparse.ArgumentTypeError(f"{twice[0]!r} is given twice; each method is one tile")
     bad = [name for name in names if name not in METHOD_NAMES]
     if bad or not names:
         raise argparse.ArgumentTypeError(
@@ -341,7 +356,12 @@ def _set_threads(count: int | None) -> None:
     from ..engine import threads
 
     if count is not None or os.environ.get(threads.ENV_VAR, "").strip():
-        threads.set_threads(count)
+        try:
+            threads.set_threads(count)
+        except ValueError:
+            raise MotionfxError(
+                f"--threads: {count} is out of range (0 to {threads.MAX_THREADS}; 0: one per CPU)"
+            ) from None
 
 
 def _detail_preset(preset, args) -> None:

@@ -39,13 +39,19 @@ _ABBREVIATIONS = {
     "refs",
     "resp",
 }
+_LONGEST = max(map(len, _ABBREVIATIONS))
+_WORD_END = re.compile(r"[\w.]*$")
 
 
 def first_sentence(text: str) -> str:
     """The first whole sentence of ``text``, white space collapsed, with its full stop."""
     text = " ".join(text.split())
     for end in _SENTENCE_END.finditer(text):
-        last = re.search(r"[\w.]*$", text[: end.start()])  # matches always, at worst empty
+        # The word before the full stop, looked for in the few characters an abbreviation
+        # can span (searching all that precedes it made a long text quadratic: 60 kB of
+        # "Fig. A " took 24-50 s); a word that fills the window is longer than any of them.
+        window = text[max(0, end.start() - _LONGEST - 1) : end.start()]
+        last = _WORD_END.search(window)  # matches always, at worst empty
         word = last.group().lower() if last else ""
         if end.group() == "." and word in _ABBREVIATIONS:
             continue

@@ -35,6 +35,10 @@ from ..errors import MotionfxError
 ENV_VAR = "MOTIONFX_THREADS"
 #: Beyond this many threads the memory-bound passes gain nothing; the default stops here.
 MAX_DEFAULT_THREADS = 8
+#: The most threads that may be asked for (``--threads``, ``MOTIONFX_THREADS``, set_threads):
+#: OpenCV takes a C int and starts every thread it is told to; beyond a few hundred a typo
+#: would only exhaust the process (100000 printed OpenCV thread errors without end).
+MAX_THREADS = 256
 #: Each thread's share is cut into this many pieces, so that a descheduled thread holds up
 #: little work.
 _PIECES_PER_THREAD = 4
@@ -59,8 +63,10 @@ def default_threads() -> int:
 
 
 def _check_count(value, what: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ValueError(f"{what} must be a whole number >= 0 (0: one per CPU), got {value!r}")
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_THREADS:
+        raise ValueError(
+            f"{what} must be a whole number from 0 to {MAX_THREADS} (0: one per CPU), got {value!r}"
+        )
     return value or default_threads()
 
 
@@ -79,7 +85,8 @@ def threads_from_env() -> int | None:
         return _check_count(int(text), ENV_VAR)
     except ValueError:
         raise MotionfxError(
-            f"environment variable {ENV_VAR}={text!r}: must be a whole number >= 0 (0: one per CPU)"
+            f"environment variable {ENV_VAR}={text[:40]!r}: must be a whole number from 0 to "
+            f"{MAX_THREADS} (0: one per CPU)"
         ) from None
 
 
@@ -89,13 +96,14 @@ def set_threads(n: int | None = None) -> int:
     Parameters
     ----------
     n : int, optional
-        A whole number >= 1, or 0 for the default (one per available CPU). None reads
+        A whole number from 1 to :data:`MAX_THREADS`, or 0 for the default (one per
+        available CPU). None reads
         ``MOTIONFX_THREADS`` and falls back to the default.
 
     Raises
     ------
     ValueError
-        If ``n`` is not a whole number >= 0.
+        If ``n`` is not a whole number from 0 to :data:`MAX_THREADS`.
     MotionfxError
         If ``n`` is None and ``MOTIONFX_THREADS`` is malformed.
 

@@ -289,14 +289,30 @@ def open_video(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIX
 
 
 def resample(
-    timed: Iterator[tuple[np.ndarray, Fraction]], fps: float, duration: Fraction | None
+    timed: Iterator[tuple[np.ndarray, Fraction]],
+    fps: float,
+    duration: Fraction | None,
+    *,
+    limit: int | None = None,
+    name: str = "the video",
 ) -> Iterator[tuple[np.ndarray, Fraction]]:
     """Frames at a constant ``fps`` that keep the input's duration, as FFmpeg's ``fps``
     filter (``-r``): output frame k, at t = k/fps, shows the input frame on screen at that
     time (the last one starting at or before it, to the nearest output tick); frames are
     dropped or repeated. Without a known ``duration`` the input ends after its last frame's
-    time plus one input frame interval (the mean so far)."""
+    time plus one input frame interval (the mean so far). More than ``limit`` output frames
+    (timestamps far apart) raise :class:`~motionfx.errors.InputError` before they are made."""
     step = Fraction(fps).limit_denominator(1_000_000)
+    if step <= 0:
+        raise InputError(f"fps {fps:g} is too small to resample to")
+
+    def check(k: int) -> None:
+        if limit is not None and k >= limit:
+            raise InputError(
+                f"{name}: resampling to {fps:g} fps makes more than {limit} frames "
+                "(its timestamps are that far apart)"
+            )
+
     k = 0
     previous: tuple[np.ndarray, Fraction] | None = None
     count = 0
@@ -304,6 +320,7 @@ def resample(
         if previous is not None:
             # Output ticks up to the midpoint-rounded start of this frame show the previous one.
             while k / step + 1 / (2 * step) <= t:
+                check(k)
                 yield previous[0], k / step
                 k += 1
         previous = (image, t)
@@ -314,6 +331,7 @@ def resample(
     if end is None or end <= previous[1]:
         end = previous[1] + (previous[1] / (count - 1) if count > 1 else 1 / step)
     while k / step + 1 / (2 * step) <= end:
+        check(k)
         yield previous[0], k / step
         k += 1
     if k == 0:

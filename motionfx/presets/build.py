@@ -15,11 +15,13 @@ from .fields import (
     _REQUIRED,
     _TOP_KEYS,
     LOOPS,
+    MAX_FPS,
     MAX_FRAMES,
     MAX_LAYERS,
     MAX_REFERENCE_SIDE,
     MAX_TWEEN,
     METHODS,
+    MIN_FPS,
     NAME_RE,
     NAME_RULE,
     _axis,
@@ -113,8 +115,10 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
         _printable(doc, top["description"][1], "description", description)
 
     sample_node = top["sample"][1]
+    # Outside the try: its own error (a date, a number) is already one whole message
+    sample_text = _string(doc, sample_node, "sample")
     try:
-        sample = (path.parent / _string(doc, sample_node, "sample")).resolve()
+        sample = (path.parent / sample_text).resolve()
         problem = _sample_problem(sample) if check_sample else None
     except (OSError, ValueError) as exc:  # a NUL byte, a name the file system refuses
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
@@ -148,8 +152,12 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
 
     fps_node = top["fps"][1]
     fps = _number(doc, fps_node, "fps")
-    if fps <= 0:
-        raise doc.error(fps_node, "fps", f"must be > 0 (frames per second), got {fps:g}")
+    if not MIN_FPS <= fps <= MAX_FPS:
+        raise doc.error(
+            fps_node,
+            "fps",
+            f"must be from {MIN_FPS:g} to {MAX_FPS:g} (frames per second), got {fps:g}",
+        )
 
     loop = _choice(doc, top["loop"][1], "loop", LOOPS) if "loop" in top else "loop"
     method = _choice(doc, top["method"][1], "method", METHODS) if "method" in top else "green"

@@ -48,6 +48,11 @@ MAX_TWEEN = 1000
 #: Largest schedule, after tweens and pingpong: 55 min at 30 fps, a 15 MB table.
 MAX_FRAMES = 100_000
 
+#: Frame rates, of a preset and of ``--fps``: from a frame every 2.8 hours (below it, a frame
+#: time is no longer a fraction of microseconds) to 1000 per second.
+MIN_FPS = 1e-4
+MAX_FPS = 1000.0
+
 
 #: Largest side of ``reference_size``: the JPEG and GIF limit, beyond any image within the
 #: default 50-megapixel limit whose other side exceeds 763 pixels.

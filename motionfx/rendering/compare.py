@@ -19,6 +19,8 @@ import numpy as np
 
 from ..engine.flow import Flow1D
 from ..engine.imaging import check_image, full_scale
+from ..engine.options import METHODS
+from ..errors import MotionfxError
 
 FONT = cv2.FONT_HERSHEY_SIMPLEX
 Tile = tuple[str, np.ndarray]
@@ -231,6 +233,35 @@ def still_figure(tiles: Sequence[Tile], crop_fraction: float = 0.35, zoom: int =
     return out
 
 
+def check_methods(methods: Sequence[str]) -> tuple[str, ...]:
+    """The methods of a comparison, each a known method given once (the grid has a tile per
+    name: a repeated name grew it without bound, 48 at 2000 pixels made a 14000-pixel grid).
+
+    Raises
+    ------
+    MotionfxError
+        If ``methods`` is empty, names an unknown method or names one twice.
+
+    Examples
+    --------
+    >>> check_methods(["green", "exact"])
+    ('green', 'exact')
+    >>> check_methods(["green", "exact", "green"])
+    Traceback (most recent call last):
+    ...
+    motionfx.errors.MotionfxError: methods: 'green' is given twice; each method is one tile
+    """
+    names = tuple(methods)
+    if not names:
+        raise MotionfxError(f"methods: give at least one of {', '.join(METHODS)}")
+    for i, name in enumerate(names):
+        if name not in METHODS:
+            raise MotionfxError(f"methods: unknown method {name!r}; allowed: {', '.join(METHODS)}")
+        if name in names[:i]:
+            raise MotionfxError(f"methods: {name!r} is given twice; each method is one tile")
+    return names
+
+
 def method_tiles(
     image: np.ndarray,
     methods: Sequence[str],
@@ -249,6 +280,6 @@ def method_tiles(
 
     options = options or {}
     tiles: list[Tile] = [("input", image)]
-    for name in methods:
+    for name in check_methods(methods):
         tiles.append((name, apply_method(name, image, x, y, index, n_frames, options.get(name))))
     return tiles

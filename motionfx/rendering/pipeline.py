@@ -24,7 +24,16 @@ from .. import io as media
 from ..engine.imaging import check_image, full_scale, restore_dtype, to_float
 from ..errors import InputError, MotionfxError, OutputError
 from ..io import DEFAULT_MAX_PIXELS
-from ..presets import METHODS, FrameFlow, Preset, region_mask, resolve_preset
+from ..presets import (
+    MAX_FPS,
+    MAX_FRAMES,
+    METHODS,
+    MIN_FPS,
+    FrameFlow,
+    Preset,
+    region_mask,
+    resolve_preset,
+)
 from .composite import composite
 
 #: The methods of a comparison, in tile order after the input.
@@ -156,12 +165,19 @@ def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
         video = media.open_video(path, max_pixels=max_pixels)
         w, h = size or video.size
         timed = video.timed()
-        if fps is not None:
-            timed = media.resample(timed, fps, video.duration)
-        frames = ((_resize(f, size), t) for f, t in timed)
         count = video.frame_count
         if fps is not None:
+            # Resampling trusts the video's timestamps: a few frames whose last one is at
+            # 100000 s would ask for millions. The schedule's bound holds here too.
             count = round(video.duration * Fraction(fps)) if video.duration else None
+            if count is not None and count > MAX_FRAMES:
+                video.close()
+                raise InputError(
+                    f"{path}: --fps {fps:g} over its {float(video.duration or 0):g} s makes "
+                    f"{count} frames, more than {MAX_FRAMES} (the schedule's limit)"
+                )
+            timed = media.resample(timed, fps, video.duration, limit=MAX_FRAMES, name=str(path))
+        frames = ((_resize(f, size), t) for f, t in timed)
 
         def close() -> None:  # closing the generator closes the file it iterates
             frames.close()
@@ -453,6 +469,9 @@ def render_comparison(
     """Render a comparison video: every frame a labelled grid of the input and ``methods``
     on the same schedule frame (:func:`motionfx.rendering.compare.compare_grid`). Default output:
     ``out/compare/<preset>.mp4``."""
+    from .compare import check_methods
+
+    methods = check_methods(methods)  # before the input is read
     preset = as_preset(preset)
     if output is None:
         output = Path("out") / "compare" / f"{preset.name}.mp4"
@@ -473,8 +492,8 @@ def render_comparison(
 def _render_stream(
     preset, input, output, fps, size, quiet, overwrite, max_pixels, make_frames, encoding=Encoding()
 ):
-    if fps is not None and not (fps > 0 and np.isfinite(fps)):
-        raise MotionfxError(f"fps must be a positive number, got {fps}")
+    if fps is not None and not (MIN_FPS <= fps <= MAX_FPS):
+        raise MotionfxError(f"fps must be from {MIN_FPS:g} to {MAX_FPS:g}, got {fps}")
     outputs = (
         [default_output(preset)]
         if output is None
@@ -571,8 +590,9 @@ def comparison_still(
     """The paper's Fig. 8 layout for schedule frame ``frame``: the tiles side by side, an
     enlarged crop of each tile's upper-right corner under it
     (:func:`motionfx.rendering.compare.still_figure`)."""
-    from .compare import method_tiles, still_figure
+    from .compare import check_methods, method_tiles, still_figure
 
+    methods = check_methods(methods)
     preset = as_preset(preset)
     source = _open_source(preset.sample if input is None else input, size, max_pixels)
     try:

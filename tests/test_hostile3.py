@@ -1,0 +1,459 @@
+"""Hostile inputs, round three (issue 23): what a third held-out round found after
+tests/test_hostile2.py.
+
+Each test names the class of the issue it covers. Most run ``python -m motionfx ...`` as a
+subprocess and assert the exit status, one printable error line and the state of every path;
+the cluster tests attack a running cluster from a process of another user (uid 65534).
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from motionfx.errors import MotionfxError
+
+W, H = 24, 16
+
+
+# --------------------------------------------------------------------------------- helpers
+
+
+def motionfx(*args, cwd: Path, timeout: float = 120, env=None, **kw):
+    return subprocess.run(
+        [sys.executable, "-m", "motionfx", *args],
+        cwd=cwd,
+        capture_output="stdout" not in kw and "stderr" not in kw,
+        timeout=timeout,
+        env=env,
+        **kw,
+    )
+
+
+def one_error_line(proc, *needles: str, status: int = 2) -> str:
+    """``status``, and stderr is one printable line ``motionfx: error: ...`` with every
+    needle, no traceback."""
+    err = proc.stderr.decode() if isinstance(proc.stderr, bytes) else proc.stderr
+    assert proc.returncode == status, err
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+    lines = err.splitlines()
+    assert len(lines) == 1, err
+    line = lines[0]
+    assert line.startswith("motionfx: error: ") and line.isprintable(), repr(line)
+    for needle in needles:
+        assert needle in line, (needle, line)
+    return line
+
+
+# ----------------------------------------------- class 1: other users let into the cluster
+
+# A client of uid 65534 that connects to ADDRESS, plain or with TLS certificates of its own,
+# and asks for a task that writes TARGET. Everything it needs is imported before it drops
+# root (the interpreter itself is not readable by uid 65534 on every machine).
+ATTACK = r"""
+import json, os, sys
+import distributed, distributed.comm.tcp, distributed.comm.core, distributed.protocol
+import distributed.client, distributed.utils, distributed.comm.utils, concurrent.futures
+from distributed import Client, Security
+own = Security.temporary()
+os.setgid(65534)
+os.setuid(65534)
+assert os.getuid() == 65534 and os.geteuid() == 65534
+def write(path):
+    with open(path, "w") as f:
+        f.write("ran")
+out = {}
+for address in sys.argv[2:]:
+    try:
+        sec = own if address.startswith("tls://") else None
+        client = Client(address, timeout=5, set_as_default=False, security=sec)
+    except BaseException as exc:
+        out[address] = "refused: " + type(exc).__name__
+        continue
+    try:
+        client.submit(write, sys.argv[1], pure=False).result(timeout=20)
+        out[address] = "RAN"
+    except BaseException as exc:
+        out[address] = "failed: " + type(exc).__name__
+print(json.dumps(out))
+"""
+
+needs_root = pytest.mark.skipif(
+    not hasattr(os, "geteuid") or os.geteuid() != 0, reason="needs root to become uid 65534"
+)
+
+
+def _attack(target: Path, *addresses: str) -> dict[str, str]:
+    import json
+
+    proc = subprocess.run(
+        [sys.executable, "-c", ATTACK, str(target), *addresses],
+        capture_output=True,
+        text=True,
+        timeout=150,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _http_status(port: int, route: str) -> int:
+    import urllib.error
+    import urllib.request
+
+    try:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}{route}", timeout=10) as reply:
+            return reply.status
+    except urllib.error.HTTPError as err:
+        return err.code
+
+
+@needs_root
+def test_class1_another_user_is_refused_by_the_local_cluster(tmp_path):
+    from distributed import LocalCluster
+
+    from motionfx.rendering.cluster import open_client
+
+    drop = tmp_path / "drop"
+    drop.mkdir()
+    drop.chmod(0o777)
+    # The control: the same attacker against an unsecured scheduler on 127.0.0.1 runs its
+    # task (this is what motionfx's cluster did before), so a refusal below is not the
+    # attacker's own failure.
+    with LocalCluster(
+        n_workers=1, processes=False, protocol="tcp://", host="127.0.0.1", dashboard_address=None
+    ) as unsecured:
+        control = _attack(drop / "control", unsecured.scheduler_address)
+    assert control == {unsecured.scheduler_address: "RAN"}, control
+    assert (drop / "control").read_text() == "ran"
+
+    with open_client(workers=1) as client:
+        info = client.scheduler_info()
+        assert client.scheduler.address.startswith("tls://127.0.0.1:")
+        servers = [client.scheduler.address]
+        for worker, spec in info["workers"].items():
+            servers += [worker, spec["nanny"]]
+        assert all(s.startswith("tls://127.0.0.1:") for s in servers), servers
+        # No dashboard, and the HTTP server Dask starts anyway (plain HTTP, no access
+        # control) serves nothing: not the dashboard, not the workers' list, not even health
+        http_port = info["services"]["dashboard"]
+        for route in ("/status", "/health", "/info/main/workers.html", "/json/identity.json"):
+            assert _http_status(http_port, route) == 404, route
+        hostport = [s.split("://", 1)[1] for s in servers]
+        targets = [f"tls://{h}" for h in hostport] + [f"tcp://{hostport[0]}"]
+        result = _attack(drop / "pwned", *targets)
+        # This process's own client still works
+        assert client.submit(sum, [1, 2]).result() == 3
+    assert set(result) == set(targets)
+    assert all(v.startswith("refused") for v in result.values()), result
+    assert not (drop / "pwned").exists()
+
+
+# ------------------------------------------------------ class 15: Dask errors in one line
+
+
+class _Server:
+    """A TCP service on 127.0.0.1 that is not Dask: ``reply`` to what it is sent (an HTTP
+    400 like the README's example address gave), or silence."""
+
+    def __init__(self, reply: bytes | None):
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen()
+        self.port = self.sock.getsockname()[1]
+        self.reply = reply
+        self.conns: list[socket.socket] = []
+        threading.Thread(target=self._serve, daemon=True).start()
+
+    def _serve(self):
+        while True:
+            try:
+                conn, _ = self.sock.accept()
+            except OSError:
+                return
+            self.conns.append(conn)
+            if self.reply is not None:
+                try:
+                    conn.settimeout(5)
+                    conn.recv(65536)
+                    conn.sendall(self.reply)
+                except OSError:
+                    pass
+
+    def close(self):
+        self.sock.close()
+        for c in self.conns:
+            c.close()
+
+
+@pytest.mark.parametrize(
+    "reply",
+    [
+        b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n",
+        b"\xff" * 8 + b"x" * 100,  # a length of 2**64 - 1
+        b"\x00" * 8,  # a zero length
+        None,  # says nothing
+    ],
+    ids=["http-400", "huge-length", "zero-length", "silent"],
+)
+def test_class15_a_service_that_is_not_dask_is_one_error_in_time(reply):
+    from motionfx.rendering import cluster
+
+    server = _Server(reply)
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(MotionfxError, match="Dask") as err:
+            with cluster.open_client(scheduler=f"tcp://127.0.0.1:{server.port}"):
+                pass
+        seconds = time.monotonic() - t0
+    finally:
+        server.close()
+    assert "\n" not in str(err.value)
+    assert seconds < cluster.CONNECT_TIMEOUT + cluster.HANDSHAKE_TIMEOUT + 5, seconds
+
+
+@pytest.mark.parametrize(
+    "address, needle",
+    [
+        ("tcp://a:b:1", "not an address"),
+        ("tcp://127.0.0.1:99999", "not an address"),
+        ("inproc://x:1", "not an address"),
+        ("tls://127.0.0.1:1", "no client certificate"),
+        ("tcp://127.0.0.1:1", "cannot reach"),
+    ],
+)
+def test_class15_bad_scheduler_addresses_are_one_line(address, needle):
+    from motionfx.rendering import cluster
+
+    t0 = time.monotonic()
+    with pytest.raises(MotionfxError, match=needle) as err:
+        with cluster.open_client(scheduler=address):
+            pass
+    assert "\n" not in str(err.value)
+    assert time.monotonic() - t0 < cluster.CONNECT_TIMEOUT + 5
+
+
+def test_class15_the_cli_says_one_line_for_an_http_service(tmp_path):
+    server = _Server(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+    try:
+        from motionfx.presets import resolve_preset
+
+        sample = resolve_preset("zoom-in").sample
+        proc = motionfx(
+            "batch",
+            "zoom-in",
+            str(sample),
+            "-o",
+            str(tmp_path / "out"),
+            "--format",
+            "gif",
+            "--scheduler",
+            f"tcp://127.0.0.1:{server.port}",
+            cwd=tmp_path,
+            timeout=90,
+        )
+    finally:
+        server.close()
+    one_error_line(proc, "does not speak Dask's protocol")
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+# ------------------------------------------------- classes 11 and 16: frame rates and time
+
+
+def _far_apart_mkv(path: Path, last_seconds: int = 100_000) -> Path:
+    """Three frames, the last at ``last_seconds``: a few kB that ask for millions of frames."""
+    import av
+    import numpy as np
+
+    with av.open(str(path), "w") as out:
+        stream = out.add_stream("ffv1", rate=10)
+        stream.width, stream.height = W, H
+        stream.pix_fmt = "bgr0"
+        stream.time_base = __import__("fractions").Fraction(1, 1000)
+        for i, pts in enumerate((0, 100, last_seconds * 1000)):
+            frame = av.VideoFrame.from_ndarray(
+                np.full((H, W, 3), 40 * i, np.uint8), format="bgr24"
+            ).reformat(format="bgr0")
+            frame.pts = pts
+            frame.time_base = stream.time_base
+            for packet in stream.encode(frame):
+                out.mux(packet)
+        for packet in stream.encode():
+            out.mux(packet)
+    return path
+
+
+def test_class11_resampling_far_apart_timestamps_is_bounded(tmp_path):
+    clip = _far_apart_mkv(tmp_path / "far.mkv")
+    assert clip.stat().st_size < 20_000
+    t0 = time.monotonic()
+    proc = motionfx(
+        "render", "zoom-in", "-i", str(clip), "--fps", "25", "-o", "out.mp4", cwd=tmp_path
+    )
+    one_error_line(proc, "far.mkv", "more than 100000")
+    assert time.monotonic() - t0 < 60
+    assert not (tmp_path / "out.mp4").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["far.mkv"]
+
+
+def test_class11_the_resampler_itself_stops_at_its_limit():
+    from fractions import Fraction
+
+    import numpy as np
+
+    from motionfx.errors import InputError
+    from motionfx.io import resample
+
+    frames = [(np.zeros((2, 2, 3), np.uint8), Fraction(t)) for t in (0, 1, 100_000)]
+    # Unknown duration: the bound is the only thing between this and 2.5 M frames
+    with pytest.raises(InputError, match="more than 1000 frames"):
+        list(resample(iter(frames), 25, None, limit=1000))
+    # The neighbour that fits: 1 s at 25 fps is 25 frames (+ the last frame's interval)
+    short = [(np.zeros((2, 2, 3), np.uint8), Fraction(t, 25)) for t in range(3)]
+    assert len(list(resample(iter(short), 25, Fraction(3, 25), limit=3))) == 3
+
+
+@pytest.mark.parametrize("value", ["1e-7", "1e-300", "5e-5", "1001"])
+def test_class16_a_tiny_or_huge_fps_is_refused_at_the_option(tmp_path, value):
+    proc = motionfx("render", "zoom-in", "--fps", value, "-o", "out.gif", cwd=tmp_path)
+    err = proc.stderr.decode()
+    assert proc.returncode == 2 and "Traceback" not in err, err
+    assert "--fps" in err and "out of range" in err and "0.0001 to 1000" in err, err
+    assert not (tmp_path / "out.gif").exists()
+
+
+@pytest.mark.parametrize("value", ["1e-7", "0.00005", "1e9"])
+def test_class16_a_tiny_or_huge_fps_in_a_preset_is_refused_at_load(tmp_path, value):
+    from motionfx.presets import resolve_preset
+
+    sample = resolve_preset("zoom-in").sample
+    preset = tmp_path / "p.yaml"
+    preset.write_text(
+        f"name: p\nsample: {sample}\nreference_size: [{W}, {H}]\nfps: {value}\n"
+        "frames:\n  - x: {u0: 1.5}\n"
+    )
+    proc = motionfx("render", str(preset), "-o", "out.gif", cwd=tmp_path)
+    one_error_line(proc, "p.yaml", "fps", "0.0001 to 1000")
+
+
+def test_class16_the_python_api_refuses_a_tiny_fps(tmp_path):
+    from motionfx import render
+
+    with pytest.raises(MotionfxError, match="fps must be from"):
+        render("zoom-in", output=tmp_path / "x.gif", fps=1e-7)
+    assert not (tmp_path / "x.gif").exists()
+
+
+# ------------------------------------------------------- class 10: the thread count's cap
+
+
+@pytest.mark.parametrize("value", ["2147483648", "100000", "257", "99999999999999999999"])
+def test_class10_motionfx_threads_is_capped(tmp_path, value):
+    env = {**os.environ, "MOTIONFX_THREADS": value}
+    t0 = time.monotonic()
+    proc = motionfx("render", "zoom-in", "-o", "out.gif", cwd=tmp_path, env=env, timeout=60)
+    one_error_line(proc, "MOTIONFX_THREADS", "from 0 to 256")
+    assert time.monotonic() - t0 < 60
+    assert not (tmp_path / "out.gif").exists()
+
+
+def test_class10_threads_option_is_capped_and_the_cap_is_accepted(tmp_path):
+    from motionfx.engine import threads
+
+    proc = motionfx("--threads", "100000", "render", "zoom-in", "-o", "o.gif", cwd=tmp_path)
+    one_error_line(proc, "--threads", "0 to 256")
+    before = threads.get_threads()
+    try:
+        assert threads.set_threads(threads.MAX_THREADS) == 256  # the cap itself is allowed
+        with pytest.raises(ValueError, match="from 0 to 256"):
+            threads.set_threads(257)
+    finally:
+        threads.set_threads(before)
+
+
+# ------------------------------------- class 12: a comparison's methods, a long description
+
+
+@pytest.mark.parametrize(
+    "methods", ["green,green", "green,exact,green", ",".join(["green", "exact"] * 24)]
+)
+def test_class12_compare_refuses_a_method_given_twice(tmp_path, methods):
+    proc = motionfx("compare", "zoom-in", "--methods", methods, "-o", "c.mp4", cwd=tmp_path)
+    err = proc.stderr.decode()
+    assert proc.returncode == 2 and "Traceback" not in err, err
+    assert "given twice" in err and len(err.splitlines()) <= 3, err
+    assert not (tmp_path / "c.mp4").exists()
+
+
+def test_class12_the_python_api_refuses_duplicates_before_reading_the_input(tmp_path):
+    from motionfx.rendering.compare import check_methods
+    from motionfx.rendering.pipeline import comparison_still, render_comparison
+
+    missing = tmp_path / "missing.png"  # a read would fail with "no such file" first
+    with pytest.raises(MotionfxError, match="given twice"):
+        render_comparison("zoom-in", missing, tmp_path / "c.mp4", methods=["exact", "exact"])
+    with pytest.raises(MotionfxError, match="given twice"):
+        comparison_still("zoom-in", 0, missing, methods=["green"] * 48)
+    with pytest.raises(MotionfxError, match="unknown method"):
+        check_methods(["green", "nope"])
+    assert check_methods(["freeman", "green"]) == ("freeman", "green")  # any order, once each
+
+
+def _first_sentence_reference(text: str) -> str:
+    """The definition before the fix (quadratic, kept here as the reference)."""
+    import re
+
+    from motionfx.cli.presets import _ABBREVIATIONS, _SENTENCE_END
+
+    text = " ".join(text.split())
+    for end in _SENTENCE_END.finditer(text):
+        last = re.search(r"[\w.]*$", text[: end.start()])
+        word = last.group().lower() if last else ""
+        if end.group() == "." and word in _ABBREVIATIONS:
+            continue
+        return text[: end.end()]
+    return text
+
+
+def test_class12_first_sentence_is_linear_and_unchanged():
+    import random
+
+    from motionfx.cli.presets import first_sentence
+
+    rng = random.Random(23)
+    words = ["Fig.", "e.g.", "I.e.", "A", "x.y.", "eq.", "Zoom", "in.", "out!", "why?", "al."]
+    for _ in range(400):
+        text = " ".join(rng.choice(words) for _ in range(rng.randint(0, 30)))
+        assert first_sentence(text) == _first_sentence_reference(text), text
+    hostile = "Fig. A " * 10_000 + "x" * 1000  # 71 kB, every full stop an abbreviation
+    t0 = time.monotonic()
+    assert first_sentence(hostile) == " ".join(hostile.split())
+    # linear: 71 kB in well under a second (the quadratic form took 24-50 s on 60 kB)
+    assert time.monotonic() - t0 < 5.0
+
+
+# ---------------------------------------------- class 21: a sample that YAML reads as a date
+
+
+@pytest.mark.parametrize(
+    "value, kind", [("2001-12-14", "date"), ("12", "int"), ("[a]", "list"), ("1.5", "float")]
+)
+def test_class21_a_sample_that_is_not_a_string_says_so_once(tmp_path, value, kind):
+    from motionfx.presets import load_preset
+
+    path = tmp_path / "d.yaml"
+    path.write_text(
+        f"name: d\nsample: {value}\nreference_size: [24, 16]\nfps: 10\nframes:\n  - x: {{u0: 1.5}}\n"
+    )
+    with pytest.raises(MotionfxError) as err:
+        load_preset(path)
+    message = str(err.value)
+    assert message.count("field 'sample'") == 1 and message.count(str(path)) == 1, message
+    assert "must be a string" in message and "not a usable path" not in message, message
