@@ -457,3 +457,91 @@ def test_class21_a_sample_that_is_not_a_string_says_so_once(tmp_path, value, kin
     message = str(err.value)
     assert message.count("field 'sample'") == 1 and message.count(str(path)) == 1, message
     assert "must be a string" in message and "not a usable path" not in message, message
+
+
+# ------------------------------------------------------------ class 7: SIGHUP as SIGTERM
+
+
+@pytest.mark.parametrize("output", ["out.gif", "frames/"])
+def test_class7_sighup_cleans_up_like_sigterm(tmp_path, output):
+    """A hang-up mid-render: status 129, one line, nothing staged or created left behind."""
+    import signal
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "motionfx", "render", "zoom-in", "--size", "640x480"]
+        + ["-o", str(tmp_path / "out" / output)],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            staged = [p for p in tmp_path.rglob("*") if p.name.startswith(".")]
+            if staged:
+                break
+            time.sleep(0.05)
+        assert staged, "no staged output appeared"
+        time.sleep(0.3)
+        proc.send_signal(signal.SIGHUP)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+        proc.wait()
+    assert proc.returncode == 129, err
+    assert err.decode().splitlines() == ["motionfx: terminated"], err
+    assert sorted(tmp_path.rglob("*")) == [], sorted(tmp_path.rglob("*"))
+
+
+# ---------------------------------------------- class 5: replacing a folder of PNG frames
+
+
+@pytest.mark.parametrize("kind", ["folder", "symlink", "fifo"])
+def test_class5_a_frame_named_thing_that_is_not_a_file_is_not_deleted(tmp_path, kind):
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    (frames / "frame_00000.png").write_bytes(b"old frame")
+    odd = frames / "frame_00099.png"
+    if kind == "folder":
+        odd.mkdir()
+        (odd / "notes.txt").write_text("mine")
+    elif kind == "symlink":
+        (tmp_path / "precious.txt").write_text("mine")
+        odd.symlink_to(tmp_path / "precious.txt")
+    else:
+        os.mkfifo(odd)
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    proc = motionfx("render", "zoom-in", "-o", "frames/", cwd=tmp_path)
+    one_error_line(proc, "frames", "not PNG frames", "frame_00099.png")
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
+    assert (frames / "frame_00000.png").read_bytes() == b"old frame"
+
+
+def test_class5_the_swap_removes_only_regular_files(tmp_path):
+    """Something that appears in the old folder between the check and the delete stays."""
+    from motionfx.io.atomic import remove_files_and_dir
+
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "frame_00000.png").write_bytes(b"x")
+    (old / "sub").mkdir()
+    (old / "sub" / "notes.txt").write_text("mine")
+    remove_files_and_dir(old)
+    assert sorted(p.name for p in old.rglob("*")) == ["notes.txt", "sub"]
+    (old / "sub" / "notes.txt").unlink()
+    (old / "sub").rmdir()
+    (old / "a.png").write_bytes(b"x")
+    remove_files_and_dir(old)
+    assert not old.exists()
+
+
+def test_class5_a_folder_of_frames_is_still_replaced(tmp_path):
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    for i in range(200):
+        (frames / f"frame_{i:05d}.png").write_bytes(b"old")
+    proc = motionfx("render", "zoom-in", "-o", "frames/", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    names = sorted(p.name for p in frames.iterdir())
+    assert names and all(p.read_bytes()[:4] == b"\x89PNG" for p in frames.iterdir())
+    assert len(names) < 200 and sorted(p.name for p in tmp_path.iterdir()) == ["frames"]

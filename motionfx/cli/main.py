@@ -339,7 +339,7 @@ def main(argv: list[str] | None = None) -> int:
                     if interrupted == signal.SIGINT
                     else "motionfx: terminated"
                 )
-                status = 130 if interrupted == signal.SIGINT else 143
+                status = 128 + int(interrupted)
             return status
     finally:
         sys.stdout = real_stdout
@@ -377,9 +377,9 @@ def _run(argv, out: _Stdout) -> int:
     except KeyboardInterrupt:
         _report("motionfx: interrupted")
         return 130
-    except _Terminated:
+    except _Terminated as exc:
         _report("motionfx: terminated")
-        return 143
+        return exc.status
 
 
 def cmd_warmup(args) -> int:

@@ -76,7 +76,16 @@ def _version() -> str:
 
 
 class _Terminated(BaseException):
-    """Raised by the SIGTERM handler so that cleanup runs as for Ctrl-C."""
+    """Raised by the SIGTERM (and SIGHUP) handler so that cleanup runs as for Ctrl-C."""
+
+    def __init__(self, signum: int = signal.SIGTERM):
+        super().__init__(signum)
+        self.signum = signum
+
+    @property
+    def status(self) -> int:
+        """128 + the signal's number: 143 for SIGTERM, 129 for SIGHUP."""
+        return 128 + self.signum
 
 
 class _Parser(argparse.ArgumentParser):
@@ -224,7 +233,9 @@ class _Signals:
     """
 
     TICK = 0.05
-    _NAMES = (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)
+    # SIGHUP (a closed terminal, a logout) cleans up as SIGTERM does: it left the staged
+    # temporaries and new folders behind.
+    _NAMES = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGALRM)
     _active: _Signals | None = None
     _audit_installed = False
 
@@ -275,7 +286,7 @@ class _Signals:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signum, self.pending = self.pending, None
         self.raised += 1
-        raise KeyboardInterrupt if signum == signal.SIGINT else _Terminated()
+        raise KeyboardInterrupt if signum == signal.SIGINT else _Terminated(signum or 15)
 
 
 def _positive_float(text: str) -> float:

@@ -58,7 +58,7 @@ def temp_prefix(target: Path) -> str:
 
 @contextlib.contextmanager
 def signals_held() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM back during a few renames that must not be separated.
+    """Hold SIGINT, SIGTERM and SIGHUP back during a few renames that must not be separated.
 
     Signals that arrive meanwhile are recorded and raised again when the block ends, so their
     own handlers run then. (Deferred at the Python level: blocking them with pthread_sigmask
@@ -68,7 +68,7 @@ def signals_held() -> Iterator[None]:
         yield  # only the main thread can set handlers, and only it runs them
         return
     pending: list[int] = []
-    names = (signal.SIGINT, signal.SIGTERM)
+    names = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
     previous = {signum: signal.signal(signum, lambda n, _: pending.append(n)) for signum in names}
     try:
         yield
@@ -369,4 +369,18 @@ def swap_directory(
             raise OutputError(
                 f"{shown}: cannot replace the frame directory: {reason(err)}"
             ) from None
-        shutil.rmtree(old, ignore_errors=True)
+        remove_files_and_dir(old)
+
+
+def remove_files_and_dir(folder: str | os.PathLike) -> None:
+    """Delete the regular files directly in ``folder`` (what a frame writer wrote: checked by
+    type, not by name), then the folder if it is then empty. A sub-folder, link or device that
+    appeared there is not ours: it and the folder are left (a whole-tree delete of a replaced
+    frame folder took a user's ``frame_00099.png/notes.txt`` with it)."""
+    with contextlib.suppress(OSError):
+        for entry in os.scandir(folder):
+            if entry.is_file(follow_symlinks=False):
+                with contextlib.suppress(OSError):
+                    os.unlink(entry.path)
+    with contextlib.suppress(OSError):
+        os.rmdir(folder)

@@ -51,12 +51,18 @@ class PngFramesWriter(FrameWriter):
     def _check_existing(self) -> None:
         """An existing frame directory may only be replaced if it holds nothing but frames."""
         try:
-            names = [entry.name for entry in os.scandir(self._target)]
+            entries = list(os.scandir(self._target))
         except OSError as err:
             raise OutputError(f"{self.path}: cannot list the directory: {reason(err)}") from None
-        if names and not self.overwrite:
+        if entries and not self.overwrite:
             raise OutputError(f"{self.path}: already holds files and overwrite is off (no-clobber)")
-        others = sorted(n for n in names if not FRAME_RE.fullmatch(n))
+        # A frame is a regular file with a frame's name: a folder or link named like one is
+        # the user's (checked by type, not by name alone).
+        others = sorted(
+            e.name
+            for e in entries
+            if not (FRAME_RE.fullmatch(e.name) and e.is_file(follow_symlinks=False))
+        )
         if others:
             raise OutputError(
                 f"{self.path}: holds files that are not PNG frames (e.g. '{others[0]}'); "
