@@ -20,12 +20,12 @@ from .plumbing import (
     EXIT_PIPE,
     _camera_options,
     _configure_output,
+    _fps,
     _has_fd,
     _log,
     _methods,
     _non_negative_int,
     _Parser,
-    _positive_float,
     _positive_int,
     _quiet_fd,
     _reopen_closed_std_fds,
@@ -66,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("-o", "--output", help=output_help)
         p.add_argument(
             "--fps",
-            type=_positive_float,
+            type=_fps,
             help="frame rate (default: the video's, else the preset's)",
         )
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
@@ -256,7 +256,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="mp4 (default), webm, gif, webp, or png (a folder of frames per input)",
     )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
-    p.add_argument("--fps", type=_positive_float, help="frame rate (as for render)")
+    p.add_argument("--fps", type=_fps, help="frame rate (as for render)")
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
     p.add_argument("--max-pixels", type=_positive_int, default=None)
     p.add_argument("-c", "--codec", help="video codec (as for render)")
@@ -341,7 +341,7 @@ def main(argv: list[str] | None = None) -> int:
                     if interrupted == signal.SIGINT
                     else "motionfx: terminated"
                 )
-                status = 130 if interrupted == signal.SIGINT else 143
+                status = 128 + int(interrupted)
             return status
     finally:
         sys.stdout = real_stdout
@@ -379,9 +379,9 @@ def _run(argv, out: _Stdout) -> int:
     except KeyboardInterrupt:
         _report("motionfx: interrupted")
         return 130
-    except _Terminated:
+    except _Terminated as exc:
         _report("motionfx: terminated")
-        return 143
+        return exc.status
 
 
 def cmd_warmup(args) -> int:
