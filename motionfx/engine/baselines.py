@@ -21,7 +21,6 @@ from typing import Any
 
 import cv2
 import numpy as np
-from scipy.special import dawsn
 
 from .flow import Flow1D
 from .imaging import check_image, restore_dtype, to_float
@@ -272,6 +271,8 @@ def freeman_kernels(theta: float = 0.0, sigma: float = 2.0) -> tuple[np.ndarray,
     gain = math.e / (2.0 * sigma * math.sqrt(2.0 * math.pi))
     even = gain * (1.0 - (u / sigma) ** 2) * np.exp(-0.5 * (u / sigma) ** 2) * across
     z = u / (sigma * math.sqrt(2.0))
+    from scipy.special import dawsn  # 0.2 s of import, for this baseline alone
+
     odd = -gain / math.sqrt(math.pi) * ((4.0 * z**2 - 2.0) * dawsn(z) - 2.0 * z) * across
     even -= even.sum() * window / window.sum()  # zero DC: a constant image stays constant
     even = 0.5 * (even + even[::-1, ::-1])

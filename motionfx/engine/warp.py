@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-from scipy.ndimage import affine_transform
 
 from .flow import Flow1D
 from .imaging import check_image, row_flow
@@ -85,6 +84,8 @@ def exact_warp(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = No
         # ndimage works in (row, column[, channel]) order: the 2×3 matrix's rows swapped
         scale = [matrix[1, 1], matrix[0, 0]] + [1.0] * (src.ndim - 2)
         offset = [matrix[1, 2], matrix[0, 2]] + [0.0] * (src.ndim - 2)
+        from scipy.ndimage import affine_transform  # imported on first use: 0.1 s
+
         return affine_transform(src, scale, offset, order=1, mode="nearest")
     height, width = image.shape[:2]
     channels = 1 if image.ndim == 2 else image.shape[2]

@@ -68,9 +68,47 @@ def check_decodes(path: str, shown: Path, frames: int, audio: bool, what: str = 
         raise OutputError(f"{shown}: the {what} video lost its audio stream")
 
 
+def check_packets(path: str, shown: Path, frames: int, audio: bool, what: str = "written") -> None:
+    """The cheap read-back of a finished video: every packet of the video stream demuxed (its
+    bytes read from the file, so that a packet cut short or past the end of a truncated file
+    fails) and counted against ``frames``, and the last key frame decoded (the decoder takes
+    the stream's parameters and its last entry point). OutputError, naming ``shown``, as
+    :func:`check_decodes`, which decodes every frame at about 4× the cost
+    (benchmarks/README.md)."""
+    try:
+        with open(path, "rb") as handle, av.open(handle, "r") as container:
+            stream = container.streams.video[0]
+            has_audio = bool(container.streams.audio)
+            n, key = 0, None
+            for packet in container.demux(stream):
+                if packet.size == 0:  # the demuxer's end-of-stream marker
+                    continue
+                if packet.is_corrupt:
+                    raise ValueError(f"packet {n} is cut short")
+                if packet.is_keyframe:
+                    key = packet
+                n += 1
+            if n != frames:
+                raise OutputError(
+                    f"{shown}: the {what} video holds {n} of its {frames} frames; disk full?"
+                )
+            if key is None:
+                raise ValueError("no key frame")
+            decoded = len(stream.codec_context.decode(key)) + len(stream.codec_context.decode(None))
+    except (FFmpegError, OSError, IndexError, ValueError) as err:
+        raise OutputError(
+            f"{shown}: the {what} video does not read back ({reason(err)}); disk full?"
+        ) from None
+    if decoded != 1:
+        raise OutputError(f"{shown}: the {what} video's last key frame does not decode")
+    if audio and not has_audio:
+        raise OutputError(f"{shown}: the {what} video lost its audio stream")
+
+
 def _check_complete(writer: FrameWriter, audio: bool = False) -> None:
-    """The writer's temporary file decoded back (:func:`check_decodes`)."""
-    check_decodes(writer._temp, writer.path, writer.frames_written, audio)
+    """The writer's temporary file read back: every packet, the last group of pictures
+    decoded (:func:`check_packets`)."""
+    check_packets(writer._temp, writer.path, writer.frames_written, audio)
 
 
 # Frames above this many pixels (2048×2048: 4K UHD is 8.3 M) are encoded by libx264 without
@@ -181,6 +219,10 @@ class VideoWriter(FrameWriter):
         stream.codec_context.color_range = _TV_RANGE
         options: dict[str, object] = dict(_ENCODER_OPTIONS.get(self.codec.encoder, {}))
         options["crf"] = f"{self.quality:g}"
+        if self.codec.encoder == "libx264" and width * height <= _LARGE:
+            # frame threads, as FFmpeg's command line uses, rather than PyAV's sliced ones
+            # (measured: benchmarks/README.md)
+            stream.codec_context.thread_type = "FRAME"
         if self.codec.encoder == "libx264" and width * height > _LARGE:
             # x264's lookahead and B-frames hold about 20 frames: 540 MB at 4K, against 230 MB
             # without them (measured); the file is larger at the same CRF.

@@ -24,12 +24,15 @@ import os
 import stat
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
 from yaml.nodes import Node, SequenceNode
 
 from .fields import MAX_REFERENCE_SIDE, _describe, _is_null, _keys, _number, _string
 from .loading import _Doc
+
+if TYPE_CHECKING:  # NumPy is imported where a mask is made: `--version` needs none
+    import numpy as np
 
 #: The shapes a region may be, one per region.
 SHAPES = ("ellipse", "rect", "polygon", "mask")
@@ -108,6 +111,7 @@ def region_mask(
     feather ramps from its non-black pixels.
     """
     import cv2
+    import numpy as np
 
     width, height = size
     ref_w, ref_h = reference_size
@@ -361,6 +365,7 @@ def _mask(
     refused), relative to the preset's folder; its grey levels (BGR to grey by OpenCV's
     luma weights, alpha ignored) scaled to [0, 1]."""
     import cv2
+    import numpy as np
 
     from ..engine.imaging import full_scale
     from ..errors import InputError

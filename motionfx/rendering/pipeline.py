@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import queue
 import re
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -299,14 +301,54 @@ def render_layers(
     ``frames`` holds each layer's schedule entry for this output frame
     (:meth:`Preset.layer_schedules`), ``masks`` each layer's mask (:func:`layer_masks`).
     """
-    result = image
+    result, owned = image, False  # owned: result is a copy of our own, written in place
     for frame, mask in zip(frames, masks):
+        box = None if mask is None else mask_box(mask)
+        if box is not None and box[0].stop == 0:
+            continue  # a mask of zeros: the result so far, as compositing it would give
         # an identity frame is the input itself: composited too (it covers the layers below)
         filtered = (
             image if frame.is_identity else render_frame(image, frame, method, n_frames, options)
         )
-        result = composite(result, filtered, mask)
+        if mask is None or box is None:
+            result, owned = filtered, False
+            continue
+        if not owned:
+            result, owned = result.copy(), True
+        # Outside its box the mask is 0 and the composite is the base: only the box is blended.
+        result[box] = composite(result[box], filtered[box], mask[box])
     return result
+
+
+_BOXES: dict[int, tuple[np.ndarray, tuple[slice, slice]]] = {}
+
+
+def mask_box(mask: np.ndarray) -> tuple[slice, slice]:
+    """The (rows, columns) slices of the smallest box holding every non-zero weight of
+    ``mask``; ``(slice(0, 0), slice(0, 0))`` for a mask of zeros. Cached for the masks of a
+    render (the same arrays every frame).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from motionfx.rendering.pipeline import mask_box
+    >>> m = np.zeros((4, 6), np.float32); m[1, 2] = 0.5; m[2, 4] = 1.0
+    >>> mask_box(m)
+    (slice(1, 3, None), slice(2, 5, None))
+    """
+    hit = _BOXES.get(id(mask))
+    if hit is not None and hit[0] is mask:
+        return hit[1]
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
+        box = (slice(0, 0), slice(0, 0))
+    else:
+        box = (slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1))
+    if len(_BOXES) >= 256:
+        _BOXES.clear()
+    _BOXES[id(mask)] = (mask, box)
+    return box
 
 
 def _opaque(image: np.ndarray) -> np.ndarray:
@@ -349,7 +391,9 @@ def write_frames(
     """Write one frame stream to every path of ``outputs`` at once.
 
     ``frames`` yields arrays, or (array, time in s) pairs to keep an input's timestamps.
-    Returns the number of frames written and their (W, H).
+    Returns the number of frames written and their (W, H). The frames are encoded on a helper
+    thread while the next one is computed (at most two wait), so a yielded array must not be
+    modified afterwards.
 
     Every writer opens (and checks its target) before the first frame is computed, and
     commits atomically only when the whole stream has been written and checked: on an error
@@ -382,12 +426,14 @@ def write_frames(
                         )
                     )
                 )
-            for item in frames:
-                frame, t = item if isinstance(item, tuple) else (item, None)
-                for writer in writers:
-                    writer.write(frame, t)
-                if progress is not None:
-                    progress.update()
+            encoder = _Encoder(writers, progress)
+            try:
+                for item in frames:
+                    frame, t = item if isinstance(item, tuple) else (item, None)
+                    encoder.put(frame, t)
+            finally:
+                encoder.join()  # no writer is closed or aborted while the helper writes
+            encoder.check()
             for writer in writers:
                 if duration is not None:
                     writer.end_time = duration
@@ -395,6 +441,54 @@ def write_frames(
     finally:
         if progress is not None:
             progress.close()
+
+
+class _Encoder:
+    """Writes frames to the writers on a helper thread, while the caller computes the next.
+
+    The filter's kernels and the encoders (OpenCV's colour conversion, PyAV's encode) release
+    the GIL, so frame k+1 is filtered while frame k is encoded. At most ``depth`` frames wait in
+    the queue (memory stays a few frames); frames are written in order, by this one thread. An
+    error in a writer stops the writing and is raised in the caller at its next frame or at
+    :meth:`check`. The caller must :meth:`join` before it closes or aborts the writers.
+    """
+
+    def __init__(self, writers: Sequence[media.FrameWriter], progress, depth: int = 2) -> None:
+        self._writers = writers
+        self._progress = progress
+        self._queue: queue.Queue[tuple[np.ndarray, Fraction | None] | None] = queue.Queue(depth)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="motionfx-encode", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while (item := self._queue.get()) is not None:
+            if self._error is not None:
+                continue  # drain what the caller queued before it saw the error
+            frame, t = item
+            try:
+                for writer in self._writers:
+                    writer.write(frame, t)
+                if self._progress is not None:
+                    self._progress.update()
+            except BaseException as err:  # raised again in the caller
+                self._error = err
+
+    def put(self, frame: np.ndarray, t: Fraction | None) -> None:
+        """Queue one frame (blocks while ``depth`` frames wait)."""
+        self.check()
+        self._queue.put((frame, t))
+
+    def join(self) -> None:
+        """Let the helper write what is queued (or drop it after an error) and stop."""
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
+
+    def check(self) -> None:
+        """Raise the writers' error, if one happened."""
+        if self._error is not None:
+            raise self._error
 
 
 def _is_terminal(stream) -> bool:
