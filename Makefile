@@ -45,6 +45,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_formats.py
 	$(PY) benchmarks/bench_batch.py
 	$(PY) benchmarks/bench_chunked.py
+	$(PY) benchmarks/bench_e2e.py
 
 presets: $(STAMP)
 	$(PY) -m motionfx render-all --out out
