@@ -28,6 +28,7 @@ import numpy as np
 
 ROUNDS = int(os.environ.get("BENCH_ROUNDS", "5"))
 FRAMES = 60
+LAYER_FRAMES = 20
 W, H = 1920, 1080
 X264 = ["-c:v", "libx264", "-preset", "veryfast", "-profile:v", "high", "-crf", "18"]
 X264 += ["-pix_fmt", "yuv420p"]
@@ -52,6 +53,23 @@ ZOOMPAN = (
 )
 
 
+def layered(frames: int, layers: int) -> str:
+    """A ``frames``-frame zoom preset whose motion is in ``layers`` ellipses of about 1 % of
+    the frame each (radii 109×61 px at 1080p), on a 4×4 grid; ``layers`` 0: the whole frame."""
+    head = PRESET.replace(f"tween: {FRAMES - 2}", f"tween: {frames - 2}")
+    head = head.replace("bench-e2e", f"bench-layers{layers}").replace("60-frame", f"{frames}-frame")
+    if layers == 0:
+        return head
+    body = head.split("frames:\n", 1)
+    out = [body[0], "layers:\n"]
+    for k in range(layers):
+        cx, cy = W * (2 * (k % 4) + 1) // 8, H * (2 * (k // 4) + 1) // 8
+        out.append(f"  - region: {{ellipse: [{cx}, {cy}, 109, 61], feather: 4}}\n")
+        out.append("    frames:\n")
+        out.append("".join(f"    {line}\n" for line in body[1].strip("\n").splitlines()))
+    return "".join(out)
+
+
 def cpu_name() -> str:
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -62,9 +80,20 @@ def cpu_name() -> str:
     return platform.processor() or "unknown CPU"
 
 
+#: Optionally, another source tree of motionfx (e.g. a checkout of the previous release) whose
+#: renders are timed in the same rounds: BENCH_BASELINE=path/to/tree.
+BASELINE = os.environ.get("BENCH_BASELINE")
+
+
 def timed(cmd: list[str], cwd: Path) -> float:
+    env = None
+    if cmd[0] == "baseline":
+        cmd = cmd[1:]
+        env = {**os.environ, "PYTHONPATH": str(Path(BASELINE or ".").resolve())}
     t0 = time.perf_counter()
-    subprocess.run(cmd, cwd=cwd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    subprocess.run(
+        cmd, cwd=cwd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env
+    )
     return time.perf_counter() - t0
 
 
@@ -97,6 +126,8 @@ def main() -> None:
         d = Path(tmp)
         input_image(d / "input.png")
         (d / "bench-e2e.yaml").write_text(PRESET)
+        for layers in (0, 1, 16):
+            (d / f"layers{layers}.yaml").write_text(layered(LAYER_FRAMES, layers))
         ff_in = [ffmpeg, "-v", "error", "-y", "-i", "input.png"]
         commands = {
             "motionfx": [*mfx, "render", "bench-e2e.yaml", "-o", "m.mp4", "--quiet"],
@@ -121,13 +152,21 @@ def main() -> None:
                 "1",
                 "fpng/frame_%05d.png",
             ],
+            "whole 20": [*mfx, "render", "layers0.yaml", "-o", "l0.mp4", "--quiet"],
+            "1 layer 20": [*mfx, "render", "layers1.yaml", "-o", "l1.mp4", "--quiet"],
+            "16 layers 20": [*mfx, "render", "layers16.yaml", "-o", "l16.mp4", "--quiet"],
             "version": [*mfx, "--version"],
             "presets": [*mfx, "presets"],
             "python": [py, "-c", "pass"],
         }
+        if BASELINE:
+            commands["before: mp4 render"] = ["baseline", *commands["motionfx"]]
+            commands["before: 16 layers 20"] = ["baseline", *commands["16 layers 20"]]
+            commands["before: png"] = ["baseline", *commands["motionfx png"]]
         (d / "fpng").mkdir()
-        for cmd in commands.values():  # warm the caches once
-            timed(cmd, d)
+        for cmd in commands.values():  # warm the caches (kernels compiled or loaded) once
+            if cmd[0] == "baseline" or "layers0.yaml" in cmd:
+                timed(cmd, d)
         load0 = os.getloadavg()
         times: dict[str, list[float]] = {k: [] for k in commands}
         for _ in range(ROUNDS):
@@ -146,7 +185,13 @@ def main() -> None:
 
     report("mp4 render / zoompan", ratio("motionfx", "zoompan"), "<= 1.6")
     report("mp4 render / zoompan+tmix=5", ratio("motionfx", "zoompan+tmix"), "<= 0.6")
+    report("16 layers of 1 % / whole frame", ratio("16 layers 20", "whole 20"), "<= 1.5")
+    report("1 layer of 1 % / whole frame", ratio("1 layer 20", "whole 20"), "<= 1.1")
     report("PNG frames / FFmpeg PNG (level 1)", ratio("motionfx png", "ffmpeg png"), "<= 1.2")
+    if BASELINE:
+        report("mp4 render / before", ratio("motionfx", "before: mp4 render"), "< 1")
+        report("16 layers / before", ratio("16 layers 20", "before: 16 layers 20"), "< 1")
+        report("PNG frames / before", ratio("motionfx png", "before: png"), "< 1")
     v = [t for t in times["version"]]
     p = [t for t in times["presets"]]
     print(
