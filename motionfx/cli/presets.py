@@ -39,13 +39,19 @@ _ABBREVIATIONS = {
     "refs",
     "resp",
 }
+_LONGEST = max(map(len, _ABBREVIATIONS))
+_WORD_END = re.compile(r"[\w.]*$")
 
 
 def first_sentence(text: str) -> str:
     """The first whole sentence of ``text``, white space collapsed, with its full stop."""
     text = " ".join(text.split())
     for end in _SENTENCE_END.finditer(text):
-        last = re.search(r"[\w.]*$", text[: end.start()])  # matches always, at worst empty
+        # The word before the full stop, looked for in the few characters an abbreviation
+        # can span (searching all that precedes it made a long text quadratic: 60 kB of
+        # "Fig. A " took 24-50 s); a word that fills the window is longer than any of them.
+        window = text[max(0, end.start() - _LONGEST - 1) : end.start()]
+        last = _WORD_END.search(window)  # matches always, at worst empty
         word = last.group().lower() if last else ""
         if end.group() == "." and word in _ABBREVIATIONS:
             continue
@@ -108,11 +114,12 @@ def cmd_show(args) -> int:
     from ..rendering.pipeline import as_preset
 
     preset = as_preset(args.preset)
-    w, h = args.size or preset.reference_size
+    w, h = args.size or preset.output_size or preset.reference_size
     print(f"{preset.name}: {preset.description}")
     print(
         f"size {w}x{h} (reference {preset.reference_size[0]}x{preset.reference_size[1]}), "
         f"fps {preset.fps:g}, loop {preset.loop}, method {preset.method}"
+        + (f", blur shutter {preset.shutter * 360:g} deg" if preset.blur == "shutter" else "")
     )
     header = ("frame", "time", "key", "u0", "u1", "x_U", "v0", "v2", "y_V")
 
@@ -122,6 +129,18 @@ def cmd_show(args) -> int:
         fp = flow.fixed_point
         return [f"{flow.u0:.4g}", f"{flow.u1:.4g}", "inf" if fp is None else f"{fp:.4g}"]
 
+    if preset.has_camera:  # the views beside the flows they convert to
+        from ..rendering.camera import camera_table
+
+        print(f"views (fit {preset.fit}) and the flows of A_k A_0^-1 they convert to")
+        columns = ("frame", "time", "key", "zoom", "cx", "cy", *header[3:])
+        print("".join(f"{c:>10}" for c in columns))
+        for frame, zoom, cx, cy, x, y in camera_table(preset, args.size):
+            key = "" if frame.keyframe is None else str(frame.keyframe)
+            view = [f"{zoom:.4g}", f"{cx:.1f}", f"{cy:.1f}"]
+            row = [str(frame.index), f"{frame.time:.3f}s", key, *view, *cells(x), *cells(y)]
+            print("".join(f"{c:>10}" for c in row))
+        return 0
     schedules = preset.layer_schedules((w, h))
     for layer, schedule in zip(preset.layers, schedules):
         if not preset.is_plain:  # one line per layer: its name and region

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import queue
 import re
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -24,7 +26,16 @@ from .. import io as media
 from ..engine.imaging import check_image, full_scale, restore_dtype, to_float
 from ..errors import InputError, MotionfxError, OutputError
 from ..io import DEFAULT_MAX_PIXELS
-from ..presets import METHODS, FrameFlow, Preset, region_mask, resolve_preset
+from ..presets import (
+    MAX_FPS,
+    MAX_FRAMES,
+    METHODS,
+    MIN_FPS,
+    FrameFlow,
+    Preset,
+    region_mask,
+    resolve_preset,
+)
 from .composite import composite
 
 #: The methods of a comparison, in tile order after the input.
@@ -129,11 +140,21 @@ class _Source:
     audio: media.AudioTrack | None = None
     time_base: Fraction | None = None  # of a video's timestamps (kept in the output)
     duration: Fraction | None = None
+    view_size: tuple[int, int] | None = None  # a viewport preset's requested size (--size)
 
 
-def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
+def _open_source(
+    input, size, max_pixels, fps: float | None = None, viewport: bool = False
+) -> _Source:
     """The input as a frame source. ``fps`` resamples a video to that rate, keeping its
-    duration (FFmpeg's ``-r``); for stills and sequences it is only the output's rate."""
+    duration (FFmpeg's ``-r``); for stills and sequences it is only the output's rate. With
+    ``viewport`` the frames keep their full resolution and ``size`` is the view's."""
+    if viewport:
+        if size is not None:
+            _open_source(np.zeros((1, 1), np.uint8), size, max_pixels)  # the pixel limit
+        source = _open_source(input, None, max_pixels, fps)
+        source.view_size = size
+        return source
     # The pixel limit bounds the frames filtered, so it holds for a requested size too.
     if size is not None and max_pixels is not None and size[0] * size[1] > max_pixels:
         raise InputError(
@@ -156,12 +177,19 @@ def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
         video = media.open_video(path, max_pixels=max_pixels)
         w, h = size or video.size
         timed = video.timed()
-        if fps is not None:
-            timed = media.resample(timed, fps, video.duration)
-        frames = ((_resize(f, size), t) for f, t in timed)
         count = video.frame_count
         if fps is not None:
+            # Resampling trusts the video's timestamps: a few frames whose last one is at
+            # 100000 s would ask for millions. The schedule's bound holds here too.
             count = round(video.duration * Fraction(fps)) if video.duration else None
+            if count is not None and count > MAX_FRAMES:
+                video.close()
+                raise InputError(
+                    f"{path}: --fps {fps:g} over its {float(video.duration or 0):g} s makes "
+                    f"{count} frames, more than {MAX_FRAMES} (the schedule's limit)"
+                )
+            timed = media.resample(timed, fps, video.duration, limit=MAX_FRAMES, name=str(path))
+        frames = ((_resize(f, size), t) for f, t in timed)
 
         def close() -> None:  # closing the generator closes the file it iterates
             frames.close()
@@ -229,7 +257,9 @@ def render_frames(
     16
     """
     preset = as_preset(preset)
-    source = _open_source(preset.sample if input is None else input, size, max_pixels)
+    source = _open_source(
+        preset.sample if input is None else input, size, max_pixels, viewport=preset.uses_viewport
+    )
     try:
         for image, _ in _frames(preset, source, method or preset.method):
             yield image
@@ -259,6 +289,13 @@ def _scheduled(
 def _frames(
     preset: Preset, source: _Source, method: str, only: int | None = None
 ) -> Iterator[tuple[np.ndarray, Fraction | None]]:
+    if preset.uses_viewport:  # camera moves: views of the full-resolution input
+        from .camera import camera_frames
+
+        n = len(preset.schedule())
+        frames = itertools.islice(source.frames, n) if source.still else source.frames
+        yield from camera_frames(preset, frames, method, source.view_size, render_frame, only)
+        return
     options = preset.method_options(method)
     if preset.is_plain:
         for image, frame, n, t in _scheduled(preset, source, only):
@@ -299,14 +336,54 @@ def render_layers(
     ``frames`` holds each layer's schedule entry for this output frame
     (:meth:`Preset.layer_schedules`), ``masks`` each layer's mask (:func:`layer_masks`).
     """
-    result = image
+    result, owned = image, False  # owned: result is a copy of our own, written in place
     for frame, mask in zip(frames, masks):
+        box = None if mask is None else mask_box(mask)
+        if box is not None and box[0].stop == 0:
+            continue  # a mask of zeros: the result so far, as compositing it would give
         # an identity frame is the input itself: composited too (it covers the layers below)
         filtered = (
             image if frame.is_identity else render_frame(image, frame, method, n_frames, options)
         )
-        result = composite(result, filtered, mask)
+        if mask is None or box is None:
+            result, owned = filtered, False
+            continue
+        if not owned:
+            result, owned = result.copy(), True
+        # Outside its box the mask is 0 and the composite is the base: only the box is blended.
+        result[box] = composite(result[box], filtered[box], mask[box])
     return result
+
+
+_BOXES: dict[int, tuple[np.ndarray, tuple[slice, slice]]] = {}
+
+
+def mask_box(mask: np.ndarray) -> tuple[slice, slice]:
+    """The (rows, columns) slices of the smallest box holding every non-zero weight of
+    ``mask``; ``(slice(0, 0), slice(0, 0))`` for a mask of zeros. Cached for the masks of a
+    render (the same arrays every frame).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from motionfx.rendering.pipeline import mask_box
+    >>> m = np.zeros((4, 6), np.float32); m[1, 2] = 0.5; m[2, 4] = 1.0
+    >>> mask_box(m)
+    (slice(1, 3, None), slice(2, 5, None))
+    """
+    hit = _BOXES.get(id(mask))
+    if hit is not None and hit[0] is mask:
+        return hit[1]
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
+        box = (slice(0, 0), slice(0, 0))
+    else:
+        box = (slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1))
+    if len(_BOXES) >= 256:
+        _BOXES.clear()
+    _BOXES[id(mask)] = (mask, box)
+    return box
 
 
 def _opaque(image: np.ndarray) -> np.ndarray:
@@ -349,7 +426,9 @@ def write_frames(
     """Write one frame stream to every path of ``outputs`` at once.
 
     ``frames`` yields arrays, or (array, time in s) pairs to keep an input's timestamps.
-    Returns the number of frames written and their (W, H).
+    Returns the number of frames written and their (W, H). The frames are encoded on a helper
+    thread while the next one is computed (at most two wait), so a yielded array must not be
+    modified afterwards.
 
     Every writer opens (and checks its target) before the first frame is computed, and
     commits atomically only when the whole stream has been written and checked: on an error
@@ -382,12 +461,14 @@ def write_frames(
                         )
                     )
                 )
-            for item in frames:
-                frame, t = item if isinstance(item, tuple) else (item, None)
-                for writer in writers:
-                    writer.write(frame, t)
-                if progress is not None:
-                    progress.update()
+            encoder = _Encoder(writers, progress)
+            try:
+                for item in frames:
+                    frame, t = item if isinstance(item, tuple) else (item, None)
+                    encoder.put(frame, t)
+            finally:
+                encoder.join()  # no writer is closed or aborted while the helper writes
+            encoder.check()
             for writer in writers:
                 if duration is not None:
                     writer.end_time = duration
@@ -395,6 +476,54 @@ def write_frames(
     finally:
         if progress is not None:
             progress.close()
+
+
+class _Encoder:
+    """Writes frames to the writers on a helper thread, while the caller computes the next.
+
+    The filter's kernels and the encoders (OpenCV's colour conversion, PyAV's encode) release
+    the GIL, so frame k+1 is filtered while frame k is encoded. At most ``depth`` frames wait in
+    the queue (memory stays a few frames); frames are written in order, by this one thread. An
+    error in a writer stops the writing and is raised in the caller at its next frame or at
+    :meth:`check`. The caller must :meth:`join` before it closes or aborts the writers.
+    """
+
+    def __init__(self, writers: Sequence[media.FrameWriter], progress, depth: int = 2) -> None:
+        self._writers = writers
+        self._progress = progress
+        self._queue: queue.Queue[tuple[np.ndarray, Fraction | None] | None] = queue.Queue(depth)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="motionfx-encode", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while (item := self._queue.get()) is not None:
+            if self._error is not None:
+                continue  # drain what the caller queued before it saw the error
+            frame, t = item
+            try:
+                for writer in self._writers:
+                    writer.write(frame, t)
+                if self._progress is not None:
+                    self._progress.update()
+            except BaseException as err:  # raised again in the caller
+                self._error = err
+
+    def put(self, frame: np.ndarray, t: Fraction | None) -> None:
+        """Queue one frame (blocks while ``depth`` frames wait)."""
+        self.check()
+        self._queue.put((frame, t))
+
+    def join(self) -> None:
+        """Let the helper write what is queued (or drop it after an error) and stop."""
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
+
+    def check(self) -> None:
+        """Raise the writers' error, if one happened."""
+        if self._error is not None:
+            raise self._error
 
 
 def _is_terminal(stream) -> bool:
@@ -416,7 +545,9 @@ def _render_still(preset, input, output, frame, method, size, overwrite, max_pix
         raise OutputError("a single frame (--frame) goes to one image file")
     media.check_image_output(output, overwrite=overwrite)  # before computing
     t0 = time.perf_counter()
-    source = _open_source(preset.sample if input is None else input, size, max_pixels)
+    source = _open_source(
+        preset.sample if input is None else input, size, max_pixels, viewport=preset.uses_viewport
+    )
     try:
         media.check_not_input(output, list(source.paths))
         if source.still and not 0 <= frame < len(preset.schedule(source.size)):
@@ -453,6 +584,9 @@ def render_comparison(
     """Render a comparison video: every frame a labelled grid of the input and ``methods``
     on the same schedule frame (:func:`motionfx.rendering.compare.compare_grid`). Default output:
     ``out/compare/<preset>.mp4``."""
+    from .compare import check_methods
+
+    methods = check_methods(methods)  # before the input is read
     preset = as_preset(preset)
     if output is None:
         output = Path("out") / "compare" / f"{preset.name}.mp4"
@@ -471,10 +605,20 @@ def render_comparison(
 
 
 def _render_stream(
-    preset, input, output, fps, size, quiet, overwrite, max_pixels, make_frames, encoding=Encoding()
+    preset,
+    input,
+    output,
+    fps,
+    size,
+    quiet,
+    overwrite,
+    max_pixels,
+    make_frames,
+    encoding=Encoding(),
+    viewport=False,
 ):
-    if fps is not None and not (fps > 0 and np.isfinite(fps)):
-        raise MotionfxError(f"fps must be a positive number, got {fps}")
+    if fps is not None and not (MIN_FPS <= fps <= MAX_FPS):
+        raise MotionfxError(f"fps must be from {MIN_FPS:g} to {MAX_FPS:g}, got {fps}")
     outputs = (
         [default_output(preset)]
         if output is None
@@ -485,7 +629,9 @@ def _render_stream(
     for path in outputs:
         media.output_kind(path)  # an unsupported extension fails before the input is read
     t0 = time.perf_counter()
-    source = _open_source(preset.sample if input is None else input, size, max_pixels, fps)
+    source = _open_source(
+        preset.sample if input is None else input, size, max_pixels, fps, viewport=viewport
+    )
     notes = []
     try:
         for path in outputs:
@@ -532,6 +678,11 @@ def comparison_frames(
     its time or None."""
     from .compare import compare_grid, method_tiles
 
+    if preset.uses_viewport:
+        raise MotionfxError(
+            f"{preset.name}: comparisons of camera moves (blur: shutter, camera:, output_size) "
+            "are not available yet; render each method instead"
+        )
     options = {m: preset.method_options(m) for m in methods}
     schedules = preset.layer_schedules(source.size)
     for image, frame, n, t in _scheduled(preset, source):
@@ -571,8 +722,9 @@ def comparison_still(
     """The paper's Fig. 8 layout for schedule frame ``frame``: the tiles side by side, an
     enlarged crop of each tile's upper-right corner under it
     (:func:`motionfx.rendering.compare.still_figure`)."""
-    from .compare import method_tiles, still_figure
+    from .compare import check_methods, method_tiles, still_figure
 
+    methods = check_methods(methods)
     preset = as_preset(preset)
     source = _open_source(preset.sample if input is None else input, size, max_pixels)
     try:
