@@ -39,7 +39,7 @@ from .plumbing import (
     _whole_number,
 )
 from .presets import cmd_new, cmd_presets, cmd_preview, cmd_show
-from .render import cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
+from .render import add_output_flags, cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
 from .workflows import cmd_batch, cmd_dataset
 
 
@@ -61,7 +61,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     def io_options(p, output_help):
         p.add_argument("preset", help="a preset name (see 'motionfx presets') or a YAML file")
-        p.add_argument("-i", "--input", help="image or video (default: the preset's sample)")
+        p.add_argument(
+            "-i",
+            "--input",
+            help="image or video, '-' for standard input (default: the preset's sample)",
+        )
         p.add_argument("-o", "--output", help=output_help)
         p.add_argument(
             "--fps",
@@ -69,9 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
             help="frame rate (default: the video's, else the preset's)",
         )
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
-        p.add_argument(
-            "--no-clobber", action="store_true", help="refuse to replace an existing output"
-        )
+        add_output_flags(p)  # -y, -n, -f
         p.add_argument(
             "--max-pixels",
             type=_positive_int,
@@ -106,8 +108,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     io_options(
         p,
-        "output: .mp4, .webm, .gif, .webp, .apng, or a directory for PNG frames "
-        "(default out/<preset>.mp4); with --frame, an image file",
+        "output: .mp4, .webm, .gif, .webp, .apng, a directory for PNG frames, or - for "
+        "standard output (see -f) (default out/<preset>.mp4); with --frame, an image file",
     )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
     p.add_argument(

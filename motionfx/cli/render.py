@@ -3,8 +3,10 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import os
+import sys
 from pathlib import Path
 
 from ..errors import MotionfxError
@@ -12,7 +14,33 @@ from ..presets import PRESETS_DIR
 from .plumbing import (
     _detail_preset,
     _log,
+    _StreamError,
 )
+
+
+def add_output_flags(p) -> None:
+    """FFmpeg's habits on a render's output: ``-y`` / ``-n`` and ``-f`` (the container of
+    ``-o -``)."""
+    clobber = p.add_mutually_exclusive_group()
+    clobber.add_argument(
+        "-y",
+        "--overwrite",
+        action="store_true",
+        help="replace an existing output (the default; the write is atomic)",
+    )
+    clobber.add_argument(
+        "-n",
+        "--no-clobber",
+        action="store_true",
+        help="never replace an existing output: exit 2 if it exists",
+    )
+    p.add_argument(
+        "-f",
+        "--format",
+        metavar="FMT",
+        help="the container of -o - (standard output): matroska (default; mkv), mp4 "
+        "(fragmented), nut, yuv4mpegpipe (y4m, raw frames)",
+    )
 
 
 def _render_kwargs(args) -> dict:
@@ -23,6 +51,7 @@ def _render_kwargs(args) -> dict:
         quality=args.quality,
         compression_level=args.compression_level,
         audio=not args.no_audio,
+        format=args.format,
     )
     return dict(
         fps=args.fps,
@@ -32,6 +61,21 @@ def _render_kwargs(args) -> dict:
         max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS,
         encoding=encoding,
     )
+
+
+def _input(name):
+    """``-i -``: standard input (copied to a temporary file by the renderer)."""
+    return sys.stdin.buffer if name == "-" else name
+
+
+def _check_stream(args) -> None:
+    if args.output == "-" and getattr(args, "json", False):
+        raise MotionfxError("--json and -o - both want standard output; drop one of them")
+    if args.format is not None and args.output != "-":
+        raise MotionfxError(
+            f"--format {args.format} is for -o - (standard output); a file's format follows "
+            "its extension"
+        )
 
 
 def _notes(summary) -> None:
@@ -46,16 +90,20 @@ def cmd_render(args) -> int:
 
     preset = as_preset(args.preset)
     _detail_preset(preset, args)
-    summary = render(
-        preset,
-        args.input,
-        args.output,
-        method=args.method,
-        frame=args.frame,
-        workers=args.workers,
-        scheduler=scheduler_address(args.scheduler),
-        **_render_kwargs(args),
-    )
+    _check_stream(args)
+    try:
+        summary = render(
+            preset,
+            _input(args.input),
+            args.output,
+            method=args.method,
+            frame=args.frame,
+            workers=args.workers,
+            scheduler=scheduler_address(args.scheduler),
+            **_render_kwargs(args),
+        )
+    except BrokenPipeError:  # the reader of -o - left: quietly, as 'show ... | head' does
+        raise _StreamError(errno.EPIPE, "broken pipe") from None
     _notes(summary)
     if args.json:  # the result asked for: stdout, even with -q
         w, h = summary.size
@@ -116,7 +164,13 @@ def cmd_compare(args) -> int:
             f"{preset.name}: frame {args.still}, {figure.shape[1]}x{figure.shape[0]} -> {output}"
         )
         return 0
-    summary = render_comparison(preset, args.input, args.output, methods=args.methods, **kwargs)
+    _check_stream(args)
+    try:
+        summary = render_comparison(
+            preset, _input(args.input), args.output, methods=args.methods, **kwargs
+        )
+    except BrokenPipeError:
+        raise _StreamError(errno.EPIPE, "broken pipe") from None
     _notes(summary)
     _log.info(f"{preset.name}: {summary}")
     return 0

@@ -27,11 +27,30 @@ _ALLOWED_OUTPUTS_TEXT = (
 )
 #: The kinds that are video containers (with codecs, quality and audio).
 VIDEO_KINDS = ("mp4", "webm")
+#: The output kind of a stream (``-o -``: standard output, or a writable binary file object):
+#: a streamable container, chosen by ``format`` (:data:`PIPE_FORMATS`), never a folder.
+PIPE = "pipe"
+#: The containers a stream can be written as (FFmpeg's ``-f`` names), default first:
+#: Matroska, fragmented MP4, NUT, and raw YUV frames (``yuv4mpegpipe``, no audio).
+PIPE_FORMATS = ("matroska", "mp4", "nut", "yuv4mpegpipe")
+_PIPE_ALIASES = {"mkv": "matroska", "y4m": "yuv4mpegpipe", "fmp4": "mp4"}
 #: The kinds that are image animations (no audio).
 ANIMATION_KINDS = ("gif", "webp", "apng")
 
 #: Extensions that :func:`is_video` takes for a video input (a GIF is read as a video).
-VIDEO_EXTENSIONS = (".mp4", ".m4v", ".mov", ".avi", ".mkv", ".webm", ".gif", ".apng")
+VIDEO_EXTENSIONS = (
+    ".mp4",
+    ".m4v",
+    ".mov",
+    ".avi",
+    ".mkv",
+    ".webm",
+    ".gif",
+    ".apng",
+    ".nut",
+    ".y4m",
+    ".ts",
+)
 
 #: Extensions of the frames of an image sequence (a folder input).
 IMAGE_EXTENSIONS = (
@@ -95,6 +114,8 @@ CONTAINER_CODECS = {"mp4": ("h264", "hevc", "vp9", "av1", "mp4v"), "webm": ("vp9
 CONTAINER_AUDIO = {
     "mp4": ("aac", "mp3", "ac3", "eac3", "alac", "opus", "flac"),
     "webm": ("opus", "vorbis"),
+    "matroska": ("aac", "mp3", "ac3", "eac3", "alac", "opus", "vorbis", "flac"),
+    "nut": ("aac", "mp3", "ac3", "opus", "vorbis", "flac"),
 }
 AUDIO_ENCODERS = {"aac": "aac", "opus": "libopus"}
 
@@ -124,8 +145,31 @@ def codec_for(kind: str, name: str | None, shown: Path) -> Codec | None:
     return CODECS[key]
 
 
-def output_kind(path: str | os.PathLike) -> str:
-    """The output format a path asks for: one of :data:`SUPPORTED_OUTPUTS`.
+def pipe_format(name: str | None) -> str:
+    """The container of a stream output (``-f``/``--format``): one of :data:`PIPE_FORMATS`
+    (``mkv`` and ``y4m`` are accepted for ``matroska`` and ``yuv4mpegpipe``); None: the
+    default, Matroska. OutputError naming the allowed ones otherwise."""
+    if name is None:
+        return PIPE_FORMATS[0]
+    key = _PIPE_ALIASES.get(str(name).lower(), str(name).lower())
+    if key not in PIPE_FORMATS:
+        raise OutputError(
+            f"-: format '{name}' cannot be streamed to standard output; allowed: "
+            f"{', '.join(PIPE_FORMATS)} (or mkv, y4m)"
+        )
+    return key
+
+
+def is_stream(path) -> bool:
+    """Whether an output is a stream: ``"-"`` (standard output) or a writable file object."""
+    if isinstance(path, (str, os.PathLike)):
+        return os.fspath(path) == "-"
+    return hasattr(path, "write")
+
+
+def output_kind(path) -> str:
+    """The output format a path asks for: one of :data:`SUPPORTED_OUTPUTS`, or :data:`PIPE`
+    for ``"-"`` (standard output) and a writable binary file object.
 
     An existing directory, a path ending with a separator or a path without an extension
     means a directory of PNG frames; otherwise the extension decides (case-insensitively).
@@ -135,6 +179,8 @@ def output_kind(path: str | os.PathLike) -> str:
     OutputError
         For any other extension, listing the allowed ones.
     """
+    if is_stream(path):
+        return PIPE
     text = os.fspath(path)
     p = Path(text)
     if text.endswith((os.sep, "/")) or not p.suffix:

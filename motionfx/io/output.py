@@ -13,7 +13,7 @@ from fractions import Fraction
 from pathlib import Path
 
 from ..errors import OutputError
-from .formats import codec_for, output_kind
+from .formats import PIPE, codec_for, output_kind, pipe_format
 from .writer import FrameWriter, check_fps
 
 
@@ -28,14 +28,17 @@ def open_writer(
     audio=None,
     time_base: Fraction | None = None,
     compression_level: int | None = None,
+    format: str | None = None,
 ) -> FrameWriter:
     """Open an output; the format follows the path (:func:`~motionfx.io.output_kind`).
 
     Parameters
     ----------
-    path : str or path-like
-        ``*.mp4``, ``*.webm``, ``*.gif``, ``*.webp``, ``*.apng``, or a directory (existing, or
-        a path with no extension, created) for numbered PNG frames. Missing parent
+    path : str, path-like or binary file
+        ``"-"`` (standard output) or a writable binary file object: a stream in ``format``
+        (:class:`~motionfx.io.pipe.PipeWriter`); ``*.mp4``, ``*.webm``, ``*.gif``,
+        ``*.webp``, ``*.apng``, or a directory (existing, or a path with no extension,
+        created) for numbered PNG frames. Missing parent
         directories are created. An existing frame directory is replaced only if it holds
         nothing but ``frame_NNNNN.png`` files. A symbolic link is followed.
     fps : float
@@ -58,6 +61,10 @@ def open_writer(
         exactly); default 1/fps.
     compression_level : int, optional
         zlib level of PNG frames, 0–9 (default 1: fast; 9: smallest).
+    format : str, optional
+        The container of a stream output (FFmpeg's ``-f``): ``matroska`` (default, also
+        ``mkv``), ``mp4`` (fragmented), ``nut`` or ``yuv4mpegpipe`` (``y4m``, raw frames);
+        refused for a file, whose format follows its extension.
 
     Returns
     -------
@@ -91,6 +98,12 @@ def open_writer(
     (False, ['frame_00000.png', 'frame_00001.png', 'frame_00002.png'])
     """
     kind = output_kind(path)
+    if kind == PIPE:
+        return _open_stream(path, fps, format, codec, quality, audio, time_base)
+    if format is not None:
+        raise OutputError(
+            f"{path}: the format of a file follows its extension; --format is for a stream (-o -)"
+        )
     path = Path(path)
     fps = check_fps(path, kind, fps)
     chosen = codec_for(kind, codec, path)
@@ -135,3 +148,23 @@ def open_writer(
     from .frames import PngFramesWriter
 
     return PngFramesWriter(path, kind, fps, overwrite, compression_level=compression_level)
+
+
+def _open_stream(target, fps, format, codec, quality, audio, time_base) -> FrameWriter:
+    from .pipe import PipeWriter, stream_codec
+
+    fmt = pipe_format(format)
+    fps = check_fps(Path("-"), fmt, fps)
+    chosen = stream_codec(fmt, codec)
+    if quality is not None:
+        lo, hi = chosen.quality_range
+        if chosen.name == "rawvideo" or not (math.isfinite(float(quality)) and lo <= quality <= hi):
+            raise OutputError(
+                f"-: quality {quality:g} is outside {lo:g}..{hi:g} for {chosen.name}"
+                if chosen.name != "rawvideo"
+                else "-: a yuv4mpegpipe stream has raw frames, no quality setting (--quality)"
+            )
+    stream = os.fdopen(1, "wb", closefd=False) if isinstance(target, (str, os.PathLike)) else target
+    return PipeWriter(
+        stream, fmt, fps, codec=chosen, quality=quality, audio=audio, time_base=time_base
+    )

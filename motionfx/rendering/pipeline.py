@@ -140,6 +140,8 @@ def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
             f"size {size[0]}x{size[1]} = {size[0] * size[1]} pixels is over the "
             f"limit of {max_pixels} pixels (max_pixels)"
         )
+    if hasattr(input, "read"):  # a stream (-i -): copied to a file first, removed at close
+        return _spooled(input, size, max_pixels, fps)
     if isinstance(input, np.ndarray):
         image = _resize(check_image(input, "input"), size)
         return _Source(
@@ -188,6 +190,28 @@ def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
         None,
         paths=(path,),
     )
+
+
+def _spooled(stream, size, max_pixels, fps) -> _Source:
+    from ..io.pipe import Spool
+
+    spool = Spool(stream)
+    try:
+        source = _open_source(spool.path, size, max_pixels, fps)
+    except BaseException:
+        spool.close()
+        raise
+    inner = source.close
+
+    def close() -> None:
+        try:
+            inner()
+        finally:
+            spool.close()
+
+    source.close = close
+    source.paths = ()
+    return source
 
 
 def render_frames(
@@ -323,12 +347,14 @@ def default_output(preset: Preset, suffix: str = ".mp4") -> Path:
 class Encoding:
     """How outputs are encoded (see :func:`motionfx.io.open_writer`): ``codec`` and
     ``quality`` for .mp4/.webm (quality also for .webp), ``compression_level`` for PNG
-    frames, ``audio`` False to drop an input video's audio."""
+    frames, ``audio`` False to drop an input video's audio, ``format`` the container of a
+    stream output (``-o -``: matroska, mp4, nut, yuv4mpegpipe)."""
 
     codec: str | None = None
     quality: float | None = None
     compression_level: int | None = None
     audio: bool = True
+    format: str | None = None
 
 
 def write_frames(
@@ -366,7 +392,7 @@ def write_frames(
             writers = []
             for path in outputs:
                 kind = media.output_kind(path)
-                video = kind in media.VIDEO_KINDS
+                video = kind in media.VIDEO_KINDS or kind == media.PIPE
                 writers.append(
                     stack.enter_context(
                         media.open_writer(
@@ -379,6 +405,7 @@ def write_frames(
                             compression_level=encoding.compression_level if kind == "png" else None,
                             audio=audio if video and encoding.audio else None,
                             time_base=time_base if video else None,
+                            format=encoding.format if kind == media.PIPE else None,
                         )
                     )
                 )
@@ -478,7 +505,9 @@ def _render_stream(
     outputs = (
         [default_output(preset)]
         if output is None
-        else ([output] if isinstance(output, (str, Path)) else list(output))
+        else (
+            [output] if isinstance(output, (str, Path)) or media.is_stream(output) else list(output)
+        )
     )
     if not outputs:
         raise OutputError("no output given: name at least one file or folder")
@@ -489,9 +518,15 @@ def _render_stream(
     notes = []
     try:
         for path in outputs:
-            media.check_not_input(path, list(source.paths))
+            if not media.is_stream(path):
+                media.check_not_input(path, list(source.paths))
         if source.audio is not None and encoding.audio:
-            dropped = [str(p) for p in outputs if media.output_kind(p) not in media.VIDEO_KINDS]
+            dropped = [
+                str(p)
+                for p in outputs
+                if media.output_kind(p) not in media.VIDEO_KINDS
+                and not (media.output_kind(p) == media.PIPE and encoding.format != "yuv4mpegpipe")
+            ]
             if dropped:
                 notes.append(
                     f"the input's audio was not kept in {', '.join(dropped)} (no audio "
@@ -521,7 +556,11 @@ def _render_stream(
     if frame_size is None:  # the writers refuse to commit an empty output before this
         raise OutputError(f"{outputs[0]}: no frames were written; nothing saved")
     return RenderSummary(
-        written, frame_size, time.perf_counter() - t0, Path(outputs[0]), tuple(notes)
+        written,
+        frame_size,
+        time.perf_counter() - t0,
+        Path("-") if media.is_stream(outputs[0]) else Path(outputs[0]),
+        tuple(notes),
     )
 
 
