@@ -86,16 +86,23 @@ def _notes(summary) -> None:
 def cmd_render(args) -> int:
     from ..rendering.api import render
     from ..rendering.cluster import scheduler_address
-    from ..rendering.pipeline import as_preset
+    from ..rendering.pipeline import RenderSummary, as_preset, default_output
 
     preset = as_preset(args.preset)
     _detail_preset(preset, args)
     _check_stream(args)
+    output = args.output  # the command writes out/ by default; the Python API returns frames
+    if output is None:
+        output = (
+            default_output(preset)
+            if args.frame is None
+            else Path("out") / f"{preset.name}-frame{args.frame}.png"
+        )
     try:
         summary = render(
             preset,
             _input(args.input),
-            args.output,
+            output,
             method=args.method,
             frame=args.frame,
             workers=args.workers,
@@ -104,6 +111,7 @@ def cmd_render(args) -> int:
         )
     except BrokenPipeError:  # the reader of -o - left: quietly, as 'show ... | head' does
         raise _StreamError(errno.EPIPE, "broken pipe") from None
+    assert isinstance(summary, RenderSummary), "an output was given"
     _notes(summary)
     if args.json:  # the result asked for: stdout, even with -q
         w, h = summary.size

@@ -36,7 +36,6 @@ from ..engine.options import (
     check_option,
     martinsen_length,
 )
-from .build import load_preset
 from .discovery import (
     BUNDLED,
     DATA_DIR,
@@ -46,6 +45,7 @@ from .discovery import (
     FoundPreset,
     find_presets,
     list_presets,
+    load_preset,
     preset_search_path,
     resolve_preset,
 )

@@ -37,7 +37,7 @@ from .fields import (
     _string,
 )
 from .keyframes import Keyframe
-from .loading import _check_tree, _compose, _Doc
+from .loading import _check_tree, _compose, _Doc, compose_mapping
 from .model import Layer, Preset
 from .regions import optional_region
 from .schedule import EASES, parse_at, place_keyframes
@@ -86,6 +86,23 @@ def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
     root = _compose(doc, path, _TOP_KEYS)
     _check_tree(doc, root)
     return _build(doc, root, path, check_sample)
+
+
+def preset_from_dict(data: dict, *, check_sample: bool = True) -> Preset:
+    """Build a preset from a plain dict, validated exactly as a file (the same keys, bounds and
+    messages, naming the key: ``preset (a dict): field 'frames[0].x.u1': ...``). A relative
+    ``sample`` is relative to the current folder.
+
+    Examples
+    --------
+    >>> from motionfx.presets.build import preset_from_dict
+    >>> preset = preset_from_dict({"name": "mine", "sample": "no.png", "reference_size": [64, 64],
+    ...     "fps": 12, "frames": [{}, {"x": {"u0": -2, "u1": 0.05}}]}, check_sample=False)
+    >>> preset.name, len(preset.schedule())
+    ('mine', 2)
+    """
+    doc, root = compose_mapping(data)
+    return _build(doc, root, Path.cwd() / "<dict>", check_sample)
 
 
 def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:

@@ -6,11 +6,13 @@ from __future__ import annotations
 import difflib
 import importlib.resources
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import PresetError
-from .build import load_preset
+from .build import load_preset as load_preset_file
+from .build import preset_from_dict
 from .model import Preset
 
 #: The package's data folder, ``motionfx/data``: the bundled presets and their samples, in the
@@ -56,7 +58,7 @@ def list_presets(directory: str | Path | None = None) -> list[Preset]:
     if not folder.is_dir():
         raise PresetError(f"{folder}: no such preset folder")
     return sorted(
-        (load_preset(p) for p in sorted(folder.glob("*.yaml"))), key=lambda preset: preset.name
+        (load_preset_file(p) for p in sorted(folder.glob("*.yaml"))), key=lambda preset: preset.name
     )
 
 
@@ -121,8 +123,36 @@ def find_presets() -> list[FoundPreset]:
     return sorted(found, key=lambda entry: entry.name)
 
 
-def resolve_preset(name_or_path: str | Path, *, check_sample: bool = True) -> Preset:
-    """Load a preset given a path, or a name (``zoom-in``) looked up on the preset path.
+def load_preset(preset: Preset | Mapping | str | Path, *, check_sample: bool = True) -> Preset:
+    """Load and validate a preset: a file, a name found on the preset path (``zoom-in``), a
+    plain dict (validated as a file is, errors naming the key), or a :class:`Preset` (as is).
+
+    The same as :func:`resolve_preset`; see it for how a name is told from a path, and
+    :func:`motionfx.presets.build.load_preset` for what is checked.
+
+    Examples
+    --------
+    >>> from motionfx import load_preset
+    >>> load_preset("zoom-in").name                  # a bundled preset, by name
+    'zoom-in'
+    >>> doc = {"name": "pan", "sample": "none.png", "reference_size": [64, 64], "fps": 12,
+    ...        "frames": [{}, {"x": {"u0": -3, "u1": 0}, "tween": 4}]}
+    >>> len(load_preset(doc, check_sample=False).schedule())
+    6
+    >>> load_preset({**doc, "fps": -1}, check_sample=False)
+    Traceback (most recent call last):
+        ...
+    motionfx.errors.PresetError: preset (a dict): field 'fps': ...
+    """
+    return resolve_preset(preset, check_sample=check_sample)
+
+
+def resolve_preset(
+    name_or_path: Preset | Mapping | str | Path, *, check_sample: bool = True
+) -> Preset:
+    """Load a preset given a path, or a name (``zoom-in``) looked up on the preset path; a
+    dict is built as a file would be (:func:`~motionfx.presets.build.preset_from_dict`), a
+    :class:`Preset` returned as it is.
 
     A :class:`~pathlib.Path`, an existing file, or a string that looks like a path (with a
     folder separator or a ``.yaml``/``.yml`` suffix) is loaded as a file; anything else is
@@ -146,6 +176,14 @@ def resolve_preset(name_or_path: str | Path, *, check_sample: bool = True) -> Pr
         ...
     motionfx.errors.PresetError: zom-in: no such preset file...
     """
+    if isinstance(name_or_path, Preset):
+        return name_or_path
+    if isinstance(name_or_path, Mapping):
+        return preset_from_dict(dict(name_or_path), check_sample=check_sample)
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise PresetError(
+            f"a preset is a name, a path, a dict or a Preset, not {type(name_or_path).__name__}"
+        )
     text = str(name_or_path)
     candidate = Path(text)
     try:
@@ -159,7 +197,7 @@ def resolve_preset(name_or_path: str | Path, *, check_sample: bool = True) -> Pr
         or "\\" in text
         or candidate.suffix in (".yaml", ".yml")
     ):
-        return load_preset(candidate, check_sample=check_sample)
+        return load_preset_file(candidate, check_sample=check_sample)
     for folder, _ in preset_search_path():
         path = folder / f"{text}.yaml"
         try:
@@ -167,7 +205,7 @@ def resolve_preset(name_or_path: str | Path, *, check_sample: bool = True) -> Pr
         except (OSError, ValueError):  # a name the file system refuses: not found there
             found = False
         if found:
-            return load_preset(path, check_sample=check_sample)
+            return load_preset_file(path, check_sample=check_sample)
     entries = find_presets()
     names = sorted({entry.name for entry in entries})
     bundled = sorted({entry.name for entry in entries if entry.origin == BUNDLED})

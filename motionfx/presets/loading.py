@@ -53,6 +53,50 @@ class _Doc:
         return PresetError(" ".join(text.split()))  # one line, whatever the parts contain
 
 
+class _MappingDoc(_Doc):
+    """A preset given as a plain dict: errors name the key (no file, no line)."""
+
+    def error(self, node: Node | None, field: str | None, message: str) -> PresetError:
+        where = f"field '{field}': " if field else ""
+        return PresetError(" ".join(f"preset (a dict): {where}{message}".split()))
+
+
+def _plain(value, depth: int = 0):
+    """A dict's values as the YAML types a file holds (tuples as lists, NumPy scalars as
+    numbers); anything else is refused, as a tag in a file is."""
+    if depth > MAX_DEPTH:
+        raise PresetError(f"preset (a dict): nested deeper than {MAX_DEPTH} levels")
+    if isinstance(value, dict):
+        for key in value:
+            if not isinstance(key, str):
+                raise PresetError(f"preset (a dict): key {key!r} is not a string")
+        return {key: _plain(item, depth + 1) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(item, depth + 1) for item in value]
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    if hasattr(value, "item") and callable(value.item):  # a NumPy scalar
+        return _plain(value.item(), depth)
+    raise PresetError(
+        f"preset (a dict): a value of type {type(value).__name__} ({value!r:.40}) is not "
+        "plain data (mappings, lists, strings, numbers, booleans, null)"
+    )
+
+
+def compose_mapping(data: dict) -> tuple[_Doc, Node]:
+    """A preset given as a dict, turned into the node tree a file would compose to, within the
+    same bounds; its errors name the key."""
+    doc = _MappingDoc(Path("<dict>"))
+    text = yaml.safe_dump(_plain(dict(data)), sort_keys=False, allow_unicode=True)
+    if len(text.encode()) > MAX_FILE_BYTES:
+        raise PresetError(
+            f"preset (a dict): larger than {MAX_FILE_BYTES} bytes as YAML; a preset is small"
+        )
+    root = yaml.compose(text, Loader=_BoundedLoader)
+    _check_tree(doc, root)
+    return doc, root
+
+
 def _compose(doc: _Doc, path: Path, top_keys: tuple[str, ...]) -> Node:
     """The node tree of the preset file at ``path``, read within the bounds; ``top_keys``
     name the keys an empty file is told to hold."""

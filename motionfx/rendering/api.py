@@ -8,10 +8,8 @@ exists and the chunked render can build on the pipeline's per-frame functions.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import time
 from pathlib import Path
-
-import numpy as np
 
 from ..io import DEFAULT_MAX_PIXELS
 from ..presets import Preset
@@ -21,17 +19,18 @@ from .pipeline import (
     RenderSummary,
     _frames,
     _is_video_file,
+    _open_source,
     _render_still,
     _render_stream,
     as_preset,
-    default_output,
 )
+from .result import RenderResult, keep
 
 
 def render(
-    preset: Preset | str | Path,
-    input: str | Path | np.ndarray | None = None,
-    output: str | Path | Sequence[str | Path] | None = None,
+    preset: Preset | dict | str | Path,
+    input=None,
+    output=None,
     *,
     fps: float | None = None,
     method: str | None = None,
@@ -43,11 +42,18 @@ def render(
     frame: int | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
-) -> RenderSummary:
+) -> RenderSummary | RenderResult:
     """Render ``preset`` to ``output`` (format from its extension) and return a summary.
 
-    ``output`` may be a list of paths: the frames are computed once and written to each.
-    Default: ``out/<preset>.mp4``. Writes are atomic (see :func:`write_frames`). ``fps``: on
+    ``preset``: a :class:`Preset`, a name, a file or a plain dict (validated as a file is).
+    ``input``: anything :func:`render_frames` takes (a path, an image, a stack or iterable of
+    frames, an open PyAV container, a readable binary file); default the preset's sample.
+    ``output`` may be a list of paths: the frames are computed once and written to each;
+    ``"-"`` or a writable binary file is a stream in ``encoding.format``. Without an
+    ``output`` nothing is written: the frames come back in a :class:`RenderResult` (within
+    :data:`~motionfx.rendering.result.MAX_RESULT_BYTES`), which Jupyter shows inline; the
+    command line's default stays ``out/<preset>.mp4``. Writes are atomic (see
+    :func:`write_frames`). ``fps``: on
     a still or an image sequence the output's rate (default the preset's); on a video it
     resamples to that rate keeping the duration (default: the video's own timestamps, kept,
     variable frame rate included). A video's audio goes into .mp4 and .webm outputs (see
@@ -67,9 +73,14 @@ def render(
     ...     summary = render("zoom-in", output=Path(folder) / "zoom-in.gif")
     >>> summary.frames, summary.size, summary.output.name
     (16, (128, 128), 'zoom-in.gif')
+    >>> result = render("zoom-in")                   # no output: the frames, nothing written
+    >>> len(result), result[0].shape, result.times[1] == 1 / 12
+    (16, (128, 128, 3), True)
     """
     preset = as_preset(preset)
     method = method or preset.method
+    if output is None:
+        return _in_memory(preset, input, method, frame, fps, size, max_pixels)
     if frame is not None:
         return _render_still(preset, input, output, frame, method, size, overwrite, max_pixels)
     if (workers is not None or scheduler is not None) and _is_video_file(input):
@@ -77,7 +88,7 @@ def render(
         return render_chunked(
             preset,
             input,
-            default_output(preset) if output is None else output,
+            output,
             workers=workers,
             scheduler=scheduler,
             method=method,
@@ -99,3 +110,34 @@ def render(
         lambda source: _frames(preset, source, method),
         encoding,
     )
+
+
+def _in_memory(preset, input, method, frame, fps, size, max_pixels) -> RenderResult:
+    t0 = time.perf_counter()
+    source = _open_source(preset.sample if input is None else input, size, max_pixels, fps)
+    try:
+        rate = fps or source.fps or preset.fps
+        if (
+            frame is not None
+            and source.still
+            and not 0 <= frame < len(preset.schedule(source.size))
+        ):
+            from ..errors import MotionfxError
+
+            raise MotionfxError(
+                f"frame {frame} is outside the schedule of {preset.name!r}: "
+                f"0 to {len(preset.schedule(source.size)) - 1}"
+            )
+        images, times = keep(_frames(preset, source, method, only=frame), rate)
+    finally:
+        source.close()
+    if not images:
+        from ..errors import MotionfxError
+
+        raise MotionfxError(f"frame {frame} is past the end of the input")
+    notes = (
+        ("the input's audio is not kept in memory; give an output to keep it",)
+        if (source.audio is not None)
+        else ()
+    )
+    return RenderResult(images, times, float(rate), time.perf_counter() - t0, notes)

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import os
 import re
 import sys
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Sequence, Sized
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -48,9 +49,10 @@ class RenderSummary:
         return f"{frames}, {w}x{h}, {self.seconds:.2f} s -> {self.output}"
 
 
-def as_preset(preset: Preset | str | Path) -> Preset:
-    """A :class:`Preset` from itself, a bundled preset name or a path."""
-    return preset if isinstance(preset, Preset) else resolve_preset(preset)
+def as_preset(preset: Preset | dict | str | Path) -> Preset:
+    """A :class:`Preset` from itself, a preset name, a path or a plain dict
+    (:func:`~motionfx.presets.resolve_preset`)."""
+    return resolve_preset(preset)
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -142,12 +144,18 @@ def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
         )
     if hasattr(input, "read"):  # a stream (-i -): copied to a file first, removed at close
         return _spooled(input, size, max_pixels, fps)
+    if _is_container(input):
+        return _container_source(input, size, max_pixels)
+    if (isinstance(input, np.ndarray) and input.ndim == 4) or (
+        not isinstance(input, (np.ndarray, str, bytes, Path)) and isinstance(input, Iterable)
+    ):
+        return _frames_source(input, size, max_pixels)
     if isinstance(input, np.ndarray):
         image = _resize(check_image(input, "input"), size)
         return _Source(
             itertools.repeat((image, None)), (image.shape[1], image.shape[0]), True, None, None
         )
-    path = Path(input)
+    path = Path(os.fsdecode(input))
     if media.is_sequence(path):
         seq = media.open_sequence(path, max_pixels=max_pixels)
         w, h = size or seq.size
@@ -192,6 +200,70 @@ def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
     )
 
 
+def _is_container(input) -> bool:
+    """Whether ``input`` is an open PyAV input container (``av.open(...)``)."""
+    return type(input).__name__ == "InputContainer" and hasattr(input, "demux")
+
+
+def _checked_frames(frames: Iterable, size, max_pixels) -> Iterator[np.ndarray]:
+    for k, frame in enumerate(frames):
+        image = check_image(frame, f"input frame {k}")
+        media.check_pixels(Path("<frames>"), image.shape[1], image.shape[0], max_pixels, "a frame")
+        yield _resize(image, size)
+
+
+def _frames_source(frames: Iterable, size, max_pixels) -> _Source:
+    """An ndarray stack (N, H, W[, C]) or any iterable of frames: a video at the output's rate
+    (``fps``, else the preset's); the schedule repeats over its frames."""
+    count = len(frames) if isinstance(frames, Sized) else None
+    checked = _checked_frames(frames, size, max_pixels)
+    first = next(checked, None)
+    if first is None:
+        raise InputError("the input holds no frames")
+    timed = ((image, None) for image in itertools.chain([first], checked))
+    return _Source(timed, (first.shape[1], first.shape[0]), False, count, None, timed.close)
+
+
+def _container_source(container, size, max_pixels) -> _Source:
+    """The first video stream of an open PyAV container, with its timestamps (the caller
+    keeps it open and closes it)."""
+    if not container.streams.video:
+        raise InputError("the PyAV container has no video stream")
+    stream = container.streams.video[0]
+    base = Fraction(stream.time_base) if stream.time_base else Fraction(1, 90000)
+    rate = stream.average_rate or stream.guessed_rate
+
+    def decoded() -> Generator[tuple[np.ndarray, Fraction | None], None, None]:
+        start, last = None, None
+        for packet in container.demux(stream):
+            for frame in packet.decode():
+                image = _resize(frame.to_ndarray(format="bgr24"), size)
+                pts = frame.pts if frame.pts is not None else 0
+                start = pts if start is None else start
+                t = (pts - start) * base
+                if last is not None and t <= last:
+                    t = last + base
+                last = t
+                yield image, t
+
+    timed: Generator[tuple[np.ndarray, Fraction | None], None, None] = decoded()
+    first = next(timed, None)
+    if first is None:
+        raise InputError("the PyAV container has no frame that can be decoded")
+    image = first[0]
+    media.check_pixels(Path("<container>"), image.shape[1], image.shape[0], max_pixels, "a frame")
+    frames = itertools.chain([first], timed)
+    return _Source(
+        frames,
+        (image.shape[1], image.shape[0]),
+        False,
+        stream.frames or None,
+        float(rate) if rate else None,
+        timed.close,
+        time_base=base,
+    )
+
+
 def _spooled(stream, size, max_pixels, fps) -> _Source:
     from ..io.pipe import Spool
 
@@ -215,22 +287,28 @@ def _spooled(stream, size, max_pixels, fps) -> _Source:
 
 
 def render_frames(
-    preset: Preset | str | Path,
-    input: str | Path | np.ndarray | None = None,
+    preset: Preset | dict | str | Path,
+    input=None,
     *,
     method: str | None = None,
     size: tuple[int, int] | None = None,
     max_pixels: int = DEFAULT_MAX_PIXELS,
-) -> Iterator[np.ndarray]:
+    fps: float | None = None,
+    timestamps: bool = False,
+) -> Iterator:
     """Generate the rendered frames of ``preset`` one at a time.
 
     Parameters
     ----------
-    preset : Preset, str or Path
-        A loaded preset, a bundled preset's name (``zoom-in``) or a preset file.
-    input : path or ndarray, optional
+    preset : Preset, dict, str or Path
+        A loaded preset, a preset's name (``zoom-in``), a preset file, or a plain dict
+        (validated as a file is).
+    input : path, ndarray, iterable of ndarrays, PyAV container or binary file, optional
         An image (each schedule frame is filtered from it), a video (the schedule is applied to
-        its successive frames, repeating), or an array. Default: the preset's sample.
+        its successive frames, repeating), an image as an array (H, W[, C]), a stack of frames
+        (N, H, W[, C]) or any iterable of frames (a video at ``fps``), an open PyAV input
+        container (its first video stream, with its timestamps), or a readable binary file
+        (copied to a temporary file first). Default: the preset's sample.
     method : str, optional
         Overrides the preset's ``method`` (green, exact, acha-peleg, martinsen, freeman).
     size : (W, H), optional
@@ -251,12 +329,15 @@ def render_frames(
     ((128, 128, 3), dtype('uint8'))
     >>> 1 + sum(1 for _ in frames)
     16
+    >>> [round(t, 3) for _, t in render_frames("zoom-in", timestamps=True)][:3]  # 12 fps
+    [0.0, 0.083, 0.167]
     """
     preset = as_preset(preset)
-    source = _open_source(preset.sample if input is None else input, size, max_pixels)
+    source = _open_source(preset.sample if input is None else input, size, max_pixels, fps)
+    step = 1 / Fraction(fps or source.fps or preset.fps).limit_denominator(1_000_000)
     try:
-        for image, _ in _frames(preset, source, method or preset.method):
-            yield image
+        for k, (image, t) in enumerate(_frames(preset, source, method or preset.method)):
+            yield (image, float(k * step if t is None else t)) if timestamps else image
     finally:
         source.close()
 

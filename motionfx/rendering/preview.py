@@ -100,6 +100,13 @@ class Sheet:
     rows: int
     gain: float | None = None
 
+    def _repr_png_(self) -> bytes:
+        """The sheet as PNG bytes: what Jupyter shows for a sheet at the end of a cell."""
+        ok, data = cv2.imencode(".png", self.image)
+        if not ok:  # pragma: no cover - OpenCV encodes every 8-bit BGR image
+            raise ValueError("the sheet cannot be encoded as PNG")
+        return data.tobytes()
+
     @property
     def sampled(self) -> bool:
         """True when the schedule had more frames than the sheet shows."""
