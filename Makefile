@@ -39,6 +39,14 @@ lint: $(STAMP)
 test-browser: $(STAMP)
 	$(PY) tests/browser/run_check.py
 
+# Jupyter (nbclient running a notebook) and MoviePy v2: tests/integrations/ (issue 24); installs
+# the integrations extra on first use.
+.PHONY: test-integrations
+test-integrations: $(STAMP)
+	$(PY) -c 'import nbclient, nbformat, ipykernel, moviepy' 2>/dev/null \
+		|| $(PY) -m pip install --quiet -e '.[integrations]'
+	$(PY) -m pytest -q -o addopts=-ra tests/integrations
+
 bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
 	$(PY) benchmarks/bench_render.py

@@ -62,7 +62,15 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
+#: Submodules of the facade that live in a layer: ``motionfx.moviepy`` (the MoviePy effect).
+ALIASES = {"motionfx.moviepy": "motionfx.workflows.moviepy"}
+
+
 def __getattr__(name: str):
+    if f"{__name__}.{name}" in ALIASES:
+        value = importlib.import_module(f"{__name__}.{name}")
+        globals()[name] = value
+        return value
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'motionfx' has no attribute {name!r}")
@@ -93,11 +101,13 @@ class _MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
     """Finds an old module path of :data:`MOVED` and hands back the module at its new one."""
 
     def find_spec(self, fullname, path=None, target=None):
-        if fullname not in MOVED:
+        if fullname not in MOVED and fullname not in ALIASES:
             return None
         return importlib.machinery.ModuleSpec(fullname, self)
 
     def create_module(self, spec):
+        if spec.name in ALIASES:  # a facade name, no warning
+            return importlib.import_module(ALIASES[spec.name])
         new = MOVED[spec.name]
         warnings.warn(
             f"{spec.name} moved to {new} in motionfx 0.4.0; import it from there",

@@ -1,0 +1,1 @@
+"""Checks against other tools (Jupyter, MoviePy): `make test-integrations`, run by CI."""
