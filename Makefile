@@ -44,6 +44,13 @@ test-browser: $(STAMP)
 .PHONY: test-cpu
 test-cpu: $(STAMP)
 	MOTIONFX_CPU_CHECK=1 $(PY) -m pytest -q tests/test_reproducible.py
+# Jupyter (nbclient running a notebook) and MoviePy v2: tests/integrations/ (issue 24); installs
+# the integrations extra on first use.
+.PHONY: test-integrations
+test-integrations: $(STAMP)
+	$(PY) -c 'import nbclient, nbformat, ipykernel, moviepy' 2>/dev/null \
+		|| $(PY) -m pip install --quiet -e '.[integrations]'
+	$(PY) -m pytest -q -o addopts=-ra tests/integrations
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
