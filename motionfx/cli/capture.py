@@ -10,7 +10,8 @@ import os
 from pathlib import Path
 
 from ..errors import MotionfxError, OutputError
-from .plumbing import _log, _positive_float, _positive_int
+from .arguments import _positive_float, _positive_int
+from .plumbing import _log
 
 
 def _float(text: str) -> float:

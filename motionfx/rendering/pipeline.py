@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import os
 import queue
 import re
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Sequence, Sized
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -59,9 +60,10 @@ class RenderSummary:
         return f"{frames}, {w}x{h}, {self.seconds:.2f} s -> {self.output}"
 
 
-def as_preset(preset: Preset | str | Path) -> Preset:
-    """A :class:`Preset` from itself, a bundled preset name or a path."""
-    return preset if isinstance(preset, Preset) else resolve_preset(preset)
+def as_preset(preset: Preset | dict | str | Path) -> Preset:
+    """A :class:`Preset` from itself, a preset name, a path or a plain dict
+    (:func:`~motionfx.presets.resolve_preset`)."""
+    return resolve_preset(preset)
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -161,12 +163,20 @@ def _open_source(
             f"size {size[0]}x{size[1]} = {size[0] * size[1]} pixels is over the "
             f"limit of {max_pixels} pixels (max_pixels)"
         )
+    if hasattr(input, "read"):  # a stream (-i -): copied to a file first, removed at close
+        return _spooled(input, size, max_pixels, fps)
+    if _is_container(input):
+        return _container_source(input, size, max_pixels)
+    if (isinstance(input, np.ndarray) and input.ndim == 4) or (
+        not isinstance(input, (np.ndarray, str, bytes, Path)) and isinstance(input, Iterable)
+    ):
+        return _frames_source(input, size, max_pixels)
     if isinstance(input, np.ndarray):
         image = _resize(check_image(input, "input"), size)
         return _Source(
             itertools.repeat((image, None)), (image.shape[1], image.shape[0]), True, None, None
         )
-    path = Path(input)
+    path = Path(os.fsdecode(input))
     if media.is_sequence(path):
         seq = media.open_sequence(path, max_pixels=max_pixels)
         w, h = size or seq.size
@@ -218,23 +228,115 @@ def _open_source(
     )
 
 
+def _is_container(input) -> bool:
+    """Whether ``input`` is an open PyAV input container (``av.open(...)``)."""
+    return type(input).__name__ == "InputContainer" and hasattr(input, "demux")
+
+
+def _checked_frames(frames: Iterable, size, max_pixels) -> Iterator[np.ndarray]:
+    for k, frame in enumerate(frames):
+        image = check_image(frame, f"input frame {k}")
+        media.check_pixels(Path("<frames>"), image.shape[1], image.shape[0], max_pixels, "a frame")
+        yield _resize(image, size)
+
+
+def _frames_source(frames: Iterable, size, max_pixels) -> _Source:
+    """An ndarray stack (N, H, W[, C]) or any iterable of frames: a video at the output's rate
+    (``fps``, else the preset's); the schedule repeats over its frames."""
+    count = len(frames) if isinstance(frames, Sized) else None
+    checked = _checked_frames(frames, size, max_pixels)
+    first = next(checked, None)
+    if first is None:
+        raise InputError("the input holds no frames")
+    timed = ((image, None) for image in itertools.chain([first], checked))
+    return _Source(timed, (first.shape[1], first.shape[0]), False, count, None, timed.close)
+
+
+def _container_source(container, size, max_pixels) -> _Source:
+    """The first video stream of an open PyAV container, with its timestamps (the caller
+    keeps it open and closes it)."""
+    if not container.streams.video:
+        raise InputError("the PyAV container has no video stream")
+    stream = container.streams.video[0]
+    base = Fraction(stream.time_base) if stream.time_base else Fraction(1, 90000)
+    rate = stream.average_rate or stream.guessed_rate
+
+    def decoded() -> Generator[tuple[np.ndarray, Fraction | None], None, None]:
+        start, last = None, None
+        for packet in container.demux(stream):
+            for frame in packet.decode():
+                image = _resize(frame.to_ndarray(format="bgr24"), size)
+                pts = frame.pts if frame.pts is not None else 0
+                start = pts if start is None else start
+                t = (pts - start) * base
+                if last is not None and t <= last:
+                    t = last + base
+                last = t
+                yield image, t
+
+    timed: Generator[tuple[np.ndarray, Fraction | None], None, None] = decoded()
+    first = next(timed, None)
+    if first is None:
+        raise InputError("the PyAV container has no frame that can be decoded")
+    image = first[0]
+    media.check_pixels(Path("<container>"), image.shape[1], image.shape[0], max_pixels, "a frame")
+    frames = itertools.chain([first], timed)
+    return _Source(
+        frames,
+        (image.shape[1], image.shape[0]),
+        False,
+        stream.frames or None,
+        float(rate) if rate else None,
+        timed.close,
+        time_base=base,
+    )
+
+
+def _spooled(stream, size, max_pixels, fps) -> _Source:
+    from ..io.pipe import Spool
+
+    spool = Spool(stream)
+    try:
+        source = _open_source(spool.path, size, max_pixels, fps)
+    except BaseException:
+        spool.close()
+        raise
+    inner = source.close
+
+    def close() -> None:
+        try:
+            inner()
+        finally:
+            spool.close()
+
+    source.close = close
+    source.paths = ()
+    return source
+
+
 def render_frames(
-    preset: Preset | str | Path,
-    input: str | Path | np.ndarray | None = None,
+    preset: Preset | dict | str | Path,
+    input=None,
     *,
     method: str | None = None,
     size: tuple[int, int] | None = None,
     max_pixels: int = DEFAULT_MAX_PIXELS,
-) -> Iterator[np.ndarray]:
+    fps: float | None = None,
+    timestamps: bool = False,
+) -> Iterator:
     """Generate the rendered frames of ``preset`` one at a time.
 
     Parameters
     ----------
-    preset : Preset, str or Path
-        A loaded preset, a bundled preset's name (``zoom-in``) or a preset file.
-    input : path or ndarray, optional
+    preset : Preset, dict, str or Path
+        A loaded preset, a preset's name (``zoom-in``), a preset file, or a plain dict
+        (validated as a file is).
+    input : path, ndarray, iterable of ndarrays, PyAV container or binary file, optional
         An image (each schedule frame is filtered from it), a video (the schedule is applied to
-        its successive frames, repeating), or an array. Default: the preset's sample.
+        its successive frames, repeating), an image as an array (H, W[, C]), a stack of frames
+        (N, H, W[, C]) or any iterable of frames (a video at ``fps``), an open PyAV input
+        container (its first video stream, with its timestamps), or a readable binary file
+        (copied to a temporary file first). Default: the preset's sample.
     method : str, optional
         Overrides the preset's ``method`` (green, exact, acha-peleg, martinsen, freeman).
     size : (W, H), optional
@@ -255,14 +357,21 @@ def render_frames(
     ((128, 128, 3), dtype('uint8'))
     >>> 1 + sum(1 for _ in frames)
     16
+    >>> [round(t, 3) for _, t in render_frames("zoom-in", timestamps=True)][:3]  # 12 fps
+    [0.0, 0.083, 0.167]
     """
     preset = as_preset(preset)
     source = _open_source(
-        preset.sample if input is None else input, size, max_pixels, viewport=preset.uses_viewport
+        preset.sample if input is None else input,
+        size,
+        max_pixels,
+        fps,
+        viewport=preset.uses_viewport,
     )
+    step = 1 / Fraction(fps or source.fps or preset.fps).limit_denominator(1_000_000)
     try:
-        for image, _ in _frames(preset, source, method or preset.method):
-            yield image
+        for k, (image, t) in enumerate(_frames(preset, source, method or preset.method)):
+            yield (image, float(k * step if t is None else t)) if timestamps else image
     finally:
         source.close()
 
@@ -400,12 +509,14 @@ def default_output(preset: Preset, suffix: str = ".mp4") -> Path:
 class Encoding:
     """How outputs are encoded (see :func:`motionfx.io.open_writer`): ``codec`` and
     ``quality`` for .mp4/.webm (quality also for .webp), ``compression_level`` for PNG
-    frames, ``audio`` False to drop an input video's audio."""
+    frames, ``audio`` False to drop an input video's audio, ``format`` the container of a
+    stream output (``-o -``: matroska, mp4, nut, yuv4mpegpipe)."""
 
     codec: str | None = None
     quality: float | None = None
     compression_level: int | None = None
     audio: bool = True
+    format: str | None = None
 
 
 def write_frames(
@@ -445,7 +556,7 @@ def write_frames(
             writers = []
             for path in outputs:
                 kind = media.output_kind(path)
-                video = kind in media.VIDEO_KINDS
+                video = kind in media.VIDEO_KINDS or kind == media.PIPE
                 writers.append(
                     stack.enter_context(
                         media.open_writer(
@@ -458,6 +569,7 @@ def write_frames(
                             compression_level=encoding.compression_level if kind == "png" else None,
                             audio=audio if video and encoding.audio else None,
                             time_base=time_base if video else None,
+                            format=encoding.format if kind == media.PIPE else None,
                         )
                     )
                 )
@@ -622,7 +734,9 @@ def _render_stream(
     outputs = (
         [default_output(preset)]
         if output is None
-        else ([output] if isinstance(output, (str, Path)) else list(output))
+        else (
+            [output] if isinstance(output, (str, Path)) or media.is_stream(output) else list(output)
+        )
     )
     if not outputs:
         raise OutputError("no output given: name at least one file or folder")
@@ -635,9 +749,15 @@ def _render_stream(
     notes = []
     try:
         for path in outputs:
-            media.check_not_input(path, list(source.paths))
+            if not media.is_stream(path):
+                media.check_not_input(path, list(source.paths))
         if source.audio is not None and encoding.audio:
-            dropped = [str(p) for p in outputs if media.output_kind(p) not in media.VIDEO_KINDS]
+            dropped = [
+                str(p)
+                for p in outputs
+                if media.output_kind(p) not in media.VIDEO_KINDS
+                and not (media.output_kind(p) == media.PIPE and encoding.format != "yuv4mpegpipe")
+            ]
             if dropped:
                 notes.append(
                     f"the input's audio was not kept in {', '.join(dropped)} (no audio "
@@ -667,7 +787,11 @@ def _render_stream(
     if frame_size is None:  # the writers refuse to commit an empty output before this
         raise OutputError(f"{outputs[0]}: no frames were written; nothing saved")
     return RenderSummary(
-        written, frame_size, time.perf_counter() - t0, Path(outputs[0]), tuple(notes)
+        written,
+        frame_size,
+        time.perf_counter() - t0,
+        Path("-") if media.is_stream(outputs[0]) else Path(outputs[0]),
+        tuple(notes),
     )
 
 

@@ -1,0 +1,156 @@
+"""The command line's argument types and the option groups several commands share (output
+encoding, batch workers), so that each command's parser reads as a list of its flags."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..errors import MotionfxError
+from ..presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
+
+
+def _output_options(p: argparse.ArgumentParser, top: bool) -> None:
+    """-q and -v, accepted before and after the command's name; a command's own defaults are
+    SUPPRESS so that they do not undo 'motionfx -q CMD'."""
+    p.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        default=False if top else argparse.SUPPRESS,
+        help="errors only: no progress bar, no messages",
+    )
+    p.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0 if top else argparse.SUPPRESS,
+        help="more detail: which files were used",
+    )
+
+
+def _batch_options(p: argparse.ArgumentParser) -> None:
+    """Where a batch runs, and what it redoes: batch and dataset."""
+    p.add_argument(
+        "--workers",
+        type=_non_negative_int,
+        metavar="N",
+        help="local Dask worker processes, one thread each (default: one per core; "
+        "0: in this process, no Dask)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDR",
+        help="a running Dask scheduler, tcp://host:8786 (default: $MOTIONFX_SCHEDULER); its "
+        "workers need motionfx and the same paths",
+    )
+    p.add_argument("--force", action="store_true", help="redo items that are complete")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
+    return value
+
+
+def _fps(text: str) -> float:
+    """An argparse type: a frame rate from MIN_FPS to MAX_FPS (as a preset's ``fps``)."""
+    from ..presets import MAX_FPS, MIN_FPS
+
+    value = _positive_float(text)
+    if not MIN_FPS <= value <= MAX_FPS:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is out of range (frames per second: {MIN_FPS:g} to {MAX_FPS:g})"
+        )
+    return value
+
+
+def _whole_number(minimum: int):
+    """An argparse type: a whole number of at least ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{text!r} must be a whole number >= {minimum}")
+        return value
+
+    return parse
+
+
+_positive_int, _non_negative_int = _whole_number(1), _whole_number(0)
+
+
+def _shutter(text: str) -> float:
+    from ..presets.camera import shutter_fraction
+
+    try:
+        return shutter_fraction(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _seconds(text: str) -> float:
+    """Seconds: ``10`` or ``10s``, positive."""
+    value = text[:-1] if text.endswith("s") else text
+    try:
+        seconds = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a time (10 or 10s)") from None
+    if not 0 < seconds < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive time")
+    return seconds
+
+
+def _size(text: str) -> tuple[int, int]:
+    from ..rendering.pipeline import parse_size
+
+    try:
+        return parse_size(text)
+    except MotionfxError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _methods(text: str) -> list[str]:
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    twice = sorted({name for i, name in enumerate(names) if name in names[:i]})
+    if twice:
+        raise argparse.ArgumentTypeError(f"{twice[0]!r} is given twice; each method is one tile")
+    bad = [name for name in names if name not in METHOD_NAMES]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(
+            f"unknown method {bad[0]!r}; allowed: {', '.join(METHOD_NAMES)}"
+            if bad
+            else f"give at least one of {', '.join(METHOD_NAMES)}"
+        )
+    return names
+
+
+def _camera_options(p) -> None:
+    """The flags of camera moves (issue 21) that override a preset's fields."""
+    p.add_argument(
+        "--blur",
+        choices=("from-input", "shutter"),
+        help="from-input: the paper's (each frame filtered from the input); shutter: "
+        "each frame's own motion while the shutter is open",
+    )
+    p.add_argument(
+        "--shutter",
+        type=_shutter,
+        metavar="ANGLE",
+        help="shutter angle in degrees, 0-360 (180: half the frame interval), or a "
+        "fraction: 1/2, 50%%",
+    )
+    p.add_argument(
+        "--duration",
+        type=_seconds,
+        metavar="SECONDS",
+        help="exactly SECONDS x fps frames (10 or 10s); the last keyframe is held",
+    )
+    p.add_argument("--repeat", type=_positive_int, metavar="N", help="play the schedule N times")
