@@ -26,6 +26,9 @@ _EXPORTS = {
     "green_filter": "engine.green",
     "directional_green_filter": "engine.green",
     "exact_warp": "engine.warp",
+    "affine_green_filter": "engine.affine",
+    "exact_affine_warp": "engine.affine",
+    "rotation_flow": "engine.affine",
     "acha_peleg": "engine.baselines",
     "martinsen_zoom": "engine.baselines",
     "freeman_motion": "engine.baselines",
@@ -54,6 +57,10 @@ _EXPORTS = {
     "check_image_output": "io",
     "estimate_affine": "analysis.estimate",
     "AffineParams": "analysis.estimate",
+    "capture": "analysis.capture",
+    "Capture": "analysis.capture",
+    "motion_map": "analysis.motionmap",
+    "MotionMap": "analysis.motionmap",
     "warmup": "engine.green",
     "set_threads": "engine.threads",
     "get_threads": "engine.threads",
@@ -62,7 +69,15 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
+#: Submodules of the facade that live in a layer: ``motionfx.moviepy`` (the MoviePy effect).
+ALIASES = {"motionfx.moviepy": "motionfx.workflows.moviepy"}
+
+
 def __getattr__(name: str):
+    if f"{__name__}.{name}" in ALIASES:
+        value = importlib.import_module(f"{__name__}.{name}")
+        globals()[name] = value
+        return value
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'motionfx' has no attribute {name!r}")
@@ -93,11 +108,13 @@ class _MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
     """Finds an old module path of :data:`MOVED` and hands back the module at its new one."""
 
     def find_spec(self, fullname, path=None, target=None):
-        if fullname not in MOVED:
+        if fullname not in MOVED and fullname not in ALIASES:
             return None
         return importlib.machinery.ModuleSpec(fullname, self)
 
     def create_module(self, spec):
+        if spec.name in ALIASES:  # a facade name, no warning
+            return importlib.import_module(ALIASES[spec.name])
         new = MOVED[spec.name]
         warnings.warn(
             f"{spec.name} moved to {new} in motionfx 0.4.0; import it from there",
