@@ -36,6 +36,14 @@ lint: $(STAMP)
 
 # Plays the rendered .mp4/.webm/.gif (and controls) in headless Chromium: tests/browser/.
 .PHONY: test-browser
+# Camera moves (issue 21): the long physics checks, and docs/camera-table.md rebuilt beside them.
+.PHONY: test-camera camera-docs
+test-camera: $(STAMP)
+	MOTIONFX_LONG_TESTS=1 $(PY) -m pytest -q tests/test_camera.py
+
+camera-docs: $(STAMP)
+	$(PY) docs/make_camera.py
+
 test-browser: $(STAMP)
 	$(PY) tests/browser/run_check.py
 
@@ -45,6 +53,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_formats.py
 	$(PY) benchmarks/bench_batch.py
 	$(PY) benchmarks/bench_chunked.py
+	$(PY) benchmarks/bench_camera.py
 
 presets: $(STAMP)
 	$(PY) -m motionfx render-all --out out

@@ -47,12 +47,20 @@ def source(width: int = 1200, height: int = 120, seed: int = 3) -> np.ndarray:
     return img
 
 
-def preset_text(case: str, sample: Path, out: tuple[int, int], blur: str, shutter="180") -> str:
-    z0, z1, c0, c1 = CASES[case]
+def _path(case):
+    """(z0, z1, cx0, cx1, cy0, cy1) of a case (cy 0.5 when a case gives only x)."""
+    values = tuple(CASES[case])
+    return values if len(values) == 6 else values + (0.5, 0.5)
+
+
+def preset_text(
+    case: str, sample: Path, out: tuple[int, int], blur: str, shutter="180", reference=(1200, 120)
+) -> str:
+    z0, z1, c0, c1, y0, y1 = _path(case)
     return f"""
 name: physics
 sample: {sample}
-reference_size: [1200, 120]
+reference_size: [{reference[0]}, {reference[1]}]
 fps: {FPS:g}
 loop: none
 blur: {blur}
@@ -60,8 +68,8 @@ shutter: {shutter}
 duration: {FRAMES / FPS:g}s
 output_size: [{out[0]}, {out[1]}]
 frames:
-  - camera: {{zoom: {z0}, center: [{c0}, 0.5]}}
-  - camera: {{zoom: {z1}, center: [{c1}, 0.5]}}
+  - camera: {{zoom: {z0}, center: [{c0}, {y0}]}}
+  - camera: {{zoom: {z1}, center: [{c1}, {y1}]}}
     at: {FRAMES / FPS:g}s
     ease: in-out
 """
@@ -69,9 +77,9 @@ frames:
 
 def view_at(case: str, t: float) -> tuple[float, float, float]:
     """(zoom, cx, cy) at time t in seconds (the last keyframe on frame FRAMES − 1)."""
-    z0, z1, c0, c1 = CASES[case]
+    z0, z1, c0, c1, y0, y1 = _path(case)
     u = in_out(min(max(t / ((FRAMES - 1) / FPS), 0.0), 1.0))
-    return z0 * (z1 / z0) ** u, c0 + u * (c1 - c0), 0.5
+    return z0 * (z1 / z0) ** u, c0 + u * (c1 - c0), y0 + u * (y1 - y0)
 
 
 def view_map(zoom, cx, cy, src_size, out_size) -> np.ndarray:

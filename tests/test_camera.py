@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import subprocess
 import sys
 
@@ -385,3 +386,38 @@ def test_motionfx_new_writes_blur_shutter(tmp_path):
     preset, paper = load_preset(path), load_preset(PRESETS_DIR / "zoom-in.yaml")
     assert preset.blur == "shutter" and paper.blur == "from-input"
     assert preset.keyframes[0].x == paper.keyframes[0].x
+
+
+@pytest.mark.skipif(
+    not os.environ.get("MOTIONFX_LONG_TESTS"),
+    reason="300 frames: run by 'make test-camera' (CI), MOTIONFX_LONG_TESTS=1",
+)
+def test_an_independent_estimator_follows_the_schedule_over_300_frames(strip):
+    # every frame of the fast zoom-pan against the exact view the schedule asks for, by
+    # OpenCV's findTransformECC (affine): at most 1 px at the frame corners, at every frame,
+    # so no drift. Measured: 0.24 px at worst.
+    folder, sample, image = strip
+    case = "zoom-pan fast"
+    path = folder / "ecc.yaml"
+    path.write_text(phys.preset_text(case, sample, OUT, "shutter"))
+    preset = load_preset(path)
+    frames = camera_frames(
+        preset, itertools.repeat((image, None), phys.FRAMES), "green", None, render_frame
+    )
+    w, h = OUT
+    corners = np.array([[0, 0, 1], [w - 1, 0, 1], [0, h - 1, 1], [w - 1, h - 1, 1.0]]).T
+    criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 100, 1e-6)
+    worst = 0.0
+    count = 0
+    for k, (frame, _) in enumerate(frames):
+        view = phys.view_map(*phys.view_at(case, k / phys.FPS), (1200, 120), OUT)
+        exact = cv2.cvtColor(phys.warp(image, view, OUT), cv2.COLOR_BGR2GRAY)
+        gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY).astype(np.float32)
+        _, warp = cv2.findTransformECC(
+            gray, exact, np.eye(2, 3, dtype=np.float32), cv2.MOTION_AFFINE, criteria, None, 5
+        )
+        moved = np.vstack([warp, [0, 0, 1]]) @ corners
+        worst = max(worst, float(np.abs(moved - corners)[:2].max()))
+        count += 1
+    assert count == phys.FRAMES
+    assert worst <= 1.0, worst
