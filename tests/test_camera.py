@@ -421,3 +421,19 @@ def test_an_independent_estimator_follows_the_schedule_over_300_frames(strip):
         count += 1
     assert count == phys.FRAMES
     assert worst <= 1.0, worst
+
+
+def test_regions_in_image_coordinates_are_the_same_pixels(tmp_path):
+    from motionfx.presets import region_mask
+
+    def mask(region):
+        preset = load_preset(_preset(tmp_path, f"region: {region}\nframes: [{{}}]\n", "r.yaml"))
+        return region_mask(preset.layers[0].region, (400, 300), (400, 300))
+
+    # the top-left 40x20 pixels: rows 0..19 of the image, y 280..299 up from the bottom row
+    image, paper = mask("{rect: [0, 0, 40, 20], coords: image}"), mask("{rect: [0, 280, 40, 20]}")
+    assert np.array_equal(image, paper) and image[:20, :40].all() and image.sum() == 800
+    ell = mask("{ellipse: [100.5, 50.5, 10, 6], coords: image}")
+    assert np.array_equal(ell, mask("{ellipse: [100, 249, 10, 6]}")) and ell[50, 100] == 1
+    tri = mask("{polygon: [[10.5, 10.5], [60.5, 10.5], [10.5, 60.5]], coords: image}")
+    assert tri[12, 12] == 1 and tri[58, 58] == 0

@@ -28,14 +28,17 @@ from pathlib import Path
 import numpy as np
 from yaml.nodes import Node, SequenceNode
 
-from .fields import MAX_REFERENCE_SIDE, _describe, _is_null, _keys, _number, _string
+from .fields import MAX_REFERENCE_SIDE, _choice, _describe, _is_null, _keys, _number, _string
 from .loading import _Doc
 
 #: The shapes a region may be, one per region.
 SHAPES = ("ellipse", "rect", "polygon", "mask")
 #: Most corners of a polygon (the self-intersection check is quadratic in them).
 MAX_POLYGON_POINTS = 256
-_REGION_KEYS = (*SHAPES, "feather")
+_REGION_KEYS = (*SHAPES, "feather", "coords")
+#: ``coords``: ``paper`` (default: y up from the bottom pixel's centre) or ``image`` (as image
+#: editors and ``camera: center`` give them: (0, 0) the top-left corner, y down).
+COORDS = ("paper", "image")
 # A coordinate this far beyond the image's edge (rounding of a printed value) still counts as
 # inside.
 _EDGE_SLACK = 1e-9
@@ -197,6 +200,8 @@ def parse_region(
         for name, value, item in zip(names, (c, d), shape_node.value[2:]):
             if value <= 0.0:
                 raise doc.error(item, shape_field, f"{name} = {value:g} must be > 0 (pixels)")
+    if "coords" in keys and _choice(doc, keys["coords"][1], f"{field}.coords", COORDS) == "image":
+        values = from_image_coords(shape, values, height)
     box = _bounds(shape, values)
     low_x, low_y, high_x, high_y = box
     if not (
@@ -250,6 +255,28 @@ def _covers_a_pixel(
     values = tuple(v + shift[i % len(shift)] for i, v in enumerate(region.values))
     window = Region(region.shape, values)
     return bool(region_mask(window, (w, h), (w, h)).any())
+
+
+def from_image_coords(shape: str, values: tuple[float, ...], height: int) -> tuple[float, ...]:
+    """A shape given in image coordinates (x right, y down, (0, 0) the top-left corner of the
+    image, a pixel covering [c, c + 1) × [r, r + 1)) in the paper's frame (y up, pixel centres
+    on integers): a point (x, y) is (x − ½, H − ½ − y); a rect [x, y, w, h] names its top-left
+    pixel, so its bottom-left one is (x, H − y − h).
+
+    Examples
+    --------
+    >>> from_image_coords("ellipse", (50.0, 10.0, 5.0, 3.0), 100)
+    (49.5, 89.5, 5.0, 3.0)
+    >>> from_image_coords("rect", (0.0, 0.0, 10.0, 20.0), 100)   # the top-left 10x20 pixels
+    (0.0, 80.0, 10.0, 20.0)
+    """
+    if shape == "ellipse":
+        cx, cy, rx, ry = values
+        return cx - 0.5, height - 0.5 - cy, rx, ry
+    if shape == "rect":
+        x, y, w, h = values
+        return x, height - y - h, w, h
+    return tuple(v - 0.5 if i % 2 == 0 else height - 0.5 - v for i, v in enumerate(values))
 
 
 def _bounds(shape: str, values: tuple[float, ...]) -> tuple[float, float, float, float]:
