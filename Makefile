@@ -16,7 +16,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e '.[test,studio]'
 	$(PY) -m pip install --quiet --no-deps $(ALBUMENTATIONS)
 	$(PY) -m pip install --quiet $(ALBUMENTATIONS_DEPS)
 	$(PY) -m motionfx warmup

@@ -40,6 +40,7 @@ from .plumbing import (
 )
 from .presets import cmd_new, cmd_presets, cmd_preview, cmd_show
 from .render import cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
+from .studio import cmd_studio
 from .workflows import cmd_batch, cmd_dataset
 
 
@@ -281,6 +282,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-pixels", type=_positive_int, default=None)
     _batch_options(p)
 
+    p = sub.add_parser("studio", help="author a preset live in the browser (extra: studio)")
+    p.add_argument("preset", nargs="?", help="a preset name or YAML file (default: a starter)")
+    p.add_argument(
+        "-i", "--input", metavar="IMAGE", help="the image to preview on (default: the sample)"
+    )
+    p.add_argument(
+        "-o", "--out", default="out", metavar="DIR", help="renders go here (default ./out)"
+    )
+    p.add_argument(
+        "--port", type=_non_negative_int, default=0, help="port on 127.0.0.1 (default: a free one)"
+    )
+    p.add_argument("--open", action="store_true", help="open the page in the web browser")
+
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
     return parser
@@ -411,6 +425,7 @@ _COMMANDS = {
     "new": cmd_new,
     "batch": cmd_batch,
     "dataset": cmd_dataset,
+    "studio": cmd_studio,
 }
 
 
