@@ -27,7 +27,17 @@ PACKAGE = ROOT / "motionfx"
 #: package, its own name); ``motionfx`` is the package's ``__init__`` (the public API,
 #: imported lazily), which sits with ``__main__`` above everything. Its ``__version__`` is a
 #: constant that any layer may read (``from .. import __version__`` is not counted).
-LAYERS = ("errors", "engine", "io", "presets", "rendering", "analysis", "workflows", "studio", "cli")
+LAYERS = (
+    "errors",
+    "engine",
+    "io",
+    "presets",
+    "rendering",
+    "analysis",
+    "workflows",
+    "studio",
+    "cli",
+)
 TOP = ("motionfx", "__main__")
 
 

@@ -40,7 +40,7 @@ from .plumbing import (
 )
 from .presets import cmd_new, cmd_presets, cmd_preview, cmd_show
 from .render import cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
-from .studio import cmd_studio
+from .studio import add_studio_parser, cmd_studio
 from .workflows import cmd_batch, cmd_dataset
 
 
@@ -281,19 +281,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
     p.add_argument("--max-pixels", type=_positive_int, default=None)
     _batch_options(p)
-
-    p = sub.add_parser("studio", help="author a preset live in the browser (extra: studio)")
-    p.add_argument("preset", nargs="?", help="a preset name or YAML file (default: a starter)")
-    p.add_argument(
-        "-i", "--input", metavar="IMAGE", help="the image to preview on (default: the sample)"
-    )
-    p.add_argument(
-        "-o", "--out", default="out", metavar="DIR", help="renders go here (default ./out)"
-    )
-    p.add_argument(
-        "--port", type=_non_negative_int, default=0, help="port on 127.0.0.1 (default: a free one)"
-    )
-    p.add_argument("--open", action="store_true", help="open the page in the web browser")
+    add_studio_parser(sub)
 
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
@@ -405,10 +393,6 @@ def cmd_warmup(args) -> int:
         f"compiled, the rest loaded) in {info['seconds']:.1f} s; cache {info['cache']}"
     )
     return 0
-
-
-#: The paper's Fig. 8 case: (u0, u1, x_U) = (v0, v2, y_V) = (−4, 0.0625, 64) on the zoom
-#: sample, Acha–Peleg with σ = 5, Martinsen with γ = 7 about c = (64, 64).
 
 
 _COMMANDS = {

@@ -14,6 +14,20 @@ from .plumbing import _log
 STUDIO_MODULES = ("starlette", "uvicorn", "ruamel.yaml")
 
 
+def add_studio_parser(sub) -> None:
+    """The sub-parser of ``motionfx studio`` (called by :func:`motionfx.cli.main.build_parser`)."""
+    from .plumbing import _non_negative_int
+
+    p = sub.add_parser("studio", help="author a preset live in the browser (extra: studio)")
+    p.add_argument("preset", nargs="?", help="a preset name or YAML file (default: a starter)")
+    p.add_argument("-i", "--input", metavar="IMAGE", help="the image to preview on")
+    p.add_argument("-o", "--out", default="out", metavar="DIR", help="renders go here (./out)")
+    p.add_argument(
+        "--port", type=_non_negative_int, default=0, help="port on 127.0.0.1 (default: a free one)"
+    )
+    p.add_argument("--open", action="store_true", help="open the page in the web browser")
+
+
 def _missing() -> list[str]:
     missing = []
     for name in STUDIO_MODULES:
