@@ -34,10 +34,14 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check motionfx tests benchmarks docs
 	$(VENV)/bin/mypy motionfx
 
-# Plays the rendered .mp4/.webm/.gif (and controls) in headless Chromium: tests/browser/.
+# Plays the rendered .mp4/.webm/.gif (and controls) in headless Chromium: tests/browser/;
+# then drives motionfx studio in it with Playwright (installed on first use; the system's
+# Chromium, no browser download).
 .PHONY: test-browser
 test-browser: $(STAMP)
 	$(PY) tests/browser/run_check.py
+	$(PY) -c "import playwright" 2>/dev/null || $(PY) -m pip install --quiet 'playwright>=1.40'
+	$(PY) tests/browser/studio_check.py
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py

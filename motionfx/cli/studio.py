@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import sys
+import threading
 import webbrowser
 from pathlib import Path
 
@@ -68,14 +69,15 @@ def cmd_studio(args) -> int:
         raise InputError("motionfx studio without a preset needs an image: -i IMAGE")
     out_dir = Path(args.out).resolve()
     studio = Studio(document, image.resolve(), out_dir, bundled=bundled)
-    from ..engine.green import warmup
-
-    warmup()
     sock = bind(args.port)
     studio.port = sock.getsockname()[1]
     address = url(studio)
 
     def ready() -> None:
+        from ..engine.green import warmup
+
+        # the kernels loaded (or compiled, once per machine) while the page opens
+        threading.Thread(target=warmup, daemon=True).start()
         print(f"motionfx studio: {address}", flush=True)
         if args.open:
             webbrowser.open(address)

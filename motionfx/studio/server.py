@@ -214,6 +214,7 @@ class Studio:
                 assert ok
                 info = timeline(preset)
                 info["size"] = [small.shape[1], small.shape[0]]
+                info["frame"] = frame
                 info["flows"] = [{"x": _flow(e.x), "y": _flow(e.y)} for e in entries]
                 return png.tobytes(), info
         finally:

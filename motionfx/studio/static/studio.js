@@ -261,8 +261,12 @@ function retime(li, ki, frame) {
   edited();
 }
 
-function addKeyframe() {
+async function addKeyframe() {
   if (!S.info) return;
+  // the frame under the cursor first (its flows are what the new keyframe holds)
+  for (let i = 0; i < 250 && (S.info.frame !== S.frame || S.inflight || S.dirty); i++) {
+    await new Promise((done) => setTimeout(done, 20));
+  }
   const li = S.sel.layer, fps = Number(S.doc.fps);
   const positions = S.info.layers[li].keyframes.map((k) => k.frame);
   const f = S.frame;
@@ -271,7 +275,9 @@ function addKeyframe() {
   if (j < 0) j = positions.length;
   const list = frames(li);
   const before = keyframe(li, j - 1, true);
-  const fresh = clone(before);
+  // the new keyframe holds the motion the schedule has at this frame (the flows of the frame
+  // shown, back at the reference size): this frame looks the same until it is edited
+  const fresh = S.info.frame === f ? heldMotion(S.info.flows[li]) : clone(before) || {};
   delete fresh.tween; delete fresh.at; delete fresh.ease;
   fresh.at = round(f / fps, 6);
   if (j < list.length) {
@@ -284,6 +290,23 @@ function addKeyframe() {
   list.splice(j, 0, fresh);
   select(li, j);
   edited();
+}
+
+function heldMotion(flow) {
+  const [W, H] = refSize();
+  const [w, h] = S.info.size;
+  const axis = (f, scale, names) => {
+    if (!f) return undefined;
+    const u0 = f.offset * scale;
+    if (Math.abs(f.slope) < 1e-12) return Math.abs(u0) < 1e-12 ? undefined : { [names[0]]: round(u0, 4) };
+    return { [names[1]]: round(f.slope, 6), [names[2]]: round(-u0 / f.slope, 2) };
+  };
+  const key = {};
+  const x = axis(flow && flow.x, W / w, ["u0", "u1", "x_U"]);
+  const y = axis(flow && flow.y, H / h, ["v0", "v2", "y_V"]);
+  if (x) key.x = x;
+  if (y) key.y = y;
+  return key;
 }
 
 function deleteKeyframe() {
@@ -612,10 +635,15 @@ async function render(overwrite = false) {
 async function start() {
   const state = await (await api("api/state")).json();
   S.state = state; S.doc = state.doc; S.schema = state.schema;
-  $("docname").textContent = state.preset || "untitled";
+  $("docname").textContent = state.name;
+  $("docname").title = state.preset || "not saved yet";
   for (const m of state.methods) $("beside").append(el("option", { value: m, text: m }));
   for (const f of state.formats) $("format").append(el("option", { value: f, text: f }));
-  for (const [name, folder] of Object.entries(state.folders)) $("savefolder").append(el("option", { value: name, text: `in ${folder}` }));
+  for (const [name, folder] of Object.entries(state.folders)) {
+    const base = folder.split("/").filter(Boolean).pop() || folder;
+    const what = name === "out" ? "output folder" : "preset's folder";
+    $("savefolder").append(el("option", { value: name, text: `in the ${what} (${base}/)`, title: folder }));
+  }
   $("savename").value = state.name;
   $("base").src = `api/image?longest=${S.longest}&token=${encodeURIComponent(TOKEN)}`;
   await $("base").decode().catch(() => {});

@@ -1,0 +1,227 @@
+#!/usr/bin/env python3
+"""``make test-browser``: motionfx studio driven in the system's headless Chromium (Playwright).
+
+Starts ``motionfx studio both-eyes`` as a user would, opens its printed URL and, with the mouse:
+selects the left eye's second keyframe and drags its fixed point, draws an ellipse region on the
+right eye's layer, scrubs to frame 3, adds a keyframe there and sets its easing to ``in-out``,
+puts the exact warp beside the preview; then checks that the preview changed, saves the YAML,
+loads it with the loader, and compares the page's preview, bit for bit, with the engine's render
+of the saved file at the preview's size (``motionfx.render(..., frame=k, size=...)``).
+``--screenshot FILE`` keeps a picture of the page (the README's).
+
+Usage: ``studio_check.py [--screenshot FILE] [--browser PATH] [--timeout S]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import check_playback  # noqa: E402 - a sibling script: find_browser
+
+ROOT = Path(__file__).resolve().parents[2]
+#: Chromium as root in a container, quiet and without network of its own.
+FLAGS = [
+    "--no-sandbox",
+    "--headless",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+
+_BLOB = """async (what) => {
+  const blob = what === 'beside' ? await (await fetch(document.getElementById('besideimg').src)).blob()
+                                 : window.studio.previewBlob;
+  const bytes = new Uint8Array(await blob.arrayBuffer());
+  let text = '';
+  for (let i = 0; i < bytes.length; i += 8192) text += String.fromCharCode(...bytes.subarray(i, i + 8192));
+  return btoa(text);
+}"""
+_SETTLED = (
+    "() => window.studio.ready && !window.studio.inflight && !window.studio.dirty"
+    " && window.studio.pending.length === 0 && window.studio.previews > 0"
+)
+
+
+def start_studio(preset: str, out: Path, extra: list[str] = ()) -> tuple[subprocess.Popen, str]:
+    """``motionfx studio PRESET -o OUT``, and the URL it printed (within 120 s)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "motionfx", "studio", preset, "-o", str(out), *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=out.parent,
+    )
+    deadline = time.monotonic() + 120
+    import selectors
+
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stdout, selectors.EVENT_READ)
+    while time.monotonic() < deadline:
+        if sel.select(timeout=1):
+            line = proc.stdout.readline()
+            if line.startswith("motionfx studio: http://127.0.0.1:"):
+                return proc, line.split(": ", 1)[1].strip()
+            if not line:
+                break
+    proc.kill()
+    raise RuntimeError(f"the studio printed no URL: {proc.stderr.read()[-500:]}")
+
+
+def stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.send_signal(2)
+        try:
+            proc.wait(20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def png(data: str) -> np.ndarray:
+    return cv2.imdecode(np.frombuffer(base64.b64decode(data), np.uint8), cv2.IMREAD_UNCHANGED)
+
+
+def drag(page, x0: float, y0: float, x1: float, y1: float, steps: int = 8) -> None:
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    page.mouse.move(x1, y1, steps=steps)
+    page.mouse.up()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--screenshot", type=Path, help="keep a screenshot of the page here")
+    parser.add_argument("--browser", help="the Chromium binary (default: $CHROMIUM, then PATH)")
+    parser.add_argument("--timeout", type=float, default=60.0, help="per browser step, s")
+    args = parser.parse_args(argv)
+    browser_path = check_playback.find_browser(args.browser)
+    if browser_path is None:
+        print("studio-check: no Chromium found (apt-get install chromium)", file=sys.stderr)
+        return 2
+    from playwright.sync_api import sync_playwright
+
+    from motionfx import load_preset, render
+
+    with tempfile.TemporaryDirectory(prefix="motionfx-studio-check-") as tmp:
+        out = Path(tmp) / "out"
+        proc, url = start_studio("both-eyes", out)
+        try:
+            with sync_playwright() as pw:
+                browser = pw.chromium.launch(executable_path=browser_path, args=FLAGS)
+                page = browser.new_page(viewport={"width": 1400, "height": 900})
+                page.set_default_timeout(args.timeout * 1000)
+                page.on("dialog", lambda dialog: dialog.accept())
+                page.goto(url)
+                page.wait_for_function(_SETTLED)
+                first = png(page.evaluate(_BLOB, "main"))
+
+                # 1. the left eye's second keyframe; drag its fixed point 30 px right, 12 up
+                page.click('.marker[data-layer="0"][data-key="1"]')
+                handle = page.locator("#fixedpoint").bounding_box()
+                assert handle is not None, "no fixed-point handle"
+                cx, cy = handle["x"] + handle["width"] / 2, handle["y"] + handle["height"] / 2
+                before = page.evaluate("() => window.studio.doc.layers[0].frames[1].x.x_U")
+                drag(page, cx, cy, cx + 30, cy - 12)
+                after = page.evaluate("() => window.studio.doc.layers[0].frames[1].x.x_U")
+                assert after > before + 10, (before, after)
+
+                # 2. an ellipse region on the right eye's layer, drawn corner to corner
+                page.click('.marker[data-layer="1"][data-key="0"]')
+                page.select_option("#tool", "ellipse")
+                box = page.locator("#marks").bounding_box()
+                assert box is not None
+                drag(
+                    page,
+                    box["x"] + 0.55 * box["width"],
+                    box["y"] + 0.30 * box["height"],
+                    box["x"] + 0.85 * box["width"],
+                    box["y"] + 0.52 * box["height"],
+                )
+                region = page.evaluate("() => window.studio.doc.layers[1].region")
+                assert list(region) == ["ellipse", "feather"], region
+                page.select_option("#tool", "select")
+
+                # 3. scrub to frame 3, add a keyframe there, ease in-out
+                page.evaluate(
+                    "() => { const s = document.getElementById('scrub'); s.value = '3';"
+                    " s.dispatchEvent(new Event('input')); }"
+                )
+                page.wait_for_function(_SETTLED)
+                page.click("#addkey")
+                page.wait_for_selector('[data-path="layers[1].frames[1].ease"]')
+                page.select_option('[data-path="layers[1].frames[1].ease"]', "in-out")
+                page.select_option("#beside", "exact")
+                page.wait_for_function(_SETTLED)
+                page.wait_for_function(
+                    "() => document.getElementById('besidecap').textContent.startsWith('exact')"
+                )
+                doc_frame = page.evaluate("() => window.studio.frame")
+                shown = png(page.evaluate(_BLOB, "main"))
+                assert shown.shape == first.shape
+                changed = int((shown != first).any(axis=-1).sum())
+                assert changed > 0, "the preview did not change"
+                assert page.locator("#error").inner_text() == ""
+
+                if args.screenshot:
+                    page.check("#arrows")
+                    page.screenshot(path=str(args.screenshot))
+                held = page.evaluate("() => window.studio.doc.layers[1].frames[1]")
+                assert "x" in held and "y" in held, held  # the motion of frame 3, held
+
+                # 4. save, confirm the overwrite on a second save, and load it with the loader
+                page.fill("#savename", "studio-check.yaml")
+                page.select_option("#savefolder", "out")
+                page.click("#save")
+                page.wait_for_function(
+                    "() => document.getElementById('savemsg').textContent.startsWith('saved')"
+                )
+                page.evaluate("() => document.getElementById('savemsg').textContent = ''")
+                page.click("#save")  # exists: the page asks, the test's handler accepts
+                page.wait_for_function(
+                    "() => document.getElementById('savemsg').textContent.startsWith('saved')"
+                )
+                browser.close()
+        finally:
+            stop(proc)
+        saved = out / "studio-check.yaml"
+        preset = load_preset(saved)
+        layer = preset.layers[1]
+        assert layer.region is not None and layer.region.shape == "ellipse", layer.region
+        assert [k.ease for k in layer.keyframes][1] == "in-out", layer.keyframes
+        assert abs(preset.layers[0].keyframes[1].x.fixed_point - after) < 1e-9
+        h, w = shown.shape[:2]
+        still = Path(tmp) / "frame.png"
+        render(saved, output=still, frame=doc_frame, size=(w, h))
+        engine = cv2.imread(str(still), cv2.IMREAD_UNCHANGED)
+        if not np.array_equal(engine, shown):
+            print(
+                f"studio-check: FAILED: the preview of frame {doc_frame} differs from the "
+                f"render of {saved.name} in {int((engine != shown).any(axis=-1).sum())} pixels",
+                file=sys.stderr,
+            )
+            return 1
+    print(
+        f"studio-check: ok: fixed point dragged {before} -> {after}, ellipse drawn, keyframe "
+        f"added with ease in-out; preview of frame {doc_frame} ({w}x{h}) changed in {changed} "
+        "pixels and equals the engine's render of the saved YAML bit for bit"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
