@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import MotionfxError, OutputError, PresetError
 from ..io import read_image, write_file
-from ..presets import EASES, METHODS, Preset
+from ..presets import EASES, METHODS, Preset, region_mask
 from ..rendering.pipeline import (
     layer_masks,
     render_frame,
@@ -79,10 +79,17 @@ def resized(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     return cv2.resize(image, size, interpolation=cv2.INTER_AREA if shrink else cv2.INTER_CUBIC)
 
 
-def render_preview(preset: Preset, image: np.ndarray, frame: int, method: str | None = None):
+def render_preview(
+    preset: Preset,
+    image: np.ndarray,
+    frame: int,
+    method: str | None = None,
+    masks: list[np.ndarray | None] | None = None,
+):
     """Output frame ``frame`` of ``preset`` filtered from ``image`` (already at preview size),
     as the pipeline makes it (:func:`motionfx.rendering.pipeline.render_frames`), with the
-    schedule's flows of that frame, per layer.
+    schedule's flows of that frame, per layer. ``masks``: the layers' masks at this size, if
+    already made (:func:`motionfx.rendering.pipeline.layer_masks`).
 
     Examples
     --------
@@ -107,8 +114,30 @@ def render_preview(preset: Preset, image: np.ndarray, frame: int, method: str | 
         entry = preset.schedule(size)[frame]
         return render_frame(image, entry, method, n, options), [entry]
     entries = [schedule[frame] for schedule in schedules]
-    out = render_layers(image, entries, layer_masks(preset, size), method, n, options)
+    masks = layer_masks(preset, size) if masks is None else masks
+    out = render_layers(image, entries, masks, method, n, options)
     return out, entries
+
+
+def _region_key(region, size, reference_size) -> tuple | None:
+    """What a region's mask depends on (None for a mask image: not cached)."""
+    if region is None:
+        return ("none",)
+    if region.shape == "mask":
+        return None
+    return (region.shape, region.values, region.feather, tuple(size), tuple(reference_size))
+
+
+def rgba(image: np.ndarray) -> bytes | None:
+    """The bytes of an 8-bit frame as the page's canvas takes them (RGBA, row by row), or
+    None for another depth (sent as PNG)."""
+    if image.dtype != np.uint8:
+        return None
+    if image.ndim == 2:
+        return cv2.cvtColor(image, cv2.COLOR_GRAY2RGBA).tobytes()
+    if image.shape[2] == 4:
+        return cv2.cvtColor(image, cv2.COLOR_BGRA2RGBA).tobytes()
+    return cv2.cvtColor(image, cv2.COLOR_BGR2RGBA).tobytes()
 
 
 def _flow(flow) -> dict | None:
@@ -172,6 +201,8 @@ class Studio:
         self._lock = threading.Lock()  # the renderer: one preview at a time
         self._waiting = threading.BoundedSemaphore(MAX_WAITING)
         self._job_lock = threading.Lock()
+        self._loaded: tuple[str, Preset] | None = None  # the last text loaded, and its preset
+        self._masks: dict[tuple, np.ndarray | None] = {}
 
     @property
     def size(self) -> tuple[int, int]:
@@ -193,10 +224,18 @@ class Studio:
 
     # --- previews -----------------------------------------------------------------------
     def preview(
-        self, data: Any, frame: int, longest: int, method: str | None, channel: str, gen: int
+        self,
+        data: Any,
+        frame: int,
+        longest: int,
+        method: str | None,
+        channel: str,
+        gen: int,
+        raw: bool = False,
     ):
-        """(PNG bytes, info) of ``frame``, or None when a newer request of ``channel`` came
-        while this one waited. Raises PresetError for a document the loader refuses."""
+        """(PNG bytes, or RGBA bytes with ``raw``, and info) of ``frame``, or None when a
+        newer request of ``channel`` came while this one waited. Raises PresetError for a
+        document the loader refuses."""
         with self._lock:
             if gen > self._latest.get(channel, -1):
                 self._latest[channel] = gen
@@ -207,18 +246,48 @@ class Studio:
                 if gen < self._latest.get(channel, -1):
                     return None
                 self.document.update(data)
-                preset = self.document.load(self.document.text())
+                text = self.document.text()
+                if self._loaded is None or self._loaded[0] != text:  # scrubbing: no reload
+                    self._loaded = (text, self.document.load(text))
+                preset = self._loaded[1]
                 small = self.small(longest)
-                out, entries = render_preview(preset, small, frame, method)
-                ok, png = cv2.imencode(".png", out, [cv2.IMWRITE_PNG_COMPRESSION, 1])
-                assert ok
+                out, entries = render_preview(
+                    preset, small, frame, method, self.masks(preset, small.shape[1::-1])
+                )
+                pixels = rgba(out) if raw else None
+                if pixels is None:
+                    ok, encoded = cv2.imencode(".png", out, [cv2.IMWRITE_PNG_COMPRESSION, 1])
+                    pixels = encoded.tobytes()
                 info = timeline(preset)
+                info["encoding"] = "rgba" if raw and out.dtype == np.uint8 else "png"
                 info["size"] = [small.shape[1], small.shape[0]]
                 info["frame"] = frame
                 info["flows"] = [{"x": _flow(e.x), "y": _flow(e.y)} for e in entries]
-                return png.tobytes(), info
+                return pixels, info
         finally:
             self._waiting.release()
+
+    def masks(self, preset: Preset, size: tuple[int, int]) -> list[np.ndarray | None] | None:
+        """The layers' masks at ``size``, each made once per region and size."""
+        if preset.is_plain:
+            return None
+        found = []
+        for layer in preset.layers:
+            key = _region_key(layer.region, size, preset.reference_size)
+            if key is None or key not in self._masks:
+                mask = (
+                    None
+                    if layer.region is None
+                    else region_mask(layer.region, size, preset.reference_size)
+                )
+                if key is None:
+                    found.append(mask)
+                    continue
+                if len(self._masks) > 64:
+                    self._masks.clear()
+                self._masks[key] = mask
+            found.append(self._masks[key])
+        return found
 
     # --- saving -------------------------------------------------------------------------
     def save(self, data: Any, folder: str, name: str, overwrite: bool) -> Path:
@@ -453,13 +522,14 @@ def build_app(studio: Studio):
             method,
             channel,
             int(req.get("gen", 0)),
+            req.get("encoding") == "rgba",
         )
         if result is None:
             return Response(status_code=204)
-        png, info = result
+        pixels, info = result
         return Response(
-            png,
-            media_type="image/png",
+            pixels,
+            media_type="image/png" if info["encoding"] == "png" else "application/octet-stream",
             headers={"X-Studio-Info": json.dumps(info, separators=(",", ":"))},
         )
 

@@ -42,12 +42,22 @@ FLAGS = [
 ]
 
 _BLOB = """async (what) => {
-  const blob = what === 'beside' ? await (await fetch(document.getElementById('besideimg').src)).blob()
-                                 : window.studio.previewBlob;
-  const bytes = new Uint8Array(await blob.arrayBuffer());
-  let text = '';
-  for (let i = 0; i < bytes.length; i += 8192) text += String.fromCharCode(...bytes.subarray(i, i + 8192));
-  return btoa(text);
+  let bytes;
+  if (what === 'beside') {
+    const blob = await (await fetch(document.getElementById('besideimg').src)).blob();
+    bytes = new Uint8Array(await blob.arrayBuffer());
+  } else {  // the preview canvas's pixels, RGBA
+    const canvas = document.getElementById('preview');
+    const data = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height);
+    bytes = new Uint8Array(data.data.buffer);
+    return [canvas.width, canvas.height, b64(bytes)];
+  }
+  return [0, 0, b64(bytes)];
+  function b64(bytes) {
+    let text = '';
+    for (let i = 0; i < bytes.length; i += 8192) text += String.fromCharCode(...bytes.subarray(i, i + 8192));
+    return btoa(text);
+  }
 }"""
 _SETTLED = (
     "() => window.studio.ready && !window.studio.inflight && !window.studio.dirty"
@@ -92,8 +102,12 @@ def stop(proc: subprocess.Popen) -> None:
             proc.wait()
 
 
-def png(data: str) -> np.ndarray:
-    return cv2.imdecode(np.frombuffer(base64.b64decode(data), np.uint8), cv2.IMREAD_UNCHANGED)
+def canvas(found) -> np.ndarray:
+    """The preview canvas's pixels (width, height, base64 RGBA) as a BGR image."""
+    w, h, data = found
+    rgba = np.frombuffer(base64.b64decode(data), np.uint8).reshape(h, w, 4)
+    assert (rgba[..., 3] == 255).all(), "the preview is opaque"
+    return np.ascontiguousarray(rgba[..., 2::-1])
 
 
 def drag(page, x0: float, y0: float, x1: float, y1: float, steps: int = 8) -> None:
@@ -126,9 +140,13 @@ def main(argv: list[str] | None = None) -> int:
                 page = browser.new_page(viewport={"width": 1400, "height": 900})
                 page.set_default_timeout(args.timeout * 1000)
                 page.on("dialog", lambda dialog: dialog.accept())
+                page.on(
+                    "pageerror",
+                    lambda exc: print(f"studio-check: page error: {exc}", file=sys.stderr),
+                )
                 page.goto(url)
                 page.wait_for_function(_SETTLED)
-                first = png(page.evaluate(_BLOB, "main"))
+                first = canvas(page.evaluate(_BLOB, "main"))
 
                 # 1. the left eye's second keyframe; drag its fixed point 30 px right, 12 up
                 page.click('.marker[data-layer="0"][data-key="1"]')
@@ -171,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
                     "() => document.getElementById('besidecap').textContent.startsWith('exact')"
                 )
                 doc_frame = page.evaluate("() => window.studio.frame")
-                shown = png(page.evaluate(_BLOB, "main"))
+                shown = canvas(page.evaluate(_BLOB, "main"))
                 assert shown.shape == first.shape
                 changed = int((shown != first).any(axis=-1).sum())
                 assert changed > 0, "the preview did not change"

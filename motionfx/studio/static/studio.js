@@ -9,7 +9,7 @@ const S = {
   tool: "select", arrows: false, longest: 640, beside: "", playing: false,
   gen: 0, inflight: false, dirty: false, pending: [],   // pending: times of edits not yet shown
   besideGen: 0, besideBusy: false, besideDirty: false,
-  latencies: [], previews: 0, lastPreviewUrl: null, polygon: null,
+  latencies: [], previews: 0, polygon: null,
 };
 window.studio = S;  // for the tests and the benchmark
 
@@ -101,18 +101,21 @@ async function pump() {
   const gen = ++S.gen;
   try {
     const response = await api("api/preview", {
-      json: { doc: S.doc, frame: S.frame, longest: S.longest, channel: "main", gen },
+      json: { doc: S.doc, frame: S.frame, longest: S.longest, channel: "main", gen, encoding: "rgba" },
     });
     if (response.status === 200) {
+      // raw RGBA pixels put on a canvas: no image codec on either side of the wire
       S.info = JSON.parse(response.headers.get("X-Studio-Info"));
-      const blob = await response.blob();
-      const url = URL.createObjectURL(blob);
-      const img = $("preview");
-      img.src = url;
-      await img.decode();
-      if (S.lastPreviewUrl) URL.revokeObjectURL(S.lastPreviewUrl);
-      S.lastPreviewUrl = url;
-      S.previewBlob = blob;
+      const [w, h] = S.info.size;
+      const canvas = $("preview");
+      if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
+      const ctx = canvas.getContext("2d");
+      if (S.info.encoding === "rgba") {
+        const pixels = new Uint8ClampedArray(await response.arrayBuffer());
+        ctx.putImageData(new ImageData(pixels, w, h), 0, 0);
+      } else {
+        ctx.drawImage(await createImageBitmap(await response.blob()), 0, 0);
+      }
       const now = performance.now();
       for (const t of S.pending.splice(0, covered)) S.latencies.push(now - t);
       S.previews++;
