@@ -49,6 +49,8 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_formats.py
 	$(PY) benchmarks/bench_batch.py
 	$(PY) benchmarks/bench_chunked.py
+	$(PY) -c "import playwright" 2>/dev/null || $(PY) -m pip install --quiet 'playwright>=1.40'
+	$(PY) benchmarks/bench_studio.py
 
 presets: $(STAMP)
 	$(PY) -m motionfx render-all --out out
