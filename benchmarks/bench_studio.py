@@ -6,7 +6,8 @@ in the system's headless Chromium by Playwright. The page times every edit itsel
 (``performance.now()`` when the edit is made, and when the preview that contains it has been
 decoded into the page: ``window.studio.latencies``). Two ways of editing, per preset:
 
-- ``isolated``: one edit (the fixed point moved 0.5 px), then wait for its frame; repeated;
+- ``isolated``: one edit (the fixed point moved 0.5 px), then wait for its frame; repeated
+  (``engine``: of those, the time the server spent in the filter and the layers);
 - ``drag``: the fixed-point handle dragged with the mouse, one move every 16 ms (60 Hz), so
   that edits come faster than frames: the page sends the latest state when the previous
   request returns and drops the states in between (each edit's latency is to the first frame
@@ -53,12 +54,13 @@ def run_case(page, layer, key, edits: int) -> dict[str, list[float]]:
         page.click(f'.marker[data-layer="0"][data-key="{key}"]')
     out: dict[str, list[float]] = {}
     # isolated edits
-    page.evaluate("() => { window.studio.latencies = []; }")
+    page.evaluate("() => { window.studio.latencies = []; window.studio.serverMs = []; }")
     for i in range(edits):
         step = 0.5 if i % 2 == 0 else -0.5
         page.evaluate(f"() => {{ {frames}[{key}].x.x_U += {step}; edited(); }}")
         page.wait_for_function(studio_check._SETTLED)
     out["isolated"] = page.evaluate("() => window.studio.latencies.slice()")
+    out["engine"] = page.evaluate("() => window.studio.serverMs.slice()")  # server: the render
     # a mouse drag at 60 Hz
     page.evaluate("() => { window.studio.latencies = []; }")
     box = page.locator("#fixedpoint").bounding_box()

@@ -264,6 +264,29 @@ def test_the_preview_is_the_render_of_the_saved_file_bit_for_bit(tmp_path):
     assert not np.array_equal(preview, s.studio.small(200))  # the frame moved
 
 
+def test_the_render_button_writes_the_output_with_its_progress(studio, tmp_path):
+    import av
+
+    doc = studio.doc()
+    status, _, body = studio.post("/api/render", {"doc": doc, "format": "gif"})
+    assert status == 202, body
+    target = Path(json.loads(body)["output"])
+    assert target == tmp_path / "out" / "zoom-in.gif"
+    deadline = time.monotonic() + 60
+    while True:
+        job = json.loads(studio.request("GET", "/api/render")[2])
+        if job["state"] != "running":
+            break
+        assert time.monotonic() < deadline, job
+        time.sleep(0.1)
+    assert job["state"] == "done" and job["done"] == job["total"] == 16, job
+    with av.open(str(target)) as container:
+        assert sum(1 for _ in container.decode(video=0)) == 16  # FFmpeg's count
+    status, _, body = studio.post("/api/render", {"doc": doc, "format": "gif"})
+    assert status == 409  # exists: the page asks first
+    assert studio.post("/api/render", {"doc": doc, "format": "exe"})[0] == 403
+
+
 def test_a_stale_preview_is_dropped(studio):
     doc = studio.doc()
     assert studio.studio.preview(doc, 2, 128, None, "main", 5) is not None

@@ -251,6 +251,7 @@ class Studio:
                     self._loaded = (text, self.document.load(text))
                 preset = self._loaded[1]
                 small = self.small(longest)
+                t0 = time.perf_counter()
                 out, entries = render_preview(
                     preset, small, frame, method, self.masks(preset, small.shape[1::-1])
                 )
@@ -259,6 +260,7 @@ class Studio:
                     ok, encoded = cv2.imencode(".png", out, [cv2.IMWRITE_PNG_COMPRESSION, 1])
                     pixels = encoded.tobytes()
                 info = timeline(preset)
+                info["render_ms"] = round(1000 * (time.perf_counter() - t0), 1)
                 info["encoding"] = "rgba" if raw and out.dtype == np.uint8 else "png"
                 info["size"] = [small.shape[1], small.shape[0]]
                 info["frame"] = frame
