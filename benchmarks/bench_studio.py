@@ -7,7 +7,8 @@ in the system's headless Chromium by Playwright. The page times every edit itsel
 decoded into the page: ``window.studio.latencies``). Two ways of editing, per preset:
 
 - ``isolated``: one edit (the fixed point moved 0.5 px), then wait for its frame; repeated
-  (``engine``: of those, the time the server spent in the filter and the layers);
+  (``engine``: of those, the time the server spent in the filter and the layers; ``server``:
+  its whole preview, the merge, the loader and the pixels' conversion included);
 - ``drag``: the fixed-point handle dragged with the mouse, one move every 16 ms (60 Hz), so
   that edits come faster than frames: the page sends the latest state when the previous
   request returns and drops the states in between (each edit's latency is to the first frame
@@ -54,13 +55,16 @@ def run_case(page, layer, key, edits: int) -> dict[str, list[float]]:
         page.click(f'.marker[data-layer="0"][data-key="{key}"]')
     out: dict[str, list[float]] = {}
     # isolated edits
-    page.evaluate("() => { window.studio.latencies = []; window.studio.serverMs = []; }")
+    page.evaluate(
+        "() => { const s = window.studio; s.latencies = []; s.serverMs = []; s.totalMs = []; }"
+    )
     for i in range(edits):
         step = 0.5 if i % 2 == 0 else -0.5
         page.evaluate(f"() => {{ {frames}[{key}].x.x_U += {step}; edited(); }}")
         page.wait_for_function(studio_check._SETTLED)
     out["isolated"] = page.evaluate("() => window.studio.latencies.slice()")
     out["engine"] = page.evaluate("() => window.studio.serverMs.slice()")  # server: the render
+    out["server"] = page.evaluate("() => window.studio.totalMs.slice()")  # + load, encode
     # a mouse drag at 60 Hz
     page.evaluate("() => { window.studio.latencies = []; }")
     box = page.locator("#fixedpoint").bounding_box()

@@ -209,6 +209,10 @@ def test_the_loaders_error_comes_back_in_one_line(studio):
     error = json.loads(body)["error"]
     assert "field 'frames[1].x.u1'" in error and "\n" not in error
     assert str(studio.path) in error  # the preset's own path, not the studio's temporary file
+    line = 1 + next(
+        i for i, t in enumerate(studio.original.decode().splitlines()) if "u1: 0.031" in t
+    )
+    assert f"{studio.path}:{line}:" in error  # and the line of the file (not of a quick dump)
 
 
 def test_unedited_save_is_byte_identical_and_an_edit_keeps_comments(tmp_path):

@@ -203,6 +203,18 @@ class StudioDocument:
             self._yaml.dump(tree, out)
             return out.getvalue()
 
+    def quick_text(self) -> str:
+        """The document's data in YAML by PyYAML's C emitter: the same values as
+        :meth:`text` (what the loader builds from it is equal), without the comments and
+        layout, in a fraction of the time of a round-trip dump (the preview's path; an error
+        is worded from :meth:`text`, whose lines are the file's)."""
+        import yaml
+
+        dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+        with self._lock:
+            data = plain(self.tree)
+        return yaml.dump(data, Dumper=dumper, sort_keys=False, allow_unicode=True, width=4096)
+
     def load(self, text: str | None = None) -> Preset:
         """The document (or ``text``) loaded by :func:`motionfx.load_preset`, through a private
         temporary file; errors name the document's own path. The sample is not opened (the

@@ -245,22 +245,29 @@ class Studio:
             with self._lock:
                 if gen < self._latest.get(channel, -1):
                     return None
+                started = time.perf_counter()
                 self.document.update(data)
-                text = self.document.text()
+                text = self.document.quick_text()
                 if self._loaded is None or self._loaded[0] != text:  # scrubbing: no reload
-                    self._loaded = (text, self.document.load(text))
+                    try:
+                        loaded = self.document.load(text)
+                    except PresetError:  # worded again with the lines of the file's own text
+                        loaded = self.document.load(self.document.text())
+                    self._loaded = (text, loaded)
                 preset = self._loaded[1]
                 small = self.small(longest)
                 t0 = time.perf_counter()
                 out, entries = render_preview(
                     preset, small, frame, method, self.masks(preset, small.shape[1::-1])
                 )
+                t1 = time.perf_counter()
                 pixels = rgba(out) if raw else None
                 if pixels is None:
                     ok, encoded = cv2.imencode(".png", out, [cv2.IMWRITE_PNG_COMPRESSION, 1])
                     pixels = encoded.tobytes()
                 info = timeline(preset)
-                info["render_ms"] = round(1000 * (time.perf_counter() - t0), 1)
+                info["render_ms"] = round(1000 * (t1 - t0), 1)
+                info["server_ms"] = round(1000 * (time.perf_counter() - started), 1)
                 info["encoding"] = "rgba" if raw and out.dtype == np.uint8 else "png"
                 info["size"] = [small.shape[1], small.shape[0]]
                 info["frame"] = frame

@@ -120,6 +120,8 @@ async function pump() {
       for (const t of S.pending.splice(0, covered)) S.latencies.push(now - t);
       S.serverMs = S.serverMs || [];
       S.serverMs.push(S.info.render_ms);
+      S.totalMs = S.totalMs || [];
+      S.totalMs.push(S.info.server_ms);
       S.previews++;
       $("frameno").textContent = String(S.frame);
       $("latency").textContent = `${Math.round(S.latencies[S.latencies.length - 1] || 0)} ms`;
