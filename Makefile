@@ -43,12 +43,20 @@ test-browser: $(STAMP)
 	$(PY) -c "import playwright" 2>/dev/null || $(PY) -m pip install --quiet 'playwright>=1.40'
 	$(PY) tests/browser/studio_check.py
 
+# The kernels compiled again for the baseline x86-64 (no AVX, no FMA) give this machine's bytes
+# (tests/test_reproducible.py; minutes, as every kernel is compiled once more).
+.PHONY: test-cpu
+test-cpu: $(STAMP)
+	MOTIONFX_CPU_CHECK=1 $(PY) -m pytest -q tests/test_reproducible.py
+
 bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
+	$(PY) benchmarks/bench_affine.py
 	$(PY) benchmarks/bench_render.py
 	$(PY) benchmarks/bench_formats.py
 	$(PY) benchmarks/bench_batch.py
 	$(PY) benchmarks/bench_chunked.py
+	$(PY) benchmarks/bench_e2e.py
 	$(PY) -c "import playwright" 2>/dev/null || $(PY) -m pip install --quiet 'playwright>=1.40'
 	$(PY) benchmarks/bench_studio.py
 

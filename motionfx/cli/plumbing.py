@@ -76,7 +76,16 @@ def _version() -> str:
 
 
 class _Terminated(BaseException):
-    """Raised by the SIGTERM handler so that cleanup runs as for Ctrl-C."""
+    """Raised by the SIGTERM (and SIGHUP) handler so that cleanup runs as for Ctrl-C."""
+
+    def __init__(self, signum: int = signal.SIGTERM):
+        super().__init__(signum)
+        self.signum = signum
+
+    @property
+    def status(self) -> int:
+        """128 + the signal's number: 143 for SIGTERM, 129 for SIGHUP."""
+        return 128 + self.signum
 
 
 class _Parser(argparse.ArgumentParser):
@@ -224,7 +233,9 @@ class _Signals:
     """
 
     TICK = 0.05
-    _NAMES = (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)
+    # SIGHUP (a closed terminal, a logout) cleans up as SIGTERM does: it left the staged
+    # temporaries and new folders behind.
+    _NAMES = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGALRM)
     _active: _Signals | None = None
     _audit_installed = False
 
@@ -275,7 +286,7 @@ class _Signals:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signum, self.pending = self.pending, None
         self.raised += 1
-        raise KeyboardInterrupt if signum == signal.SIGINT else _Terminated()
+        raise KeyboardInterrupt if signum == signal.SIGINT else _Terminated(signum or 15)
 
 
 def _positive_float(text: str) -> float:
@@ -285,6 +296,18 @@ def _positive_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
     if not value > 0 or value == float("inf"):
         raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
+    return value
+
+
+def _fps(text: str) -> float:
+    """An argparse type: a frame rate from MIN_FPS to MAX_FPS (as a preset's ``fps``)."""
+    from ..presets import MAX_FPS, MIN_FPS
+
+    value = _positive_float(text)
+    if not MIN_FPS <= value <= MAX_FPS:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is out of range (frames per second: {MIN_FPS:g} to {MAX_FPS:g})"
+        )
     return value
 
 
@@ -306,6 +329,27 @@ def _whole_number(minimum: int):
 _positive_int, _non_negative_int = _whole_number(1), _whole_number(0)
 
 
+def _shutter(text: str) -> float:
+    from ..presets.camera import shutter_fraction
+
+    try:
+        return shutter_fraction(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _seconds(text: str) -> float:
+    """Seconds: ``10`` or ``10s``, positive."""
+    value = text[:-1] if text.endswith("s") else text
+    try:
+        seconds = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a time (10 or 10s)") from None
+    if not 0 < seconds < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive time")
+    return seconds
+
+
 def _size(text: str) -> tuple[int, int]:
     from ..rendering.pipeline import parse_size
 
@@ -317,6 +361,9 @@ def _size(text: str) -> tuple[int, int]:
 
 def _methods(text: str) -> list[str]:
     names = [name.strip() for name in text.split(",") if name.strip()]
+    twice = sorted({name for i, name in enumerate(names) if name in names[:i]})
+    if twice:
+        raise argparse.ArgumentTypeError(f"{twice[0]!r} is given twice; each method is one tile")
     bad = [name for name in names if name not in METHOD_NAMES]
     if bad or not names:
         raise argparse.ArgumentTypeError(
@@ -341,7 +388,12 @@ def _set_threads(count: int | None) -> None:
     from ..engine import threads
 
     if count is not None or os.environ.get(threads.ENV_VAR, "").strip():
-        threads.set_threads(count)
+        try:
+            threads.set_threads(count)
+        except ValueError:
+            raise MotionfxError(
+                f"--threads: {count} is out of range (0 to {threads.MAX_THREADS}; 0: one per CPU)"
+            ) from None
 
 
 def _detail_preset(preset, args) -> None:
@@ -349,3 +401,27 @@ def _detail_preset(preset, args) -> None:
         f"{preset.name}: preset {preset.path}; input {args.input or preset.sample}; "
         f"method {getattr(args, 'method', None) or preset.method}"
     )
+
+
+def _camera_options(p) -> None:
+    """The flags of camera moves (issue 21) that override a preset's fields."""
+    p.add_argument(
+        "--blur",
+        choices=("from-input", "shutter"),
+        help="from-input: the paper's (each frame filtered from the input); shutter: "
+        "each frame's own motion while the shutter is open",
+    )
+    p.add_argument(
+        "--shutter",
+        type=_shutter,
+        metavar="ANGLE",
+        help="shutter angle in degrees, 0-360 (180: half the frame interval), or a "
+        "fraction: 1/2, 50%%",
+    )
+    p.add_argument(
+        "--duration",
+        type=_seconds,
+        metavar="SECONDS",
+        help="exactly SECONDS x fps frames (10 or 10s); the last keyframe is held",
+    )
+    p.add_argument("--repeat", type=_positive_int, metavar="N", help="play the schedule N times")
