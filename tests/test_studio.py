@@ -71,7 +71,8 @@ class Running:
 
     def raw(self, request: bytes) -> tuple[int, dict[str, str], bytes]:
         """Send raw bytes; (status, headers, body) of the answer."""
-        with socket.create_connection(("127.0.0.1", self.port), timeout=20) as s:
+        # the first render of a process may compile kernels: a minute at worst on a loaded machine
+        with socket.create_connection(("127.0.0.1", self.port), timeout=120) as s:
             data = b""
             try:  # a refusal may come, and the connection close, before the body is sent
                 s.sendall(request)
@@ -336,3 +337,15 @@ def test_ctrl_c_stops_it_in_one_line(tmp_path):
     assert [e for e in err.strip().splitlines() if "compiling" not in e] == [
         "motionfx: interrupted"
     ]
+
+
+def test_a_camera_presets_preview_is_its_render_at_that_size(tmp_path):
+    from motionfx.io import read_image
+    from motionfx.studio.server import render_preview, resized
+
+    preset = resolve_preset("pan-across")  # camera moves (issue 21): views of the full input
+    image = read_image(preset.sample)
+    size = preview_size((image.shape[1], image.shape[0]), 320)
+    out, _ = render_preview(preset, resized(image, size), 3, full=image)
+    render(preset, output=tmp_path / "f3.png", frame=3, size=size)
+    assert np.array_equal(out, cv2.imread(str(tmp_path / "f3.png"), cv2.IMREAD_UNCHANGED))

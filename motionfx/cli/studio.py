@@ -17,7 +17,7 @@ STUDIO_MODULES = ("starlette", "uvicorn", "ruamel.yaml")
 
 def add_studio_parser(sub) -> None:
     """The sub-parser of ``motionfx studio`` (called by :func:`motionfx.cli.main.build_parser`)."""
-    from .plumbing import _non_negative_int
+    from .arguments import _non_negative_int
 
     p = sub.add_parser("studio", help="author a preset live in the browser (extra: studio)")
     p.add_argument("preset", nargs="?", help="a preset name or YAML file (default: a starter)")

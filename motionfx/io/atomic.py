@@ -378,7 +378,7 @@ def remove_files_and_dir(folder: str | os.PathLike) -> None:
     appeared there is not ours: it and the folder are left (a whole-tree delete of a replaced
     frame folder took a user's ``frame_00099.png/notes.txt`` with it)."""
     with contextlib.suppress(OSError):
-        for entry in os.scandir(folder):
+        for entry in os.scandir(os.fspath(folder)):
             if entry.is_file(follow_symlinks=False):
                 with contextlib.suppress(OSError):
                     os.unlink(entry.path)

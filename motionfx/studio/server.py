@@ -14,6 +14,7 @@ full render at a time.
 from __future__ import annotations
 
 import hmac
+import itertools
 import json
 import os
 import re
@@ -85,11 +86,14 @@ def render_preview(
     frame: int,
     method: str | None = None,
     masks: list[np.ndarray | None] | None = None,
+    full: np.ndarray | None = None,
 ):
     """Output frame ``frame`` of ``preset`` filtered from ``image`` (already at preview size),
     as the pipeline makes it (:func:`motionfx.rendering.pipeline.render_frames`), with the
     schedule's flows of that frame, per layer. ``masks``: the layers' masks at this size, if
-    already made (:func:`motionfx.rendering.pipeline.layer_masks`).
+    already made (:func:`motionfx.rendering.pipeline.layer_masks`). ``full``: the input at
+    its own size, which a preset with camera moves takes its views of (the output at the
+    preview's size, as ``motionfx render --size``).
 
     Examples
     --------
@@ -105,6 +109,14 @@ def render_preview(
     """
     method = method or preset.method
     size = (image.shape[1], image.shape[0])
+    if getattr(preset, "uses_viewport", False):  # camera moves (issue 21): the pipeline's own
+        n = len(preset.schedule())  # path, frames before this one rendered too (slower)
+        if not 0 <= frame < n:
+            raise MotionfxError(f"frame {frame} is outside the schedule: 0 to {n - 1}")
+        source = image if full is None else full
+        frames = render_frames(preset, source, method=method, size=size)
+        out = next(itertools.islice(frames, frame, None))
+        return out, [preset.schedule(size)[frame]]
     options = preset.method_options(method)
     schedules = preset.layer_schedules(size)
     n = len(schedules[0])
@@ -258,7 +270,7 @@ class Studio:
                 small = self.small(longest)
                 t0 = time.perf_counter()
                 out, entries = render_preview(
-                    preset, small, frame, method, self.masks(preset, small.shape[1::-1])
+                    preset, small, frame, method, self.masks(preset, small.shape[1::-1]), self.image
                 )
                 t1 = time.perf_counter()
                 pixels = rgba(out) if raw else None
