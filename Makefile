@@ -16,7 +16,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e '.[test,studio]'
 	$(PY) -m pip install --quiet --no-deps $(ALBUMENTATIONS)
 	$(PY) -m pip install --quiet $(ALBUMENTATIONS_DEPS)
 	$(PY) -m motionfx warmup
@@ -40,16 +40,21 @@ lint: $(STAMP)
 test-capture: $(STAMP)
 	MOTIONFX_LONG_TESTS=1 $(PY) -m pytest -q tests/test_capture.py
 
-# Plays the rendered .mp4/.webm/.gif (and controls) in headless Chromium: tests/browser/.
+# Plays the rendered .mp4/.webm/.gif (and controls) in headless Chromium: tests/browser/;
+# then drives motionfx studio in it with Playwright (installed on first use; the system's
+# Chromium, no browser download).
 .PHONY: test-browser
 test-browser: $(STAMP)
 	$(PY) tests/browser/run_check.py
+	$(PY) -c "import playwright" 2>/dev/null || $(PY) -m pip install --quiet 'playwright>=1.40'
+	$(PY) tests/browser/studio_check.py
 
 # The kernels compiled again for the baseline x86-64 (no AVX, no FMA) give this machine's bytes
 # (tests/test_reproducible.py; minutes, as every kernel is compiled once more).
 .PHONY: test-cpu
 test-cpu: $(STAMP)
 	MOTIONFX_CPU_CHECK=1 $(PY) -m pytest -q tests/test_reproducible.py
+
 # Jupyter (nbclient running a notebook) and MoviePy v2: tests/integrations/ (issue 24); installs
 # the integrations extra on first use.
 .PHONY: test-integrations
@@ -66,6 +71,8 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_batch.py
 	$(PY) benchmarks/bench_chunked.py
 	$(PY) benchmarks/bench_e2e.py
+	$(PY) -c "import playwright" 2>/dev/null || $(PY) -m pip install --quiet 'playwright>=1.40'
+	$(PY) benchmarks/bench_studio.py
 
 presets: $(STAMP)
 	$(PY) -m motionfx render-all --out out

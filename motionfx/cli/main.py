@@ -46,6 +46,7 @@ from .plumbing import (
 )
 from .presets import cmd_new, cmd_presets, cmd_preview, cmd_show
 from .render import add_output_flags, cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
+from .studio import add_studio_parser, cmd_studio
 from .workflows import cmd_batch, cmd_dataset
 
 
@@ -289,6 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
     p.add_argument("--max-pixels", type=_positive_int, default=None)
     _batch_options(p)
+    add_studio_parser(sub)
 
     _capture.add_parsers(sub, METHOD_NAMES)  # capture, motionmap
     for p in sub.choices.values():  # every command, after or before its name
@@ -380,6 +382,7 @@ _COMMANDS = {
     "batch": cmd_batch,
     "dataset": cmd_dataset,
     **_capture.COMMANDS,
+    "studio": cmd_studio,
 }
 
 
