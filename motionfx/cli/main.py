@@ -14,33 +14,39 @@ import sys
 
 from ..errors import MotionfxError
 from ..presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
+from . import capture as _capture
 from .analysis import cmd_validate, cmd_validate_all
+from .arguments import (
+    _batch_options,
+    _camera_options,
+    _fps,
+    _methods,
+    _non_negative_int,
+    _output_options,
+    _positive_int,
+    _size,
+    _whole_number,
+)
 from .plumbing import (
     EXIT_IOERR,
     EXIT_PIPE,
-    _camera_options,
     _configure_output,
     _has_fd,
     _log,
-    _methods,
-    _non_negative_int,
     _Parser,
-    _positive_float,
-    _positive_int,
     _quiet_fd,
     _reopen_closed_std_fds,
     _report,
     _set_threads,
     _Signals,
-    _size,
     _Stdout,
     _StreamError,
     _Terminated,
     _version,
-    _whole_number,
 )
 from .presets import cmd_new, cmd_presets, cmd_preview, cmd_show
-from .render import cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
+from .render import add_output_flags, cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
+from .studio import add_studio_parser, cmd_studio
 from .workflows import cmd_batch, cmd_dataset
 
 
@@ -62,17 +68,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     def io_options(p, output_help):
         p.add_argument("preset", help="a preset name (see 'motionfx presets') or a YAML file")
-        p.add_argument("-i", "--input", help="image or video (default: the preset's sample)")
+        p.add_argument(
+            "-i",
+            "--input",
+            help="image or video, '-' for standard input (default: the preset's sample)",
+        )
         p.add_argument("-o", "--output", help=output_help)
         p.add_argument(
             "--fps",
-            type=_positive_float,
+            type=_fps,
             help="frame rate (default: the video's, else the preset's)",
         )
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
-        p.add_argument(
-            "--no-clobber", action="store_true", help="refuse to replace an existing output"
-        )
+        add_output_flags(p)  # -y, -n, -f
         p.add_argument(
             "--max-pixels",
             type=_positive_int,
@@ -107,8 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     io_options(
         p,
-        "output: .mp4, .webm, .gif, .webp, .apng, or a directory for PNG frames "
-        "(default out/<preset>.mp4); with --frame, an image file",
+        "output: .mp4, .webm, .gif, .webp, .apng, a directory for PNG frames, or - for "
+        "standard output (see -f) (default out/<preset>.mp4); with --frame, an image file",
     )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
     p.add_argument(
@@ -256,7 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="mp4 (default), webm, gif, webp, or png (a folder of frames per input)",
     )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
-    p.add_argument("--fps", type=_positive_float, help="frame rate (as for render)")
+    p.add_argument("--fps", type=_fps, help="frame rate (as for render)")
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
     p.add_argument("--max-pixels", type=_positive_int, default=None)
     p.add_argument("-c", "--codec", help="video codec (as for render)")
@@ -282,48 +290,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
     p.add_argument("--max-pixels", type=_positive_int, default=None)
     _batch_options(p)
+    add_studio_parser(sub)
 
+    _capture.add_parsers(sub, METHOD_NAMES)  # capture, motionmap
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
     return parser
-
-
-def _output_options(p: argparse.ArgumentParser, top: bool) -> None:
-    """-q and -v, accepted before and after the command's name; a command's own defaults are
-    SUPPRESS so that they do not undo 'motionfx -q CMD'."""
-    p.add_argument(
-        "-q",
-        "--quiet",
-        action="store_true",
-        default=False if top else argparse.SUPPRESS,
-        help="errors only: no progress bar, no messages",
-    )
-    p.add_argument(
-        "-v",
-        "--verbose",
-        action="count",
-        default=0 if top else argparse.SUPPRESS,
-        help="more detail: which files were used",
-    )
-
-
-def _batch_options(p: argparse.ArgumentParser) -> None:
-    """Where a batch runs, and what it redoes: batch and dataset."""
-    p.add_argument(
-        "--workers",
-        type=_non_negative_int,
-        metavar="N",
-        help="local Dask worker processes, one thread each (default: one per core; "
-        "0: in this process, no Dask)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDR",
-        help="a running Dask scheduler, tcp://host:8786 (default: $MOTIONFX_SCHEDULER); its "
-        "workers need motionfx and the same paths",
-    )
-    p.add_argument("--force", action="store_true", help="redo items that are complete")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -341,7 +313,7 @@ def main(argv: list[str] | None = None) -> int:
                     if interrupted == signal.SIGINT
                     else "motionfx: terminated"
                 )
-                status = 130 if interrupted == signal.SIGINT else 143
+                status = 128 + int(interrupted)
             return status
     finally:
         sys.stdout = real_stdout
@@ -379,9 +351,9 @@ def _run(argv, out: _Stdout) -> int:
     except KeyboardInterrupt:
         _report("motionfx: interrupted")
         return 130
-    except _Terminated:
+    except _Terminated as exc:
         _report("motionfx: terminated")
-        return 143
+        return exc.status
 
 
 def cmd_warmup(args) -> int:
@@ -393,10 +365,6 @@ def cmd_warmup(args) -> int:
         f"compiled, the rest loaded) in {info['seconds']:.1f} s; cache {info['cache']}"
     )
     return 0
-
-
-#: The paper's Fig. 8 case: (u0, u1, x_U) = (v0, v2, y_V) = (−4, 0.0625, 64) on the zoom
-#: sample, Acha–Peleg with σ = 5, Martinsen with γ = 7 about c = (64, 64).
 
 
 _COMMANDS = {
@@ -413,6 +381,8 @@ _COMMANDS = {
     "new": cmd_new,
     "batch": cmd_batch,
     "dataset": cmd_dataset,
+    **_capture.COMMANDS,
+    "studio": cmd_studio,
 }
 
 

@@ -24,11 +24,13 @@ from .fields import (
     _REQUIRED,
     _TOP_KEYS,
     LOOPS,
+    MAX_FPS,
     MAX_FRAMES,
     MAX_LAYERS,
     MAX_REFERENCE_SIDE,
     MAX_TWEEN,
     METHODS,
+    MIN_FPS,
     NAME_RE,
     NAME_RULE,
     _axis,
@@ -46,7 +48,7 @@ from .fields import (
     _string,
 )
 from .keyframes import Keyframe
-from .loading import _check_tree, _compose, _Doc
+from .loading import _check_tree, _compose, _Doc, compose_mapping
 from .model import Layer, Preset
 from .regions import optional_region
 from .schedule import EASES, parse_at, place_keyframes
@@ -97,6 +99,23 @@ def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
     return _build(doc, root, path, check_sample)
 
 
+def preset_from_dict(data: dict, *, check_sample: bool = True) -> Preset:
+    """Build a preset from a plain dict, validated exactly as a file (the same keys, bounds and
+    messages, naming the key: ``preset (a dict): field 'frames[0].x.u1': ...``). A relative
+    ``sample`` is relative to the current folder.
+
+    Examples
+    --------
+    >>> from motionfx.presets.build import preset_from_dict
+    >>> preset = preset_from_dict({"name": "mine", "sample": "no.png", "reference_size": [64, 64],
+    ...     "fps": 12, "frames": [{}, {"x": {"u0": -2, "u1": 0.05}}]}, check_sample=False)
+    >>> preset.name, len(preset.schedule())
+    ('mine', 2)
+    """
+    doc, root = compose_mapping(data)
+    return _build(doc, root, Path.cwd() / "<dict>", check_sample)
+
+
 def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
     top = _keys(doc, root, None, _TOP_KEYS, what="a preset: a mapping")
     for key in _REQUIRED:  # frames, unless there are layers (each has its own)
@@ -122,8 +141,10 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
         _printable(doc, top["description"][1], "description", description)
 
     sample_node = top["sample"][1]
+    # Outside the try: its own error (a date, a number) is already one whole message
+    sample_text = _string(doc, sample_node, "sample")
     try:
-        sample = (path.parent / _string(doc, sample_node, "sample")).resolve()
+        sample = (path.parent / sample_text).resolve()
         problem = _sample_problem(sample) if check_sample else None
     except (OSError, ValueError) as exc:  # a NUL byte, a name the file system refuses
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
@@ -157,8 +178,12 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
 
     fps_node = top["fps"][1]
     fps = _number(doc, fps_node, "fps")
-    if fps <= 0:
-        raise doc.error(fps_node, "fps", f"must be > 0 (frames per second), got {fps:g}")
+    if not MIN_FPS <= fps <= MAX_FPS:
+        raise doc.error(
+            fps_node,
+            "fps",
+            f"must be from {MIN_FPS:g} to {MAX_FPS:g} (frames per second), got {fps:g}",
+        )
 
     loop = _choice(doc, top["loop"][1], "loop", LOOPS) if "loop" in top else "loop"
     method = _choice(doc, top["method"][1], "method", METHODS) if "method" in top else "green"
