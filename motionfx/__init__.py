@@ -24,7 +24,7 @@ _EXPORTS = {
     "EstimationError": "errors",
     "green_filter_1d": "engine.green",
     "green_filter": "engine.green",
-    "directional_green_filter": "engine.green",
+    "directional_green_filter": "engine.directional",
     "exact_warp": "engine.warp",
     "affine_green_filter": "engine.affine",
     "exact_affine_warp": "engine.affine",

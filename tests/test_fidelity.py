@@ -195,8 +195,8 @@ def test_directional_filter_against_a_line_integral(theta, u):
     xs, ys = c.astype(float), (H_DIR - 1 - r).astype(float)
     want, _ = _line_integral(u, theta, xs, ys)
     err = np.max(np.abs(got[r, c] - want))
-    # Measured: 1.7e-3 to 5.1e-3 (7e-4 at θ = 0), the interpolation of the sampled image in the
-    # two shears (h²/8·|f''| each; halving the wavelengths quadruples it). The image moves by
+    # Measured: 1.7e-3 to 2.4e-3 (1.7e-3 to 5.1e-3 with the former two shears), the bilinear
+    # interpolation of the sampled analytic image (h²/8·|f''|). The image moves by
     # 0.2-0.5 here, and a motion 5 % too long or 3° off gives 8.4e-3 at least (measured).
     assert err < 6e-3
     assert np.max(np.abs(image[r, c] - want)) > 0.15

@@ -215,7 +215,9 @@ def test_warmup_leaves_nothing_to_compile():
 
     motionfx.warmup()
     info = motionfx.warmup()
-    assert info["compiled"] == 0 and info["signatures"] == 2 * len(green.KERNEL_DTYPES)
+    # three kernels (the two sweeps of a constant flow and the per-line sweep), each
+    # compiled for every dtype pair
+    assert info["compiled"] == 0 and info["signatures"] == 3 * len(green.KERNEL_DTYPES)
 
 
 def test_kernel_cache_folder_and_numba_config_left_alone():
@@ -226,6 +228,6 @@ def test_kernel_cache_folder_and_numba_config_left_alone():
 
     from motionfx.engine import green, jit
 
-    for kernel in (green._sweep_inner, green._sweep_outer):
+    for kernel in (green._sweep_inner, green._sweep_outer, green._sweep_lines):
         assert Path(kernel._cache._cache_path).is_relative_to(jit.cache_dir())
     assert numba.config.CACHE_DIR == os.environ.get("NUMBA_CACHE_DIR", "")

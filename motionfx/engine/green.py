@@ -43,7 +43,7 @@ from numba.extending import overload
 
 from . import jit, threads
 from .flow import Flow1D
-from .imaging import check_image, restore_dtype, row_flow, to_float, work_dtype
+from .imaging import check_image, row_flow, work_dtype
 
 # Beyond this distance of the fixed point (times √N) the flow is uniform to within the
 # rounding of the log-distance coefficients, which lose about eps·|x_U| relative precision;
@@ -866,96 +866,6 @@ def _scratch(shape: tuple[int, ...], dtype: np.dtype) -> np.ndarray:
     if buf is None or buf.shape != shape or buf.dtype != dtype:
         buf = _local.scratch = np.empty(shape, dtype)
     return buf
-
-
-def directional_green_filter(image: np.ndarray, u: float, theta: float) -> np.ndarray:
-    """Uniform-flow Green's filter along a general direction θ (eqs. 2–4).
-
-    The image is filtered along the lines y − γx = const (the lines of direction θ; γ = tan θ
-    when the direction is shallow, |cos θ| ≥ |sin θ|), by shearing them onto rows, applying
-    eq. (4) along them, and shearing back. For steep directions (|sin θ| > |cos θ|) the roles
-    of x and y are swapped, γ = cot θ and the lines are x − γy = const, so that the shear
-    stays at most 1.
-
-    Parameters
-    ----------
-    image : ndarray
-        H×W or H×W×C, uint8, uint16, float32 or float64.
-    u : float
-        Displacement per frame, as its projection on the axis the filter runs on (x for a
-        shallow direction, y for a steep one): the motion vector is
-        (u/|cos θ|)·(cos θ, sin θ) for a shallow direction and (u/|sin θ|)·(cos θ, sin θ)
-        for a steep one, i.e. u along +θ. In components that is (u, γu) only when
-        cos θ > 0 (resp. (γu, u) when sin θ > 0); at θ = 180°, for instance, it is (−u, 0).
-    theta : float
-        Direction in degrees in the paper's frame (counter-clockwise from +x, y up).
-
-    Returns
-    -------
-    ndarray
-        Same shape and dtype.
-
-    Examples
-    --------
-    Along θ = 0 it is the horizontal uniform-flow filter:
-
-    >>> import numpy as np
-    >>> from motionfx import Flow1D, directional_green_filter, green_filter
-    >>> img = np.random.default_rng(0).random((16, 16)).astype(np.float32)
-    >>> out = directional_green_filter(img, 1.5, 0.0)
-    >>> out.dtype, bool(np.allclose(out, green_filter(img, x=Flow1D(1.5)), atol=1e-4))
-    (dtype('float32'), True)
-    """
-    import cv2
-
-    image = check_image(image)
-    if not math.isfinite(theta) or not math.isfinite(u):
-        raise ValueError("u and theta must be finite")
-    flow = Flow1D(u)
-    t = math.radians(theta)
-    work = to_float(image)
-    height, width = image.shape[:2]
-    # Work on an image whose rows point along +x of the paper's frame with y up (flip rows);
-    # for steep directions transpose so the filter runs along the paper's y instead.
-    steep = abs(math.cos(t)) < abs(math.sin(t))
-    up = work[::-1]
-    if steep:
-        up = np.ascontiguousarray(np.swapaxes(up, 0, 1))
-        direction = (math.sin(t), math.cos(t))  # (along the new rows, along the new columns)
-    else:
-        direction = (math.cos(t), math.sin(t))
-    gamma = direction[1] / direction[0]
-    if direction[0] < 0:  # motion towards −axis: a negative flow along it
-        flow = Flow1D(-u)
-    rows, cols = up.shape[:2]
-    # shear: sample (row, col) of the sheared image = up(row + γ·col, col) so that the line
-    # row_up = row0 + γ·col becomes row0
-    shear = np.array([[1.0, 0.0, 0.0], [gamma, 1.0, 0.0]])
-    pad = int(math.ceil(abs(gamma) * (cols - 1)))
-    offset = -pad if gamma > 0 else 0
-    shear[1, 2] = offset
-    sheared_rows = rows + pad
-    flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
-    sheared = _warp_channels(up, shear, (cols, sheared_rows), flags)
-    filtered = green_filter_1d(sheared, flow, axis=1)
-    # inverse: up(row, col) = sheared(row − γ·col − offset, col)
-    unshear = np.array([[1.0, 0.0, 0.0], [-gamma, 1.0, -offset]])
-    back = _warp_channels(filtered, unshear, (cols, rows), flags)
-    if steep:
-        back = np.swapaxes(back, 0, 1)
-    return restore_dtype(np.ascontiguousarray(back[::-1]).reshape(image.shape), image.dtype)
-
-
-def _warp_channels(src: np.ndarray, matrix: np.ndarray, size: tuple[int, int], flags: int):
-    import cv2
-
-    src = np.ascontiguousarray(src)
-    if src.ndim == 3 and src.shape[2] > 4:
-        return np.stack(
-            [_warp_channels(src[..., k], matrix, size, flags) for k in range(src.shape[2])], axis=-1
-        )
-    out = cv2.warpAffine(src, matrix, size, flags=flags, borderMode=cv2.BORDER_REPLICATE)
-    return out.reshape(out.shape[:2] + src.shape[2:])
 
 
 def warmup(quiet: bool = False) -> dict:
