@@ -822,7 +822,14 @@ def green_filter(image: np.ndarray, x: Flow1D | None = None, y: Flow1D | None = 
     Notes
     -----
     The two passes commute (each is linear and acts on its own axis), so their order does not
-    matter.
+    matter. G1·G2 is the Green's function of the product operator (1 + A_x)(1 + A_y),
+    A_x = (U²/2)∂xx + U∂x, A_y = (V²/2)∂yy + V∂y, not of eq. (22) as printed (1 + A_x + A_y,
+    without the cross term A_x·A_y): on a Gaussian moved by 2–6 px the residual measured
+    7.6 % of max|f2 − f1| in eq. (22), 0.16 % in the product operator
+    (tests/test_transfer.py). Per axis the uniform-flow transfer function is
+    H(ω) = 1/(1 + iuω − (uω)²/2): contrast 1/√(1 + (uω)⁴/4) and a delay up to 11.8 %
+    above u while uω < 2.08 (docs/operator.md, section 5). uint8 and uint16 are computed in
+    float32: uint16 results are within 0.51 of the float64 value.
 
     Examples
     --------
@@ -872,7 +879,7 @@ def warmup(quiet: bool = False) -> dict:
     """Compile, or load from the cache, every kernel specialisation motionfx uses.
 
     Runs both sweep kernels on tiny arrays for every dtype pair of
-    :data:`KERNEL_DTYPES`.
+    :data:`KERNEL_DTYPES`, and the exact warp's kernel for every image dtype.
 
     Returns
     -------
@@ -889,7 +896,9 @@ def warmup(quiet: bool = False) -> dict:
     (True, ['cache', 'compiled', 'seconds', 'signatures'])
     """
     # Dispatchers' per-signature counters (numba's own, not in its type hints).
-    kernels: tuple[Any, ...] = (_sweep_inner, _sweep_outer, _sweep_lines)
+    from . import warp
+
+    kernels: tuple[Any, ...] = (_sweep_inner, _sweep_outer, _sweep_lines, warp._bilinear)
     misses_before = sum(sum(k._cache_misses.values()) for k in kernels)
     t0 = time.perf_counter()
     flow = Flow1D.from_fixed_point(-1.5, 3.5)
@@ -906,6 +915,8 @@ def warmup(quiet: bool = False) -> dict:
                 line_axis,
                 np.zeros((2, 9, 2), dst),
             )
+    for dtype in ("uint8", "uint16", "float32", "float64"):
+        warp.exact_warp(np.zeros((2, 3), dtype), flow)
     seconds = time.perf_counter() - t0
     misses = sum(sum(k._cache_misses.values()) for k in kernels) - misses_before
     return dict(

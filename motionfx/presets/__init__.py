@@ -36,7 +36,6 @@ from ..engine.options import (
     check_option,
     martinsen_length,
 )
-from .build import load_preset
 from .discovery import (
     BUNDLED,
     DATA_DIR,
@@ -46,17 +45,20 @@ from .discovery import (
     FoundPreset,
     find_presets,
     list_presets,
+    load_preset,
     preset_search_path,
     resolve_preset,
 )
 from .fields import (
     CONSISTENCY_TOLERANCE,
     LOOPS,
+    MAX_FPS,
     MAX_FRAMES,
     MAX_LAYERS,
     MAX_OFFSET,
     MAX_REFERENCE_SIDE,
     MAX_TWEEN,
+    MIN_FPS,
     NAME_RE,
     NAME_RULE,
     triple_agrees,
@@ -77,7 +79,9 @@ __all__ = [
     "EASES",
     "MAX_DEPTH",
     "MAX_FILE_BYTES",
+    "MAX_FPS",
     "MAX_FRAMES",
+    "MIN_FPS",
     "MAX_NODES",
     "MAX_LAYERS",
     "MAX_OFFSET",

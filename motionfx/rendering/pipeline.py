@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import os
+import queue
 import re
 import sys
+import threading
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Sequence, Sized
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -24,7 +27,16 @@ from .. import io as media
 from ..engine.imaging import check_image, full_scale, restore_dtype, to_float
 from ..errors import InputError, MotionfxError, OutputError
 from ..io import DEFAULT_MAX_PIXELS
-from ..presets import METHODS, FrameFlow, Preset, region_mask, resolve_preset
+from ..presets import (
+    MAX_FPS,
+    MAX_FRAMES,
+    METHODS,
+    MIN_FPS,
+    FrameFlow,
+    Preset,
+    region_mask,
+    resolve_preset,
+)
 from .composite import composite
 
 #: The methods of a comparison, in tile order after the input.
@@ -48,9 +60,10 @@ class RenderSummary:
         return f"{frames}, {w}x{h}, {self.seconds:.2f} s -> {self.output}"
 
 
-def as_preset(preset: Preset | str | Path) -> Preset:
-    """A :class:`Preset` from itself, a bundled preset name or a path."""
-    return preset if isinstance(preset, Preset) else resolve_preset(preset)
+def as_preset(preset: Preset | dict | str | Path) -> Preset:
+    """A :class:`Preset` from itself, a preset name, a path or a plain dict
+    (:func:`~motionfx.presets.resolve_preset`)."""
+    return resolve_preset(preset)
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -129,23 +142,41 @@ class _Source:
     audio: media.AudioTrack | None = None
     time_base: Fraction | None = None  # of a video's timestamps (kept in the output)
     duration: Fraction | None = None
+    view_size: tuple[int, int] | None = None  # a viewport preset's requested size (--size)
 
 
-def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
+def _open_source(
+    input, size, max_pixels, fps: float | None = None, viewport: bool = False
+) -> _Source:
     """The input as a frame source. ``fps`` resamples a video to that rate, keeping its
-    duration (FFmpeg's ``-r``); for stills and sequences it is only the output's rate."""
+    duration (FFmpeg's ``-r``); for stills and sequences it is only the output's rate. With
+    ``viewport`` the frames keep their full resolution and ``size`` is the view's."""
+    if viewport:
+        if size is not None:
+            _open_source(np.zeros((1, 1), np.uint8), size, max_pixels)  # the pixel limit
+        source = _open_source(input, None, max_pixels, fps)
+        source.view_size = size
+        return source
     # The pixel limit bounds the frames filtered, so it holds for a requested size too.
     if size is not None and max_pixels is not None and size[0] * size[1] > max_pixels:
         raise InputError(
             f"size {size[0]}x{size[1]} = {size[0] * size[1]} pixels is over the "
             f"limit of {max_pixels} pixels (max_pixels)"
         )
+    if hasattr(input, "read"):  # a stream (-i -): copied to a file first, removed at close
+        return _spooled(input, size, max_pixels, fps)
+    if _is_container(input):
+        return _container_source(input, size, max_pixels)
+    if (isinstance(input, np.ndarray) and input.ndim == 4) or (
+        not isinstance(input, (np.ndarray, str, bytes, Path)) and isinstance(input, Iterable)
+    ):
+        return _frames_source(input, size, max_pixels)
     if isinstance(input, np.ndarray):
         image = _resize(check_image(input, "input"), size)
         return _Source(
             itertools.repeat((image, None)), (image.shape[1], image.shape[0]), True, None, None
         )
-    path = Path(input)
+    path = Path(os.fsdecode(input))
     if media.is_sequence(path):
         seq = media.open_sequence(path, max_pixels=max_pixels)
         w, h = size or seq.size
@@ -156,12 +187,19 @@ def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
         video = media.open_video(path, max_pixels=max_pixels)
         w, h = size or video.size
         timed = video.timed()
-        if fps is not None:
-            timed = media.resample(timed, fps, video.duration)
-        frames = ((_resize(f, size), t) for f, t in timed)
         count = video.frame_count
         if fps is not None:
+            # Resampling trusts the video's timestamps: a few frames whose last one is at
+            # 100000 s would ask for millions. The schedule's bound holds here too.
             count = round(video.duration * Fraction(fps)) if video.duration else None
+            if count is not None and count > MAX_FRAMES:
+                video.close()
+                raise InputError(
+                    f"{path}: --fps {fps:g} over its {float(video.duration or 0):g} s makes "
+                    f"{count} frames, more than {MAX_FRAMES} (the schedule's limit)"
+                )
+            timed = media.resample(timed, fps, video.duration, limit=MAX_FRAMES, name=str(path))
+        frames = ((_resize(f, size), t) for f, t in timed)
 
         def close() -> None:  # closing the generator closes the file it iterates
             frames.close()
@@ -190,23 +228,115 @@ def _open_source(input, size, max_pixels, fps: float | None = None) -> _Source:
     )
 
 
+def _is_container(input) -> bool:
+    """Whether ``input`` is an open PyAV input container (``av.open(...)``)."""
+    return type(input).__name__ == "InputContainer" and hasattr(input, "demux")
+
+
+def _checked_frames(frames: Iterable, size, max_pixels) -> Iterator[np.ndarray]:
+    for k, frame in enumerate(frames):
+        image = check_image(frame, f"input frame {k}")
+        media.check_pixels(Path("<frames>"), image.shape[1], image.shape[0], max_pixels, "a frame")
+        yield _resize(image, size)
+
+
+def _frames_source(frames: Iterable, size, max_pixels) -> _Source:
+    """An ndarray stack (N, H, W[, C]) or any iterable of frames: a video at the output's rate
+    (``fps``, else the preset's); the schedule repeats over its frames."""
+    count = len(frames) if isinstance(frames, Sized) else None
+    checked = _checked_frames(frames, size, max_pixels)
+    first = next(checked, None)
+    if first is None:
+        raise InputError("the input holds no frames")
+    timed = ((image, None) for image in itertools.chain([first], checked))
+    return _Source(timed, (first.shape[1], first.shape[0]), False, count, None, timed.close)
+
+
+def _container_source(container, size, max_pixels) -> _Source:
+    """The first video stream of an open PyAV container, with its timestamps (the caller
+    keeps it open and closes it)."""
+    if not container.streams.video:
+        raise InputError("the PyAV container has no video stream")
+    stream = container.streams.video[0]
+    base = Fraction(stream.time_base) if stream.time_base else Fraction(1, 90000)
+    rate = stream.average_rate or stream.guessed_rate
+
+    def decoded() -> Generator[tuple[np.ndarray, Fraction | None], None, None]:
+        start, last = None, None
+        for packet in container.demux(stream):
+            for frame in packet.decode():
+                image = _resize(frame.to_ndarray(format="bgr24"), size)
+                pts = frame.pts if frame.pts is not None else 0
+                start = pts if start is None else start
+                t = (pts - start) * base
+                if last is not None and t <= last:
+                    t = last + base
+                last = t
+                yield image, t
+
+    timed: Generator[tuple[np.ndarray, Fraction | None], None, None] = decoded()
+    first = next(timed, None)
+    if first is None:
+        raise InputError("the PyAV container has no frame that can be decoded")
+    image = first[0]
+    media.check_pixels(Path("<container>"), image.shape[1], image.shape[0], max_pixels, "a frame")
+    frames = itertools.chain([first], timed)
+    return _Source(
+        frames,
+        (image.shape[1], image.shape[0]),
+        False,
+        stream.frames or None,
+        float(rate) if rate else None,
+        timed.close,
+        time_base=base,
+    )
+
+
+def _spooled(stream, size, max_pixels, fps) -> _Source:
+    from ..io.pipe import Spool
+
+    spool = Spool(stream)
+    try:
+        source = _open_source(spool.path, size, max_pixels, fps)
+    except BaseException:
+        spool.close()
+        raise
+    inner = source.close
+
+    def close() -> None:
+        try:
+            inner()
+        finally:
+            spool.close()
+
+    source.close = close
+    source.paths = ()
+    return source
+
+
 def render_frames(
-    preset: Preset | str | Path,
-    input: str | Path | np.ndarray | None = None,
+    preset: Preset | dict | str | Path,
+    input=None,
     *,
     method: str | None = None,
     size: tuple[int, int] | None = None,
     max_pixels: int = DEFAULT_MAX_PIXELS,
-) -> Iterator[np.ndarray]:
+    fps: float | None = None,
+    timestamps: bool = False,
+) -> Iterator:
     """Generate the rendered frames of ``preset`` one at a time.
 
     Parameters
     ----------
-    preset : Preset, str or Path
-        A loaded preset, a bundled preset's name (``zoom-in``) or a preset file.
-    input : path or ndarray, optional
+    preset : Preset, dict, str or Path
+        A loaded preset, a preset's name (``zoom-in``), a preset file, or a plain dict
+        (validated as a file is).
+    input : path, ndarray, iterable of ndarrays, PyAV container or binary file, optional
         An image (each schedule frame is filtered from it), a video (the schedule is applied to
-        its successive frames, repeating), or an array. Default: the preset's sample.
+        its successive frames, repeating), an image as an array (H, W[, C]), a stack of frames
+        (N, H, W[, C]) or any iterable of frames (a video at ``fps``), an open PyAV input
+        container (its first video stream, with its timestamps), or a readable binary file
+        (copied to a temporary file first). Default: the preset's sample.
     method : str, optional
         Overrides the preset's ``method`` (green, exact, acha-peleg, martinsen, freeman).
     size : (W, H), optional
@@ -227,12 +357,21 @@ def render_frames(
     ((128, 128, 3), dtype('uint8'))
     >>> 1 + sum(1 for _ in frames)
     16
+    >>> [round(t, 3) for _, t in render_frames("zoom-in", timestamps=True)][:3]  # 12 fps
+    [0.0, 0.083, 0.167]
     """
     preset = as_preset(preset)
-    source = _open_source(preset.sample if input is None else input, size, max_pixels)
+    source = _open_source(
+        preset.sample if input is None else input,
+        size,
+        max_pixels,
+        fps,
+        viewport=preset.uses_viewport,
+    )
+    step = 1 / Fraction(fps or source.fps or preset.fps).limit_denominator(1_000_000)
     try:
-        for image, _ in _frames(preset, source, method or preset.method):
-            yield image
+        for k, (image, t) in enumerate(_frames(preset, source, method or preset.method)):
+            yield (image, float(k * step if t is None else t)) if timestamps else image
     finally:
         source.close()
 
@@ -259,6 +398,13 @@ def _scheduled(
 def _frames(
     preset: Preset, source: _Source, method: str, only: int | None = None
 ) -> Iterator[tuple[np.ndarray, Fraction | None]]:
+    if preset.uses_viewport:  # camera moves: views of the full-resolution input
+        from .camera import camera_frames
+
+        n = len(preset.schedule())
+        frames = itertools.islice(source.frames, n) if source.still else source.frames
+        yield from camera_frames(preset, frames, method, source.view_size, render_frame, only)
+        return
     options = preset.method_options(method)
     if preset.is_plain:
         for image, frame, n, t in _scheduled(preset, source, only):
@@ -299,14 +445,54 @@ def render_layers(
     ``frames`` holds each layer's schedule entry for this output frame
     (:meth:`Preset.layer_schedules`), ``masks`` each layer's mask (:func:`layer_masks`).
     """
-    result = image
+    result, owned = image, False  # owned: result is a copy of our own, written in place
     for frame, mask in zip(frames, masks):
+        box = None if mask is None else mask_box(mask)
+        if box is not None and box[0].stop == 0:
+            continue  # a mask of zeros: the result so far, as compositing it would give
         # an identity frame is the input itself: composited too (it covers the layers below)
         filtered = (
             image if frame.is_identity else render_frame(image, frame, method, n_frames, options)
         )
-        result = composite(result, filtered, mask)
+        if mask is None or box is None:
+            result, owned = filtered, False
+            continue
+        if not owned:
+            result, owned = result.copy(), True
+        # Outside its box the mask is 0 and the composite is the base: only the box is blended.
+        result[box] = composite(result[box], filtered[box], mask[box])
     return result
+
+
+_BOXES: dict[int, tuple[np.ndarray, tuple[slice, slice]]] = {}
+
+
+def mask_box(mask: np.ndarray) -> tuple[slice, slice]:
+    """The (rows, columns) slices of the smallest box holding every non-zero weight of
+    ``mask``; ``(slice(0, 0), slice(0, 0))`` for a mask of zeros. Cached for the masks of a
+    render (the same arrays every frame).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from motionfx.rendering.pipeline import mask_box
+    >>> m = np.zeros((4, 6), np.float32); m[1, 2] = 0.5; m[2, 4] = 1.0
+    >>> mask_box(m)
+    (slice(1, 3, None), slice(2, 5, None))
+    """
+    hit = _BOXES.get(id(mask))
+    if hit is not None and hit[0] is mask:
+        return hit[1]
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
+        box = (slice(0, 0), slice(0, 0))
+    else:
+        box = (slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1))
+    if len(_BOXES) >= 256:
+        _BOXES.clear()
+    _BOXES[id(mask)] = (mask, box)
+    return box
 
 
 def _opaque(image: np.ndarray) -> np.ndarray:
@@ -323,12 +509,14 @@ def default_output(preset: Preset, suffix: str = ".mp4") -> Path:
 class Encoding:
     """How outputs are encoded (see :func:`motionfx.io.open_writer`): ``codec`` and
     ``quality`` for .mp4/.webm (quality also for .webp), ``compression_level`` for PNG
-    frames, ``audio`` False to drop an input video's audio."""
+    frames, ``audio`` False to drop an input video's audio, ``format`` the container of a
+    stream output (``-o -``: matroska, mp4, nut, yuv4mpegpipe)."""
 
     codec: str | None = None
     quality: float | None = None
     compression_level: int | None = None
     audio: bool = True
+    format: str | None = None
 
 
 def write_frames(
@@ -349,7 +537,9 @@ def write_frames(
     """Write one frame stream to every path of ``outputs`` at once.
 
     ``frames`` yields arrays, or (array, time in s) pairs to keep an input's timestamps.
-    Returns the number of frames written and their (W, H).
+    Returns the number of frames written and their (W, H). The frames are encoded on a helper
+    thread while the next one is computed (at most two wait), so a yielded array must not be
+    modified afterwards.
 
     Every writer opens (and checks its target) before the first frame is computed, and
     commits atomically only when the whole stream has been written and checked: on an error
@@ -366,7 +556,7 @@ def write_frames(
             writers = []
             for path in outputs:
                 kind = media.output_kind(path)
-                video = kind in media.VIDEO_KINDS
+                video = kind in media.VIDEO_KINDS or kind == media.PIPE
                 writers.append(
                     stack.enter_context(
                         media.open_writer(
@@ -379,15 +569,18 @@ def write_frames(
                             compression_level=encoding.compression_level if kind == "png" else None,
                             audio=audio if video and encoding.audio else None,
                             time_base=time_base if video else None,
+                            format=encoding.format if kind == media.PIPE else None,
                         )
                     )
                 )
-            for item in frames:
-                frame, t = item if isinstance(item, tuple) else (item, None)
-                for writer in writers:
-                    writer.write(frame, t)
-                if progress is not None:
-                    progress.update()
+            encoder = _Encoder(writers, progress)
+            try:
+                for item in frames:
+                    frame, t = item if isinstance(item, tuple) else (item, None)
+                    encoder.put(frame, t)
+            finally:
+                encoder.join()  # no writer is closed or aborted while the helper writes
+            encoder.check()
             for writer in writers:
                 if duration is not None:
                     writer.end_time = duration
@@ -395,6 +588,54 @@ def write_frames(
     finally:
         if progress is not None:
             progress.close()
+
+
+class _Encoder:
+    """Writes frames to the writers on a helper thread, while the caller computes the next.
+
+    The filter's kernels and the encoders (OpenCV's colour conversion, PyAV's encode) release
+    the GIL, so frame k+1 is filtered while frame k is encoded. At most ``depth`` frames wait in
+    the queue (memory stays a few frames); frames are written in order, by this one thread. An
+    error in a writer stops the writing and is raised in the caller at its next frame or at
+    :meth:`check`. The caller must :meth:`join` before it closes or aborts the writers.
+    """
+
+    def __init__(self, writers: Sequence[media.FrameWriter], progress, depth: int = 2) -> None:
+        self._writers = writers
+        self._progress = progress
+        self._queue: queue.Queue[tuple[np.ndarray, Fraction | None] | None] = queue.Queue(depth)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="motionfx-encode", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while (item := self._queue.get()) is not None:
+            if self._error is not None:
+                continue  # drain what the caller queued before it saw the error
+            frame, t = item
+            try:
+                for writer in self._writers:
+                    writer.write(frame, t)
+                if self._progress is not None:
+                    self._progress.update()
+            except BaseException as err:  # raised again in the caller
+                self._error = err
+
+    def put(self, frame: np.ndarray, t: Fraction | None) -> None:
+        """Queue one frame (blocks while ``depth`` frames wait)."""
+        self.check()
+        self._queue.put((frame, t))
+
+    def join(self) -> None:
+        """Let the helper write what is queued (or drop it after an error) and stop."""
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
+
+    def check(self) -> None:
+        """Raise the writers' error, if one happened."""
+        if self._error is not None:
+            raise self._error
 
 
 def _is_terminal(stream) -> bool:
@@ -416,7 +657,9 @@ def _render_still(preset, input, output, frame, method, size, overwrite, max_pix
         raise OutputError("a single frame (--frame) goes to one image file")
     media.check_image_output(output, overwrite=overwrite)  # before computing
     t0 = time.perf_counter()
-    source = _open_source(preset.sample if input is None else input, size, max_pixels)
+    source = _open_source(
+        preset.sample if input is None else input, size, max_pixels, viewport=preset.uses_viewport
+    )
     try:
         media.check_not_input(output, list(source.paths))
         if source.still and not 0 <= frame < len(preset.schedule(source.size)):
@@ -453,6 +696,9 @@ def render_comparison(
     """Render a comparison video: every frame a labelled grid of the input and ``methods``
     on the same schedule frame (:func:`motionfx.rendering.compare.compare_grid`). Default output:
     ``out/compare/<preset>.mp4``."""
+    from .compare import check_methods
+
+    methods = check_methods(methods)  # before the input is read
     preset = as_preset(preset)
     if output is None:
         output = Path("out") / "compare" / f"{preset.name}.mp4"
@@ -471,27 +717,47 @@ def render_comparison(
 
 
 def _render_stream(
-    preset, input, output, fps, size, quiet, overwrite, max_pixels, make_frames, encoding=Encoding()
+    preset,
+    input,
+    output,
+    fps,
+    size,
+    quiet,
+    overwrite,
+    max_pixels,
+    make_frames,
+    encoding=Encoding(),
+    viewport=False,
 ):
-    if fps is not None and not (fps > 0 and np.isfinite(fps)):
-        raise MotionfxError(f"fps must be a positive number, got {fps}")
+    if fps is not None and not (MIN_FPS <= fps <= MAX_FPS):
+        raise MotionfxError(f"fps must be from {MIN_FPS:g} to {MAX_FPS:g}, got {fps}")
     outputs = (
         [default_output(preset)]
         if output is None
-        else ([output] if isinstance(output, (str, Path)) else list(output))
+        else (
+            [output] if isinstance(output, (str, Path)) or media.is_stream(output) else list(output)
+        )
     )
     if not outputs:
         raise OutputError("no output given: name at least one file or folder")
     for path in outputs:
         media.output_kind(path)  # an unsupported extension fails before the input is read
     t0 = time.perf_counter()
-    source = _open_source(preset.sample if input is None else input, size, max_pixels, fps)
+    source = _open_source(
+        preset.sample if input is None else input, size, max_pixels, fps, viewport=viewport
+    )
     notes = []
     try:
         for path in outputs:
-            media.check_not_input(path, list(source.paths))
+            if not media.is_stream(path):
+                media.check_not_input(path, list(source.paths))
         if source.audio is not None and encoding.audio:
-            dropped = [str(p) for p in outputs if media.output_kind(p) not in media.VIDEO_KINDS]
+            dropped = [
+                str(p)
+                for p in outputs
+                if media.output_kind(p) not in media.VIDEO_KINDS
+                and not (media.output_kind(p) == media.PIPE and encoding.format != "yuv4mpegpipe")
+            ]
             if dropped:
                 notes.append(
                     f"the input's audio was not kept in {', '.join(dropped)} (no audio "
@@ -521,7 +787,11 @@ def _render_stream(
     if frame_size is None:  # the writers refuse to commit an empty output before this
         raise OutputError(f"{outputs[0]}: no frames were written; nothing saved")
     return RenderSummary(
-        written, frame_size, time.perf_counter() - t0, Path(outputs[0]), tuple(notes)
+        written,
+        frame_size,
+        time.perf_counter() - t0,
+        Path("-") if media.is_stream(outputs[0]) else Path(outputs[0]),
+        tuple(notes),
     )
 
 
@@ -532,6 +802,11 @@ def comparison_frames(
     its time or None."""
     from .compare import compare_grid, method_tiles
 
+    if preset.uses_viewport:
+        raise MotionfxError(
+            f"{preset.name}: comparisons of camera moves (blur: shutter, camera:, output_size) "
+            "are not available yet; render each method instead"
+        )
     options = {m: preset.method_options(m) for m in methods}
     schedules = preset.layer_schedules(source.size)
     for image, frame, n, t in _scheduled(preset, source):
@@ -571,8 +846,9 @@ def comparison_still(
     """The paper's Fig. 8 layout for schedule frame ``frame``: the tiles side by side, an
     enlarged crop of each tile's upper-right corner under it
     (:func:`motionfx.rendering.compare.still_figure`)."""
-    from .compare import method_tiles, still_figure
+    from .compare import check_methods, method_tiles, still_figure
 
+    methods = check_methods(methods)
     preset = as_preset(preset)
     source = _open_source(preset.sample if input is None else input, size, max_pixels)
     try:
