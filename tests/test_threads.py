@@ -215,9 +215,9 @@ def test_warmup_leaves_nothing_to_compile():
 
     motionfx.warmup()
     info = motionfx.warmup()
-    # three kernels (the two sweeps of a constant flow and the per-line sweep), each
-    # compiled for every dtype pair
-    assert info["compiled"] == 0 and info["signatures"] == 3 * len(green.KERNEL_DTYPES)
+    # three sweeps (the two of a constant flow and the per-line sweep), each compiled for
+    # every dtype pair, and the exact warp's kernel for each of the four image dtypes
+    assert info["compiled"] == 0 and info["signatures"] == 3 * len(green.KERNEL_DTYPES) + 4
 
 
 def test_kernel_cache_folder_and_numba_config_left_alone():
