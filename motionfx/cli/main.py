@@ -14,6 +14,7 @@ import sys
 
 from ..errors import MotionfxError
 from ..presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
+from . import capture as _capture
 from .analysis import cmd_validate, cmd_validate_all
 from .arguments import (
     _batch_options,
@@ -45,6 +46,7 @@ from .plumbing import (
 )
 from .presets import cmd_new, cmd_presets, cmd_preview, cmd_show
 from .render import add_output_flags, cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
+from .studio import add_studio_parser, cmd_studio
 from .workflows import cmd_batch, cmd_dataset
 
 
@@ -288,7 +290,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
     p.add_argument("--max-pixels", type=_positive_int, default=None)
     _batch_options(p)
+    add_studio_parser(sub)
 
+    _capture.add_parsers(sub, METHOD_NAMES)  # capture, motionmap
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
     return parser
@@ -363,10 +367,6 @@ def cmd_warmup(args) -> int:
     return 0
 
 
-#: The paper's Fig. 8 case: (u0, u1, x_U) = (v0, v2, y_V) = (−4, 0.0625, 64) on the zoom
-#: sample, Acha–Peleg with σ = 5, Martinsen with γ = 7 about c = (64, 64).
-
-
 _COMMANDS = {
     "render": cmd_render,
     "presets": cmd_presets,
@@ -381,6 +381,8 @@ _COMMANDS = {
     "new": cmd_new,
     "batch": cmd_batch,
     "dataset": cmd_dataset,
+    **_capture.COMMANDS,
+    "studio": cmd_studio,
 }
 
 
