@@ -545,3 +545,108 @@ def test_class5_a_folder_of_frames_is_still_replaced(tmp_path):
     names = sorted(p.name for p in frames.iterdir())
     assert names and all(p.read_bytes()[:4] == b"\x89PNG" for p in frames.iterdir())
     assert len(names) < 200 and sorted(p.name for p in tmp_path.iterdir()) == ["frames"]
+
+
+# --------------------------------------------- class 14: ** globs and directory links
+
+
+def _tree(root: Path) -> None:
+    for rel in ("a.png", "s/b.png", "s/t/c.png", "s/t/u/d.jpg", ".h/e.png", "s/.f.png", "x.txt"):
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_bytes(b"x")
+
+
+@pytest.mark.parametrize(
+    "pattern", ["**/*.png", "**", "s/**/*.png", "**/t/*", "s/**", "*/*.png", "**/u/**/*.jpg"]
+)
+def test_class14_the_walk_matches_what_glob_matches_without_links(tmp_path, pattern):
+    """The reference: Python's own glob on a tree without links, relative and absolute."""
+    import glob
+
+    from motionfx.workflows.batch import _glob_files
+
+    _tree(tmp_path)
+    cwd = os.getcwd()
+    try:
+        os.chdir(tmp_path)
+        want = sorted(m for m in glob.glob(pattern, recursive=True) if os.path.isfile(m))
+        assert _glob_files(pattern) == want
+    finally:
+        os.chdir(cwd)
+    absolute = str(tmp_path / pattern)
+    want = sorted(m for m in glob.glob(absolute, recursive=True) if os.path.isfile(m))
+    assert _glob_files(absolute) == want and want
+
+
+def test_class14_a_link_loop_ends_and_a_linked_file_counts_once(tmp_path):
+    from motionfx.workflows.batch import expand_inputs
+
+    _tree(tmp_path)
+    (tmp_path / "s" / "t" / "loop").symlink_to(tmp_path, target_is_directory=True)
+    (tmp_path / "again").symlink_to(tmp_path / "s", target_is_directory=True)
+    (tmp_path / "same.png").symlink_to(tmp_path / "a.png")  # a file link: the same file
+    t0 = time.monotonic()
+    found = expand_inputs([str(tmp_path / "**" / "*.png")])
+    assert time.monotonic() - t0 < 10
+    names = sorted(str(p.relative_to(tmp_path)) for p, _ in found)
+    assert names == ["a.png", "s/b.png", "s/t/c.png"], names
+    # a pattern with no match over a loop ends too, with one "no file matches"
+    [(path, error)] = expand_inputs([str(tmp_path / "**" / "*.webm")])
+    assert error == "no file matches this pattern"
+
+
+# ------------------------------------------------------ class 17: a corrupt kernel cache
+
+KERNEL = """
+import logging, sys
+import numba
+from motionfx.engine import jit
+
+logging.basicConfig(format="%(levelname)s %(message)s")
+
+@numba.njit(cache=True)
+def inner(x):
+    return x + 1
+
+@numba.njit(cache=True)
+def outer(x):
+    return inner(x) * 2
+
+print(jit.recovering(outer)(int(sys.argv[1])), jit.recovering(outer)(2.5))
+"""
+
+
+@pytest.mark.parametrize("which", [".nbi", ".nbc"])
+def test_class17_a_corrupt_kernel_cache_is_discarded_and_rebuilt(tmp_path, which):
+    (tmp_path / "kern.py").write_text(KERNEL)
+    cache = tmp_path / "cache"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "XDG_CACHE_HOME": str(tmp_path / "x")}
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env.get("PYTHONPATH", "")])
+
+    def run():
+        return subprocess.run(
+            [sys.executable, "-m", "kern", "3"],
+            cwd=tmp_path,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+
+    first = run()
+    assert first.returncode == 0 and first.stdout.split() == ["8", "7.0"], first.stderr
+    assert first.stderr == ""
+    files = sorted(p for p in cache.rglob("*") if p.suffix in (".nbi", ".nbc"))
+    assert {p.suffix for p in files} == {".nbi", ".nbc"}, files
+    for p in files:
+        if which == "both" or p.suffix == which:
+            p.write_bytes(p.read_bytes()[:20])  # truncated, as a full disk leaves it
+        elif which == "empty":
+            p.write_bytes(b"")
+    second = run()
+    assert second.returncode == 0 and second.stdout.split() == ["8", "7.0"], second.stderr
+    warnings = second.stderr.splitlines()
+    assert len(warnings) == 1 and "could not be read" in warnings[0], second.stderr
+    assert "compiling again" in warnings[0] and "Traceback" not in second.stderr
+    third = run()  # rebuilt: no warning, same answer
+    assert third.returncode == 0 and third.stdout.split() == ["8", "7.0"] and third.stderr == ""

@@ -457,8 +457,9 @@ def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
         kernel, n_tasks = _sweep_inner, n_outer * -(-n_inner // chunk)
     else:
         kernel, n_tasks = _sweep_outer, -(-n_outer // _BLOCK)
+    call = jit.recovering(kernel)  # a corrupt cache: discarded, compiled again
     threads.parallel_for(
-        lambda t0, t1: kernel(f3, out, t0, t1, chunk, *tables), n_tasks, serial=serial
+        lambda t0, t1: call(f3, out, t0, t1, chunk, *tables), n_tasks, serial=serial
     )
     return out
 

@@ -9,13 +9,16 @@ same version; a ``NUMBA_CACHE_DIR`` of the user's own takes precedence.
 :func:`motionfx.engine.green.warmup` compiles (or loads) all of them; ``make venv`` runs it.
 This module knows nothing of the kernels themselves: :mod:`.green` asks it for the cache
 before defining them. When a kernel must be compiled during a call (a cold cache), one line
-on stderr says so, once per process.
+on stderr says so, once per process. A cache that cannot be read (a truncated file) is
+discarded and compiled again, with one warning (:func:`recovering`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -83,3 +86,67 @@ def announce(*dispatchers) -> None:
     if not _ours:
         event.register("numba:compile", _CompileNotice())
     _ours.update(dispatchers)
+
+
+_discard_lock = threading.Lock()
+_discarded: set[str] = set()  # cache folders discarded in this process
+
+
+def _from_the_cache(exc: BaseException) -> bool:
+    """Whether ``exc`` was raised while numba read a cache file (its traceback passes through
+    numba's caching module): a truncated or garbled ``.nbi``/``.nbc`` fails there as
+    UnpicklingError, EOFError or anything else unpickling raises."""
+    tb = exc.__traceback__
+    while tb is not None:
+        if tb.tb_frame.f_code.co_filename.replace(os.sep, "/").endswith("numba/core/caching.py"):
+            return True
+        tb = tb.tb_next
+    return False
+
+
+def _discard(dispatcher: Any, exc: BaseException) -> None:
+    folder = str(getattr(dispatcher._cache, "_cache_path", ""))
+    with _discard_lock:
+        if folder in _discarded:
+            return  # another thread did it
+        _discarded.add(folder)
+        removed = 0
+        if folder:
+            with contextlib.suppress(OSError):
+                for entry in os.scandir(folder):
+                    if entry.name.endswith((".nbi", ".nbc")) and entry.is_file(
+                        follow_symlinks=False
+                    ):
+                        with contextlib.suppress(OSError):
+                            os.unlink(entry.path)
+                            removed += 1
+        logging.getLogger("motionfx").warning(
+            f"the kernel cache in {folder} could not be read ({type(exc).__name__}): "
+            f"discarded {removed} files, compiling again"
+        )
+
+
+def recovering(dispatcher: Any) -> Any:
+    """``dispatcher`` called so that a corrupt cache of motionfx's kernels is discarded and
+    the kernels compiled again, with one warning per process, instead of failing every
+    later run until the files are deleted by hand.
+
+    Only a failure raised from numba's cache reading is recovered; the call that raised
+    ran nothing, so calling it again is safe. A second failure is raised.
+
+    Examples
+    --------
+    >>> recovering(sum)([1, 2])  # any callable; a numba dispatcher in practice
+    3
+    """
+
+    def call(*args):
+        try:
+            return dispatcher(*args)
+        except Exception as exc:
+            if not _from_the_cache(exc) or not hasattr(dispatcher, "_cache"):
+                raise
+            _discard(dispatcher, exc)
+        return dispatcher(*args)
+
+    return call

@@ -372,7 +372,7 @@ def swap_directory(
         remove_files_and_dir(old)
 
 
-def remove_files_and_dir(folder: str | os.PathLike) -> None:
+def remove_files_and_dir(folder: str) -> None:
     """Delete the regular files directly in ``folder`` (what a frame writer wrote: checked by
     type, not by name), then the folder if it is then empty. A sub-folder, link or device that
     appeared there is not ours: it and the folder are left (a whole-tree delete of a replaced

@@ -27,6 +27,7 @@ Completion
 
 from __future__ import annotations
 
+import fnmatch
 import glob
 import hashlib
 import json
@@ -62,6 +63,75 @@ STAMP_DIR = ".motionfx-batch"
 INPUT_EXTENSIONS = tuple(sorted(set(IMAGE_EXTENSIONS) | set(VIDEO_EXTENSIONS)))
 
 _GLOB_CHARS = set("*?[")
+#: A ``**`` pattern looks at no more than this many folder entries (a pattern over ``/``).
+MAX_WALK = 1_000_000
+
+
+def _segment_matches(pattern: str, name: str) -> bool:
+    # As glob: a wildcard does not match a leading dot (hidden names) unless the pattern has one
+    if name.startswith(".") and not pattern.startswith("."):
+        return False
+    return fnmatch.fnmatchcase(name, pattern)
+
+
+def _parts_match(pattern: Sequence[str], parts: Sequence[str]) -> bool:
+    """Whether the path ``parts`` match the pattern's segments, ``**`` being any number of
+    (non-hidden) segments. Dynamic programming: linear in segments times parts."""
+    # reach[j]: pattern[:i] matches parts[:j]
+    reach = [True] + [False] * len(parts)
+    for seg in pattern:
+        if seg == "**":
+            new = reach[:]
+            for j in range(1, len(parts) + 1):
+                new[j] = new[j] or (new[j - 1] and not parts[j - 1].startswith("."))
+        else:
+            new = [False] + [
+                reach[j - 1] and _segment_matches(seg, parts[j - 1])
+                for j in range(1, len(parts) + 1)
+            ]
+        reach = new
+    return reach[len(parts)]
+
+
+def _glob_files(text: str) -> list[str]:
+    """The files a glob pattern matches, sorted. ``**`` walks the tree without following
+    directory links (a link loop hung ``glob``'s recursion; one link rendered a file 41
+    times) and looks at no more than :data:`MAX_WALK` entries; other patterns are
+    :func:`glob.glob`'s."""
+    if "**" not in text:
+        matches = []
+        for match in glob.iglob(text):
+            matches.append(match)
+            if len(matches) > MAX_ITEMS:
+                raise _too_many()
+        return sorted(m for m in matches if os.path.isfile(m))
+    parts = text.split(os.sep)
+    fixed = 0
+    while fixed < len(parts) - 1 and not (_GLOB_CHARS & set(parts[fixed])):
+        fixed += 1
+    root = os.sep.join(parts[:fixed]) or ("" if not text.startswith(os.sep) else os.sep)
+    pattern = [p for p in parts[fixed:] if p not in ("", ".")]
+    found: list[str] = []
+    seen = 0
+    for folder, dirs, files in os.walk(root or ".", followlinks=False):
+        seen += len(dirs) + len(files)
+        if seen > MAX_WALK:
+            raise MotionfxError(
+                f"{text}: the pattern looks at more than {MAX_WALK} files and folders; narrow it"
+            )
+        dirs[:] = sorted(
+            d for d in dirs if not d.startswith(".") or any(p.startswith(".") for p in pattern)
+        )
+        relative = os.path.relpath(folder, root or ".")
+        prefix = [] if relative == "." else relative.split(os.sep)
+        for name in files:
+            if _parts_match(pattern, [*prefix, name]):
+                path = os.path.join(folder, name) if root else os.path.join(*prefix, name)
+                if os.path.isfile(path):
+                    found.append(path)
+                    if len(found) > MAX_ITEMS:
+                        raise _too_many()
+    return sorted(found)
 
 
 @dataclass(frozen=True)
@@ -175,7 +245,7 @@ def expand_inputs(
     skip = None if exclude is None else os.path.join(os.path.realpath(exclude), "")
 
     def add(path: Path, error: str | None = None, found_by_pattern: bool = False) -> None:
-        key = os.path.abspath(path)
+        key = os.path.realpath(path)  # one file by two names (links) is one item
         if error is None and key in seen:
             return
         if found_by_pattern and skip is not None and os.path.realpath(path).startswith(skip):
@@ -204,12 +274,7 @@ def expand_inputs(
                 ):
                     add(path / entry.name, found_by_pattern=True)
         elif _GLOB_CHARS & set(text) and not path.exists():
-            matches = []
-            for match in glob.iglob(text, recursive=True):
-                matches.append(match)
-                if len(matches) > MAX_ITEMS:
-                    raise _too_many()
-            files = sorted(m for m in matches if os.path.isfile(m))
+            files = _glob_files(text)
             if not files:
                 add(path, "no file matches this pattern")
             for match in files:
