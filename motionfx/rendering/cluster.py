@@ -180,6 +180,18 @@ def _why(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
+def _root_cause(exc: BaseException) -> BaseException:
+    """The innermost cause of a chain (Dask's 'Nanny failed to start' hides 'Too many open
+    files' under a ulimit -n)."""
+    seen = {id(exc)}
+    while True:
+        inner = exc.__cause__ or exc.__context__
+        if inner is None or id(inner) in seen:
+            return exc
+        seen.add(id(inner))
+        exc = inner
+
+
 @contextmanager
 def _quiet_dask() -> Iterator[None]:
     """Dask's own warnings off the terminal (they would break one-line output)."""
@@ -285,8 +297,11 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     except MotionfxError:
         raise
     except Exception as exc:  # OSError, TimeoutError, RuntimeError('Nanny failed to start')
+        root = _root_cause(exc)
         raise MotionfxError(
-            f"could not start {n} local Dask workers within {CONNECT_TIMEOUT:g} s ({_why(exc)})"
+            f"could not start {n} local Dask workers within {CONNECT_TIMEOUT:g} s ({_why(exc)}"
+            + (f"; {_why(root)}" if root is not exc else "")
+            + ")"
         ) from None
     with cluster, Client(cluster, set_as_default=False, security=security) as client:
         yield client
