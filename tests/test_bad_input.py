@@ -226,12 +226,12 @@ BAD_PRESETS = {
     "fps-zero": (
         "render",
         "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: 0\nframes: [{{}}]\n",
-        ["field 'fps': must be > 0"],
+        ["field 'fps': must be from 0.0001 to 1000"],
     ),
     "fps-negative": (
         "compare",
         "name: x\nsample: {s}\nreference_size: [24, 16]\nfps: -3\nframes: [{{}}]\n",
-        ["field 'fps': must be > 0", "-3"],
+        ["field 'fps': must be from 0.0001 to 1000", "-3"],
     ),
     "empty-schedule": (
         "show",

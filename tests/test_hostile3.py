@@ -650,3 +650,119 @@ def test_class17_a_corrupt_kernel_cache_is_discarded_and_rebuilt(tmp_path, which
     assert "compiling again" in warnings[0] and "Traceback" not in second.stderr
     third = run()  # rebuilt: no warning, same answer
     assert third.returncode == 0 and third.stdout.split() == ["8", "7.0"] and third.stderr == ""
+
+
+# ------------------------------------- class 13: the preset is read once and passed on
+
+
+def test_class13_a_preset_pickles_whole():
+    import pickle
+
+    from motionfx.presets import find_presets, load_preset
+
+    checked = 0
+    for entry in find_presets():
+        preset = load_preset(entry.path)
+        again = pickle.loads(pickle.dumps(preset))
+        # Flow1D compares by identity, so the trip is checked on every field's repr
+        assert repr(again) == repr(preset) and type(again.options) is type(preset.options)
+        assert again.schedule() and repr(again.schedule()) == repr(preset.schedule())
+        assert all(type(o) is type(preset.options[m]) for m, o in again.options.items())
+        with pytest.raises(TypeError):  # still read-only after the trip
+            again.options["green"] = {}  # type: ignore[index]
+        checked += 1
+    assert checked >= 10
+
+
+@pytest.mark.parametrize("command", ["batch", "dataset"])
+def test_class13_a_preset_on_stdin_serves_every_item(tmp_path, command):
+    import shutil
+
+    from motionfx.presets import resolve_preset
+
+    zoom = resolve_preset("zoom-in")
+    text = zoom.path.read_text().replace("sample: ", f"sample: {zoom.sample.parent}/", 1)
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    for name in ("a.png", "b.png"):
+        shutil.copy(zoom.sample, inputs / name)
+    out = ["-o", str(tmp_path / "out"), "--workers", "0"]
+    if command == "batch":
+        args = [command, "/dev/stdin", str(inputs), *out, "--format", "gif"]
+    else:
+        args = [command, "/dev/stdin", "-i", str(inputs), *out]
+    proc = motionfx(*args, "--json", cwd=tmp_path, input=text.encode(), timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    import json
+
+    report = json.loads(proc.stdout)
+    assert report["failed"] == 0 and report["rendered"] == 2, report
+
+
+# --------------------------------------------------------- class 18: resource limits
+
+
+def test_class18_too_few_file_descriptors_for_workers_is_one_line(tmp_path):
+    import resource
+
+    from motionfx.presets import resolve_preset
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_NOFILE, (32, 32))
+
+    sample = resolve_preset("zoom-in").sample
+    proc = subprocess.run(
+        [sys.executable, "-m", "motionfx", "batch", "zoom-in", str(sample)]
+        + ["-o", str(tmp_path / "out"), "--format", "gif", "--workers", "2"],
+        cwd=tmp_path,
+        capture_output=True,
+        timeout=180,
+        preexec_fn=limit,
+    )
+    one_error_line(proc, "could not start 2 local Dask workers", "Too many open files")
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").rglob("*.gif"))
+
+
+# ------------------------------------------------ class 9: mask pixels per layer and in sum
+
+
+def _mask_preset(tmp_path: Path, size: tuple[int, int], layers: int) -> Path:
+    import cv2
+    import numpy as np
+
+    from motionfx.presets import resolve_preset
+
+    w, h = size
+    cv2.imwrite(str(tmp_path / "m.png"), np.full((h, w), 255, np.uint8))
+    body = "".join(
+        f"  - name: l{i}\n    region: {{mask: m.png}}\n    frames:\n      - x: {{u0: 1.5}}\n"
+        for i in range(layers)
+    )
+    path = tmp_path / "p.yaml"
+    sample = resolve_preset("zoom-in").sample
+    path.write_text(
+        f"name: p\nsample: {sample}\nreference_size: [{w}, {h}]\nfps: 10\nlayers:\n{body}"
+    )
+    return path
+
+
+def test_class9_a_huge_mask_is_refused_before_it_is_decoded(tmp_path, monkeypatch):
+    import motionfx.io.images as images
+    from motionfx.presets import load_preset
+
+    path = _mask_preset(tmp_path, (5000, 4000), 1)
+    assert (tmp_path / "m.png").stat().st_size < 200_000  # a small file, 20 M pixels
+    monkeypatch.setattr(images, "read_image", lambda *a, **k: pytest.fail("decoded"))
+    with pytest.raises(MotionfxError, match="more than 16777216") as err:
+        load_preset(path)
+    assert "p.yaml:" in str(err.value) and "region" in str(err.value)
+
+
+def test_class9_the_masks_are_bounded_in_sum(tmp_path, monkeypatch):
+    from motionfx.presets import load_preset, regions
+
+    path = _mask_preset(tmp_path, (24, 16), 4)
+    assert len(load_preset(path).layers) == 4  # under the bound: loads
+    monkeypatch.setattr(regions, "MAX_MASK_PIXELS_TOTAL", 3 * 24 * 16)
+    with pytest.raises(MotionfxError, match="masks are 1536 pixels in sum, more than 1152"):
+        load_preset(path)

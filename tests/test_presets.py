@@ -456,8 +456,14 @@ ERRORS = [
         "frames[1].x",
         ("must be a flow: a mapping with keys u0, u1, x_U",),
     ),
-    ("fps zero", BASE.replace("fps: 10", "fps: 0"), 4, "fps", ("must be > 0",)),
-    ("fps negative", BASE.replace("fps: 10", "fps: -24"), 4, "fps", ("must be > 0",)),
+    ("fps zero", BASE.replace("fps: 10", "fps: 0"), 4, "fps", ("must be from 0.0001 to 1000",)),
+    (
+        "fps negative",
+        BASE.replace("fps: 10", "fps: -24"),
+        4,
+        "fps",
+        ("must be from 0.0001 to 1000",),
+    ),
     (
         "empty schedule",
         BASE.split("frames:")[0] + "frames: []\n",

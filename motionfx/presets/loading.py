@@ -45,6 +45,7 @@ class _Doc:
 
     def __init__(self, path: Path):
         self.path = path
+        self.mask_pixels = 0  # the masks' pixels read so far (regions bound their sum)
 
     def error(self, node: Node | None, field: str | None, message: str) -> PresetError:
         line = node.start_mark.line + 1 if node is not None else 1

@@ -5,8 +5,9 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
+from types import MappingProxyType
 
 from .keyframes import FrameFlow, Keyframe
 from .regions import Region
@@ -83,6 +84,14 @@ class Preset:
         if not self.layers:  # built from keyframes alone: one layer over the whole frame
             object.__setattr__(self, "layers", (Layer("", None, self.keyframes),))
 
+    def __reduce__(self):
+        """Pickled with its read-only option mappings as dicts (a mappingproxy does not
+        pickle), so that a Dask task receives the preset read once, not its path to read
+        again (a FIFO or ``/dev/stdin`` preset cannot be read twice)."""
+        state = {f.name: getattr(self, f.name) for f in fields(self)}
+        state["options"] = {m: dict(o) for m, o in self.options.items()}
+        return (_rebuild_preset, (state,))
+
     @property
     def is_plain(self) -> bool:
         """One layer over the whole frame: each output frame is the filtered input itself."""
@@ -143,3 +152,8 @@ class Preset:
                 raise ValueError(f"size must be two positive integers (W, H), got {size!r}")
         ref_w, ref_h = self.reference_size
         return width / ref_w, height / ref_h
+
+
+def _rebuild_preset(state: dict) -> Preset:
+    options = MappingProxyType({m: MappingProxyType(o) for m, o in state["options"].items()})
+    return Preset(**{**state, "options": options})

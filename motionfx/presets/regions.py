@@ -35,6 +35,11 @@ from .loading import _Doc
 SHAPES = ("ellipse", "rect", "polygon", "mask")
 #: Most corners of a polygon (the self-intersection check is quadratic in them).
 MAX_POLYGON_POINTS = 256
+#: A mask is held as float32 at ``reference_size``: at most this many pixels per mask (64 MB;
+#: 4096 x 4096) and in sum over a preset's masks (256 MB), checked before any is decoded (one
+#: 302 kB PNG of 16384 x 16384 took 3.4 GB; 16 of them ended in a MemoryError).
+MAX_MASK_PIXELS = 4096 * 4096
+MAX_MASK_PIXELS_TOTAL = 4 * MAX_MASK_PIXELS
 _REGION_KEYS = (*SHAPES, "feather")
 # A coordinate this far beyond the image's edge (rounding of a printed value) still counts as
 # inside.
@@ -384,6 +389,22 @@ def _mask(
             node, field, f"{path}: is not a regular file (a folder, device or FIFO); give an image"
         )
     width, height = reference_size
+    if width * height > MAX_MASK_PIXELS:
+        raise doc.error(
+            node,
+            field,
+            f"a mask at reference_size {width}x{height} is {width * height} pixels, more than "
+            f"{MAX_MASK_PIXELS} (a mask is scaled to the input: draw it smaller, with a "
+            "reference_size to match)",
+        )
+    total = doc.mask_pixels + width * height
+    if total > MAX_MASK_PIXELS_TOTAL:
+        raise doc.error(
+            node,
+            field,
+            f"the preset's masks are {total} pixels in sum, more than {MAX_MASK_PIXELS_TOTAL}",
+        )
+    doc.mask_pixels = total
     try:
         image = read_image(path, max_pixels=width * height)
     except InputError as exc:

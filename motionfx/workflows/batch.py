@@ -343,8 +343,19 @@ def plan_batch(
 
 
 def preset_digest(preset: Preset) -> str:
-    """SHA-256 of the preset file's bytes: a changed preset invalidates the stamps."""
-    return hashlib.sha256(preset.path.read_bytes()).hexdigest()
+    """SHA-256 of the preset file's bytes: a changed preset invalidates the stamps. A preset
+    that is not a regular file (a FIFO, ``/dev/stdin``: read once already) is hashed from
+    what was read, pickled."""
+    import pickle
+    import stat
+
+    try:
+        regular = stat.S_ISREG(os.stat(preset.path).st_mode)
+    except OSError:
+        regular = False
+    if regular:
+        return hashlib.sha256(preset.path.read_bytes()).hexdigest()
+    return hashlib.sha256(pickle.dumps(preset, protocol=4)).hexdigest()
 
 
 def stamp_path(output: Path) -> Path:
@@ -395,7 +406,7 @@ def _render_options(
 
 
 def render_item(
-    preset_file: str,
+    preset_file: Preset | str,
     input: str,
     output: str,
     stamp: dict[str, Any] | None,
@@ -408,9 +419,9 @@ def render_item(
     """Render one item (in a Dask worker, or here) and stamp it; never raises a user error:
     returns ``{"frames", "seconds"}`` or ``{"error": one line}``.
 
-    The preset is loaded again from its file, so that a worker on another machine needs only
-    the same paths (a :class:`~motionfx.presets.Preset` holds read-only mappings that do not
-    pickle).
+    ``preset_file`` is the :class:`~motionfx.presets.Preset` itself (it pickles): the preset
+    is read once, by the caller, whatever its file was (a FIFO, ``/dev/stdin``); a path or
+    name is loaded here.
     """
     t0 = time.perf_counter()
     try:
@@ -587,7 +598,7 @@ def batch_render(
                 encoding=encoding,
                 max_pixels=max_pixels,
             )
-            calls.append((k, (str(preset.path), shown_in, shown_out, stamp), kwargs))
+            calls.append((k, (preset, shown_in, shown_out, stamp), kwargs))
 
         def finished(key: int, result: dict[str, Any]) -> None:
             item = items[key]

@@ -199,7 +199,7 @@ def frame_parameters(frame: FrameFlow) -> dict[str, float | None]:
 
 
 def dataset_item(
-    preset_file: str,
+    preset_file: Preset | str,
     input: str,
     folder: str,
     relative: str,
@@ -406,7 +406,7 @@ def make_dataset(
                     records[key] = kept
                     done(key, ItemResult(*shown, "skipped", frames=len(kept)))
                     continue
-                args = (str(preset.path), os.fspath(path), os.fspath(folder))
+                args = (preset, os.fspath(path), os.fspath(folder))
                 rel = f"{stem}/{preset.name}"
                 kwargs = dict(method=method, size=size, max_pixels=max_pixels)
                 calls.append((key, (*args, rel, stamp or {}), kwargs))
