@@ -314,6 +314,42 @@ def fig_overshoot() -> tuple[str, str, dict]:
 # Image figures
 
 
+def fig_transfer() -> tuple[str, str]:
+    """The uniform-flow transfer function H(ω) = 1/(1 + iuω − (uω)²/2) against the exact warp
+    (contrast 1, delay u), as functions of the texture's period P = 2π/ω for a few |u|, and
+    checked here on one sinusoid through the filter."""
+    periods = np.geomspace(2.0, 200.0, 400)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(9.0, 3.4))
+    for u in (1.0, 3.0, 5.0, 10.0):
+        z = u * 2 * np.pi / periods
+        h = 1.0 / (1.0 + 1j * z - z * z / 2.0)
+        left.semilogx(periods, np.abs(h), label=f"|u| = {u:g} px")
+        right.semilogx(periods, -np.angle(h) / (2 * np.pi / periods) / u, label=f"|u| = {u:g} px")
+    left.axhline(0.5, color="0.5", lw=0.8, ls="--")
+    left.set(xlabel="texture period P (px)", ylabel="contrast |H| (exact warp: 1)")
+    left.set_title("contrast 1/√(1 + (uω)⁴/4)")
+    right.set(xlabel="texture period P (px)", ylabel="delay / u (exact warp: 1)")
+    right.set_title("delay atan2(uω, 1 − (uω)²/2)/ω")
+    left.legend(loc="lower right")
+    # one point checked through the filter itself: u = 3, P = 20
+    omega = 2 * np.pi / 20.0
+    x = np.arange(4000, dtype=np.float64)
+    out = green_filter_1d(np.cos(omega * x), Flow1D(3.0))[600:3400]
+    basis = np.stack([np.cos(omega * x[600:3400]), np.sin(omega * x[600:3400])], axis=1)
+    a, b = np.linalg.lstsq(basis, out - out.mean(), rcond=None)[0]
+    measured = math.hypot(a, b) / np.sinc(1 / 20.0) ** 2
+    left.plot([20.0], [measured], "ko", ms=4)
+    right.plot([20.0], [math.atan2(b, a) / omega / 3.0], "ko", ms=4)
+    note = (
+        f"The dots: a 20 px sinusoid through `green_filter_1d` with u = 3, contrast "
+        f"{measured:.4f} (after the piecewise-linear reading's sinc²) and delay "
+        f"{math.atan2(b, a) / omega:.3f} px, on the curves. At u = 3 detail under 10.1 px "
+        'loses half its contrast: the paper\'s "u0 ≤ 3 px gives negligible blur" (Fig. 9) '
+        "holds for smooth images, not for fine texture (docs/operator.md, section 5)."
+    )
+    return save_plot(fig, "transfer.png"), note
+
+
 def strip(tiles, name: str) -> str:
     return save_image(compare_grid(tiles, columns=len(tiles)), name)
 
@@ -569,8 +605,115 @@ TABLE_NOTES = (
     "warp's frames are recovered to 0.4 % by all three "
     "estimators: the black background by itself does not stop an estimator. The ball is "
     "where our estimators disagree most with each other; docs/validation.md says why (its "
-    "Green's frame is not an affine warp of the input)."
+    "Green's frame is not an affine warp of the input) and adds two estimators (ECC on "
+    "textured pixels, a DIS-flow affine fit) whose controls scatter more, the DIS fit's by "
+    "±5 %, and which do not all put the Green's frames above the input. Why the paper's "
+    "Table 3 is 19–24 % low is not explained."
 )
+
+
+# --------------------------------------------------------------------------------------------
+# Beyond the paper: 2D affine motion (issue 22)
+
+AFFINE_TEXT = (
+    "The paper's conclusions name the extension to 2D affine matching as future work; its "
+    "eq. (16) writes the flow, [U, V] = b + A·[x, y]. `motionfx.affine_green_filter` factors "
+    "I + A into a separable scale and three shears (docs/operator.md, section 6), each an "
+    "exact 1D Green's pass with its own uniform flow per line, so that nothing is "
+    "resampled. A rotation about a point is a roll; with a zoom it is a spiral."
+)
+
+
+def fig_affine_rotation() -> tuple[str, str]:
+    from motionfx.engine.affine import affine_green_filter, exact_affine_warp, rotation_flow
+
+    image = motionfx.read_image(resolve_preset("zoom-in").sample)
+    h, w = image.shape[:2]
+    centre = ((w - 1) / 2, (h - 1) / 2)
+    tiles = [("input", image)]
+    for angle, scale in ((4.0, 1.0), (10.0, 1.0), (10.0, 1.08)):
+        A, b = rotation_flow(angle, centre, scale)
+        name = f"{angle:g}°" + (f", ×{scale:g}" if scale != 1.0 else "")
+        tiles += [(f"exact {name}", exact_affine_warp(image, A, b))]
+        tiles += [(f"Green {name}", affine_green_filter(image, A, b))]
+    note = (
+        "Rotations by 4° and 10° per frame, and 10° with a zoom of 1.08 (a vortex), about the "
+        "centre: the exact warp beside the Green's frame. The blur grows with the distance "
+        "from the centre, which stays sharp."
+    )
+    return strip(tiles, "affine-rotation.png"), note
+
+
+def _blur_orientation(angle: float, radius: float, n: int = 16) -> list[tuple[float, float]]:
+    from motionfx.engine.affine import affine_green_filter, exact_affine_warp, rotation_flow
+
+    rng = np.random.default_rng(1)
+    f1 = cv2.GaussianBlur(rng.random((192, 256)), (0, 0), 1.2) * 255.0
+    h, w = f1.shape
+    cr, cc = (h - 1) / 2, (w - 1) / 2
+    A, b = rotation_flow(angle, (cc, h - 1 - cr))
+    gy, gx = np.gradient(affine_green_filter(f1, A, b) - exact_affine_warp(f1, A, b))
+    found = []
+    for k in range(n):
+        phi = 2 * math.pi * k / n
+        r, c = int(round(cr - radius * math.sin(phi))), int(round(cc + radius * math.cos(phi)))
+        tangent = math.degrees(math.atan2(-math.cos(phi), -math.sin(phi))) % 180.0
+        win = (slice(r - 12, r + 13), slice(c - 12, c + 13))
+        jxx, jyy, jxy = (gx[win] ** 2).sum(), (gy[win] ** 2).sum(), (gx[win] * gy[win]).sum()
+        got = math.degrees(0.5 * math.atan2(2 * jxy, jxx - jyy)) % 180.0
+        found.append(
+            (
+                abs((got - tangent + 90.0) % 180.0 - 90.0),
+                math.hypot(jxx - jyy, 2 * jxy) / (jxx + jyy),
+            )
+        )
+    return found
+
+
+def fig_affine_blur() -> tuple[str, str]:
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(8.0, 3.0))
+    positions = [360.0 * k / 16 for k in range(16)]
+    worst_axes = 0.0
+    for angle in (3.0, 6.0, 10.0):
+        found = _blur_orientation(angle, 40.0)
+        ax1.plot(positions, [e for e, _ in found], "o-", label=f"{angle:g}°/frame")
+        ax2.plot(positions, [c for _, c in found], "o-", label=f"{angle:g}°/frame")
+        worst_axes = max(worst_axes, max(found[k][0] for k in range(0, 16, 4)))
+    ax1.set_xlabel("position around the centre, degrees")
+    ax1.set_ylabel("blur direction − tangent, degrees")
+    ax2.set_xlabel("position around the centre, degrees")
+    ax2.set_ylabel("coherence of the blur")
+    for ax in (ax1, ax2):
+        ax.set_xticks(range(0, 361, 45))
+    ax1.legend(loc="upper right")
+    note = (
+        "Blur orientation from the structure tensor of (Green − exact warp) on a fine "
+        "isotropic texture, 25×25 windows at 16 positions on a circle of radius 40 px. On "
+        f"the axes (0°, 90°, 180°, 270°) the blur is within {worst_axes:.0f}° of the "
+        "rotation's tangent and line-like; between them it is a blur along columns followed "
+        "by one along rows, not a diagonal line: the coherence drops and the direction is "
+        "not reliable. This is the price of axis-wise passes without resampling."
+    )
+    return save_plot(fig, "affine-blur.png"), note
+
+
+def affine_section() -> list[str]:
+    rot, rot_note = fig_affine_rotation()
+    blur, blur_note = fig_affine_blur()
+    return [
+        "## Beyond the paper: 2D affine",
+        "",
+        AFFINE_TEXT,
+        "",
+        f"![rotation]({rot})",
+        "",
+        rot_note,
+        "",
+        f"![blur orientation]({blur})",
+        "",
+        blur_note,
+        "",
+    ]
 
 
 def main() -> int:
@@ -583,8 +726,13 @@ def main() -> int:
         "why. The plots are computed with motionfx's public API and matplotlib; the image",
         "figures are rendered from the bundled presets (`resolve_preset(name)`). Regenerating",
         "gives byte-identical files (no timestamps or software tags in the PNGs) with the same",
-        "matplotlib, FreeType and OpenCV versions; other versions may move antialiased pixels",
-        f"of the plots (made with matplotlib {matplotlib.__version__}, OpenCV {cv2.__version__}).",
+        "matplotlib, FreeType and OpenCV versions, on any x86-64 CPU for the image figures",
+        "(the filter and the exact warp are compiled float loops, checked compiled for the",
+        "baseline x86-64 by `make test-cpu`; `cv2.warpAffine`, used before, rounded differently",
+        "on its vectorised and scalar paths). The estimates of the tables use OpenCV and may",
+        "differ in the 5th–6th significant digit from one CPU to another (docs/validation.md).",
+        "Other library versions may move antialiased pixels of the plots",
+        f"(made with matplotlib {matplotlib.__version__}, OpenCV {cv2.__version__}).",
         "",
         "Fig. 1 (a sketch of expansion and contraction) has no data and is not redrawn.",
         "",
@@ -633,6 +781,18 @@ def main() -> int:
         "The Green's function is a damped sinusoid in the log-distance, so a step "
         "overshoots by e^(−|α|π/β), α = 1/2 − 1/u1, β = √(1 + u1 − u1²/4)/|u1|. "
         f"{note}",
+        "",
+    ]
+    doc += affine_section()
+    path, note = fig_transfer()
+    doc += [
+        "## The error model: the transfer function (not in the paper)",
+        "",
+        f"![transfer function]({path})",
+        "",
+        "For uniform flow u the filter multiplies cos(ωx) by H(ω) = 1/(1 + iuω − (uω)²/2): "
+        "its contrast falls to 1/√(1 + (uω)⁴/4) and it is delayed by −arg H/ω, up to 11.8 % "
+        f"more than the exact warp's u while uω < 2.08, less beyond. {note}",
         "",
     ]
     results = {case.key: case_estimates(case) for case in CASES}

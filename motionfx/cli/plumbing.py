@@ -26,7 +26,6 @@ import threading
 from typing import NoReturn
 
 from ..errors import MotionfxError
-from ..presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
 
 _log = logging.getLogger("motionfx")
 
@@ -287,70 +286,6 @@ class _Signals:
         signum, self.pending = self.pending, None
         self.raised += 1
         raise KeyboardInterrupt if signum == signal.SIGINT else _Terminated(signum or 15)
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
-    return value
-
-
-def _fps(text: str) -> float:
-    """An argparse type: a frame rate from MIN_FPS to MAX_FPS (as a preset's ``fps``)."""
-    from ..presets import MAX_FPS, MIN_FPS
-
-    value = _positive_float(text)
-    if not MIN_FPS <= value <= MAX_FPS:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is out of range (frames per second: {MIN_FPS:g} to {MAX_FPS:g})"
-        )
-    return value
-
-
-def _whole_number(minimum: int):
-    """An argparse type: a whole number of at least ``minimum``."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"{text!r} must be a whole number >= {minimum}")
-        return value
-
-    return parse
-
-
-_positive_int, _non_negative_int = _whole_number(1), _whole_number(0)
-
-
-def _size(text: str) -> tuple[int, int]:
-    from ..rendering.pipeline import parse_size
-
-    try:
-        return parse_size(text)
-    except MotionfxError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-def _methods(text: str) -> list[str]:
-    names = [name.strip() for name in text.split(",") if name.strip()]
-    twice = sorted({name for i, name in enumerate(names) if name in names[:i]})
-    if twice:
-        raise argparse.ArgumentTypeError(f"{twice[0]!r} is given twice; each method is one tile")
-    bad = [name for name in names if name not in METHOD_NAMES]
-    if bad or not names:
-        raise argparse.ArgumentTypeError(
-            f"unknown method {bad[0]!r}; allowed: {', '.join(METHOD_NAMES)}"
-            if bad
-            else f"give at least one of {', '.join(METHOD_NAMES)}"
-        )
-    return names
 
 
 def _has_fd(stream) -> bool:

@@ -114,11 +114,12 @@ def cmd_show(args) -> int:
     from ..rendering.pipeline import as_preset
 
     preset = as_preset(args.preset)
-    w, h = args.size or preset.reference_size
+    w, h = args.size or preset.output_size or preset.reference_size
     print(f"{preset.name}: {preset.description}")
     print(
         f"size {w}x{h} (reference {preset.reference_size[0]}x{preset.reference_size[1]}), "
         f"fps {preset.fps:g}, loop {preset.loop}, method {preset.method}"
+        + (f", blur shutter {preset.shutter * 360:g} deg" if preset.blur == "shutter" else "")
     )
     header = ("frame", "time", "key", "u0", "u1", "x_U", "v0", "v2", "y_V")
 
@@ -128,6 +129,18 @@ def cmd_show(args) -> int:
         fp = flow.fixed_point
         return [f"{flow.u0:.4g}", f"{flow.u1:.4g}", "inf" if fp is None else f"{fp:.4g}"]
 
+    if preset.has_camera:  # the views beside the flows they convert to
+        from ..rendering.camera import camera_table
+
+        print(f"views (fit {preset.fit}) and the flows of A_k A_0^-1 they convert to")
+        columns = ("frame", "time", "key", "zoom", "cx", "cy", *header[3:])
+        print("".join(f"{c:>10}" for c in columns))
+        for frame, zoom, cx, cy, x, y in camera_table(preset, args.size):
+            key = "" if frame.keyframe is None else str(frame.keyframe)
+            view = [f"{zoom:.4g}", f"{cx:.1f}", f"{cy:.1f}"]
+            row = [str(frame.index), f"{frame.time:.3f}s", key, *view, *cells(x), *cells(y)]
+            print("".join(f"{c:>10}" for c in row))
+        return 0
     schedules = preset.layer_schedules((w, h))
     for layer, schedule in zip(preset.layers, schedules):
         if not preset.is_plain:  # one line per layer: its name and region
