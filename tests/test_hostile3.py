@@ -545,3 +545,224 @@ def test_class5_a_folder_of_frames_is_still_replaced(tmp_path):
     names = sorted(p.name for p in frames.iterdir())
     assert names and all(p.read_bytes()[:4] == b"\x89PNG" for p in frames.iterdir())
     assert len(names) < 200 and sorted(p.name for p in tmp_path.iterdir()) == ["frames"]
+
+
+# --------------------------------------------- class 14: ** globs and directory links
+
+
+def _tree(root: Path) -> None:
+    for rel in ("a.png", "s/b.png", "s/t/c.png", "s/t/u/d.jpg", ".h/e.png", "s/.f.png", "x.txt"):
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_bytes(b"x")
+
+
+@pytest.mark.parametrize(
+    "pattern", ["**/*.png", "**", "s/**/*.png", "**/t/*", "s/**", "*/*.png", "**/u/**/*.jpg"]
+)
+def test_class14_the_walk_matches_what_glob_matches_without_links(tmp_path, pattern):
+    """The reference: Python's own glob on a tree without links, relative and absolute."""
+    import glob
+
+    from motionfx.workflows.batch import _glob_files
+
+    _tree(tmp_path)
+    cwd = os.getcwd()
+    try:
+        os.chdir(tmp_path)
+        want = sorted(m for m in glob.glob(pattern, recursive=True) if os.path.isfile(m))
+        assert _glob_files(pattern) == want
+    finally:
+        os.chdir(cwd)
+    absolute = str(tmp_path / pattern)
+    want = sorted(m for m in glob.glob(absolute, recursive=True) if os.path.isfile(m))
+    assert _glob_files(absolute) == want and want
+
+
+def test_class14_a_link_loop_ends_and_a_linked_file_counts_once(tmp_path):
+    from motionfx.workflows.batch import expand_inputs
+
+    _tree(tmp_path)
+    (tmp_path / "s" / "t" / "loop").symlink_to(tmp_path, target_is_directory=True)
+    (tmp_path / "again").symlink_to(tmp_path / "s", target_is_directory=True)
+    (tmp_path / "same.png").symlink_to(tmp_path / "a.png")  # a file link: the same file
+    t0 = time.monotonic()
+    found = expand_inputs([str(tmp_path / "**" / "*.png")])
+    assert time.monotonic() - t0 < 10
+    names = sorted(str(p.relative_to(tmp_path)) for p, _ in found)
+    assert names == ["a.png", "s/b.png", "s/t/c.png"], names
+    # a pattern with no match over a loop ends too, with one "no file matches"
+    [(path, error)] = expand_inputs([str(tmp_path / "**" / "*.webm")])
+    assert error == "no file matches this pattern"
+
+
+# ------------------------------------------------------ class 17: a corrupt kernel cache
+
+KERNEL = """
+import logging, sys
+import numba
+from motionfx.engine import jit
+
+logging.basicConfig(format="%(levelname)s %(message)s")
+
+@numba.njit(cache=True)
+def inner(x):
+    return x + 1
+
+@numba.njit(cache=True)
+def outer(x):
+    return inner(x) * 2
+
+print(jit.recovering(outer)(int(sys.argv[1])), jit.recovering(outer)(2.5))
+"""
+
+
+@pytest.mark.parametrize("which", [".nbi", ".nbc"])
+def test_class17_a_corrupt_kernel_cache_is_discarded_and_rebuilt(tmp_path, which):
+    (tmp_path / "kern.py").write_text(KERNEL)
+    cache = tmp_path / "cache"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "XDG_CACHE_HOME": str(tmp_path / "x")}
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env.get("PYTHONPATH", "")])
+
+    def run():
+        return subprocess.run(
+            [sys.executable, "-m", "kern", "3"],
+            cwd=tmp_path,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+
+    first = run()
+    assert first.returncode == 0 and first.stdout.split() == ["8", "7.0"], first.stderr
+    assert first.stderr == ""
+    files = sorted(p for p in cache.rglob("*") if p.suffix in (".nbi", ".nbc"))
+    assert {p.suffix for p in files} == {".nbi", ".nbc"}, files
+    for p in files:
+        if which == "both" or p.suffix == which:
+            p.write_bytes(p.read_bytes()[:20])  # truncated, as a full disk leaves it
+        elif which == "empty":
+            p.write_bytes(b"")
+    second = run()
+    assert second.returncode == 0 and second.stdout.split() == ["8", "7.0"], second.stderr
+    warnings = second.stderr.splitlines()
+    assert len(warnings) == 1 and "could not be read" in warnings[0], second.stderr
+    assert "compiling again" in warnings[0] and "Traceback" not in second.stderr
+    third = run()  # rebuilt: no warning, same answer
+    assert third.returncode == 0 and third.stdout.split() == ["8", "7.0"] and third.stderr == ""
+
+
+# ------------------------------------- class 13: the preset is read once and passed on
+
+
+def test_class13_a_preset_pickles_whole():
+    import pickle
+
+    from motionfx.presets import find_presets, load_preset
+
+    checked = 0
+    for entry in find_presets():
+        preset = load_preset(entry.path)
+        again = pickle.loads(pickle.dumps(preset))
+        # Flow1D compares by identity, so the trip is checked on every field's repr
+        assert repr(again) == repr(preset) and type(again.options) is type(preset.options)
+        assert again.schedule() and repr(again.schedule()) == repr(preset.schedule())
+        assert all(type(o) is type(preset.options[m]) for m, o in again.options.items())
+        with pytest.raises(TypeError):  # still read-only after the trip
+            again.options["green"] = {}  # type: ignore[index]
+        checked += 1
+    assert checked >= 10
+
+
+@pytest.mark.parametrize("command", ["batch", "dataset"])
+def test_class13_a_preset_on_stdin_serves_every_item(tmp_path, command):
+    import shutil
+
+    from motionfx.presets import resolve_preset
+
+    zoom = resolve_preset("zoom-in")
+    text = zoom.path.read_text().replace("sample: ", f"sample: {zoom.sample.parent}/", 1)
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    for name in ("a.png", "b.png"):
+        shutil.copy(zoom.sample, inputs / name)
+    out = ["-o", str(tmp_path / "out"), "--workers", "0"]
+    if command == "batch":
+        args = [command, "/dev/stdin", str(inputs), *out, "--format", "gif"]
+    else:
+        args = [command, "/dev/stdin", "-i", str(inputs), *out]
+    proc = motionfx(*args, "--json", cwd=tmp_path, input=text.encode(), timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    import json
+
+    report = json.loads(proc.stdout)
+    assert report["failed"] == 0 and report["rendered"] == 2, report
+
+
+# --------------------------------------------------------- class 18: resource limits
+
+
+def test_class18_too_few_file_descriptors_for_workers_is_one_line(tmp_path):
+    import resource
+
+    from motionfx.presets import resolve_preset
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_NOFILE, (32, 32))
+
+    sample = resolve_preset("zoom-in").sample
+    proc = subprocess.run(
+        [sys.executable, "-m", "motionfx", "batch", "zoom-in", str(sample)]
+        + ["-o", str(tmp_path / "out"), "--format", "gif", "--workers", "2"],
+        cwd=tmp_path,
+        capture_output=True,
+        timeout=180,
+        preexec_fn=limit,
+    )
+    one_error_line(proc, "could not start 2 local Dask workers", "Too many open files")
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").rglob("*.gif"))
+
+
+# ------------------------------------------------ class 9: mask pixels per layer and in sum
+
+
+def _mask_preset(tmp_path: Path, size: tuple[int, int], layers: int) -> Path:
+    import cv2
+    import numpy as np
+
+    from motionfx.presets import resolve_preset
+
+    w, h = size
+    cv2.imwrite(str(tmp_path / "m.png"), np.full((h, w), 255, np.uint8))
+    body = "".join(
+        f"  - name: l{i}\n    region: {{mask: m.png}}\n    frames:\n      - x: {{u0: 1.5}}\n"
+        for i in range(layers)
+    )
+    path = tmp_path / "p.yaml"
+    sample = resolve_preset("zoom-in").sample
+    path.write_text(
+        f"name: p\nsample: {sample}\nreference_size: [{w}, {h}]\nfps: 10\nlayers:\n{body}"
+    )
+    return path
+
+
+def test_class9_a_huge_mask_is_refused_before_it_is_decoded(tmp_path, monkeypatch):
+    import motionfx.io.images as images
+    from motionfx.presets import load_preset
+
+    path = _mask_preset(tmp_path, (5000, 4000), 1)
+    assert (tmp_path / "m.png").stat().st_size < 200_000  # a small file, 20 M pixels
+    monkeypatch.setattr(images, "read_image", lambda *a, **k: pytest.fail("decoded"))
+    with pytest.raises(MotionfxError, match="more than 16777216") as err:
+        load_preset(path)
+    assert "p.yaml:" in str(err.value) and "region" in str(err.value)
+
+
+def test_class9_the_masks_are_bounded_in_sum(tmp_path, monkeypatch):
+    from motionfx.presets import load_preset, regions
+
+    path = _mask_preset(tmp_path, (24, 16), 4)
+    assert len(load_preset(path).layers) == 4  # under the bound: loads
+    monkeypatch.setattr(regions, "MAX_MASK_PIXELS_TOTAL", 3 * 24 * 16)
+    with pytest.raises(MotionfxError, match="masks are 1536 pixels in sum, more than 1152"):
+        load_preset(path)
