@@ -39,8 +39,15 @@ from .plumbing import (
     _whole_number,
 )
 from .presets import cmd_new, cmd_presets, cmd_preview, cmd_show
-from .render import add_output_flags, cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
-from .workflows import cmd_batch, cmd_dataset
+from .render import (
+    add_max_pixels,
+    add_output_flags,
+    cmd_compare,
+    cmd_compare_all,
+    cmd_render,
+    cmd_render_all,
+)
+from .workflows import add_batch_options, cmd_batch, cmd_dataset
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -74,12 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
         )
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
         add_output_flags(p)  # -y, -n, -f
-        p.add_argument(
-            "--max-pixels",
-            type=_positive_int,
-            default=None,
-            help="largest input frame accepted (default 50000000)",
-        )
+        add_max_pixels(p)
         p.add_argument(
             "-c",
             "--codec",
@@ -143,7 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
     p = sub.add_parser("show", help="print a preset's resolved per-frame table")
-    p.add_argument("preset")
+    p.add_argument("preset", help="a preset name or a YAML file")
+    p.add_argument("--json", action="store_true", help="print the schedule as JSON")
     p.add_argument("--size", type=_size, metavar="WxH", help="scale the schedule to this size")
 
     p = sub.add_parser(
@@ -186,12 +189,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    p.add_argument("--max-pixels", type=_positive_int, default=None)
+    add_max_pixels(p)
 
     p = sub.add_parser(
         "validate-all", help="write the paper's six validation cases to a Markdown file"
     )
-    p.add_argument("--output", default="docs/validation.md")
+    p.add_argument("--output", default="docs/validation.md", help="the Markdown file")
 
     sub.add_parser("warmup", help="compile the filter kernels now (once per machine; cached)")
 
@@ -227,7 +230,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
     p.add_argument("--no-clobber", action="store_true", help="refuse to replace an existing output")
-    p.add_argument("--max-pixels", type=_positive_int, default=None)
+    add_max_pixels(p)
 
     p = sub.add_parser("new", help="write a commented starter preset NAME.yaml to edit")
     p.add_argument("name", help="the new preset's name (also its file name, NAME.yaml)")
@@ -258,10 +261,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
     p.add_argument("--fps", type=_positive_float, help="frame rate (as for render)")
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
-    p.add_argument("--max-pixels", type=_positive_int, default=None)
+    add_max_pixels(p)
     p.add_argument("-c", "--codec", help="video codec (as for render)")
-    p.add_argument("-q:v", "--quality", type=float, dest="quality", metavar="Q")
-    _batch_options(p)
+    p.add_argument("-q:v", "--quality", type=float, dest="quality", help="as for render")
+    add_batch_options(p)
 
     p = sub.add_parser(
         "dataset",
@@ -280,8 +283,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="the dataset folder")
     p.add_argument("--method", choices=METHOD_NAMES, help="override the presets' method")
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
-    p.add_argument("--max-pixels", type=_positive_int, default=None)
-    _batch_options(p)
+    add_max_pixels(p)
+    add_batch_options(p)
 
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
@@ -305,25 +308,6 @@ def _output_options(p: argparse.ArgumentParser, top: bool) -> None:
         default=0 if top else argparse.SUPPRESS,
         help="more detail: which files were used",
     )
-
-
-def _batch_options(p: argparse.ArgumentParser) -> None:
-    """Where a batch runs, and what it redoes: batch and dataset."""
-    p.add_argument(
-        "--workers",
-        type=_non_negative_int,
-        metavar="N",
-        help="local Dask worker processes, one thread each (default: one per core; "
-        "0: in this process, no Dask)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDR",
-        help="a running Dask scheduler, tcp://host:8786 (default: $MOTIONFX_SCHEDULER); its "
-        "workers need motionfx and the same paths",
-    )
-    p.add_argument("--force", action="store_true", help="redo items that are complete")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -109,6 +109,9 @@ def cmd_show(args) -> int:
 
     preset = as_preset(args.preset)
     w, h = args.size or preset.reference_size
+    if args.json:
+        print(json.dumps(_show_json(preset, (w, h))))
+        return 0
     print(f"{preset.name}: {preset.description}")
     print(
         f"size {w}x{h} (reference {preset.reference_size[0]}x{preset.reference_size[1]}), "
@@ -133,6 +136,42 @@ def cmd_show(args) -> int:
             row = [str(frame.index), f"{frame.time:.3f}s", key, *cells(frame.x), *cells(frame.y)]
             print("".join(f"{c:>10}" for c in row))
     return 0
+
+
+def _flow_json(flow, names: tuple[str, str, str]) -> dict | None:
+    if flow is None:
+        return None
+    fp = flow.fixed_point
+    return {names[0]: flow.u0, names[1]: flow.u1, names[2]: fp}
+
+
+def _show_json(preset, size: tuple[int, int]) -> dict:
+    """What ``show`` prints, as data: the preset's settings and each layer's frames (flows
+    scaled to ``size``; a fixed point of null for a pure translation)."""
+    layers = []
+    for layer, schedule in zip(preset.layers, preset.layer_schedules(size)):
+        frames = [
+            {
+                "frame": frame.index,
+                "time": frame.time,
+                "keyframe": frame.keyframe,
+                "x": _flow_json(frame.x, ("u0", "u1", "x_U")),
+                "y": _flow_json(frame.y, ("v0", "v2", "y_V")),
+            }
+            for frame in schedule
+        ]
+        region = layer.region.describe() if layer.region is not None else None
+        layers.append({"name": layer.name or None, "region": region, "frames": frames})
+    return {
+        "name": preset.name,
+        "description": preset.description,
+        "size": list(size),
+        "reference_size": list(preset.reference_size),
+        "fps": preset.fps,
+        "loop": preset.loop,
+        "method": preset.method,
+        "layers": layers,
+    }
 
 
 def cmd_preview(args) -> int:

@@ -14,8 +14,20 @@ from ..presets import PRESETS_DIR
 from .plumbing import (
     _detail_preset,
     _log,
+    _positive_int,
     _StreamError,
 )
+
+
+def add_max_pixels(p) -> None:
+    """``--max-pixels``, every command that reads an input."""
+    p.add_argument(
+        "--max-pixels",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="largest input frame accepted, in pixels (default 50000000)",
+    )
 
 
 def add_output_flags(p) -> None:

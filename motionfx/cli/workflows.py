@@ -7,6 +7,7 @@ import json
 
 from .plumbing import (
     _log,
+    _non_negative_int,
 )
 
 
@@ -81,3 +82,22 @@ def cmd_dataset(args) -> int:
             on_item=_batch_report,
         )
     return _batch_done(summary, args, "dataset")
+
+
+def add_batch_options(p) -> None:
+    """Where a batch runs, and what it redoes: batch and dataset."""
+    p.add_argument(
+        "--workers",
+        type=_non_negative_int,
+        metavar="N",
+        help="local Dask worker processes, one thread each (default: one per core; "
+        "0: in this process, no Dask)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDR",
+        help="a running Dask scheduler, tcp://host:8786 (default: $MOTIONFX_SCHEDULER); its "
+        "workers need motionfx and the same paths",
+    )
+    p.add_argument("--force", action="store_true", help="redo items that are complete")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
