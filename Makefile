@@ -39,6 +39,11 @@ lint: $(STAMP)
 test-browser: $(STAMP)
 	$(PY) tests/browser/run_check.py
 
+# The kernels compiled again for the baseline x86-64 (no AVX, no FMA) give this machine's bytes
+# (tests/test_reproducible.py; minutes, as every kernel is compiled once more).
+.PHONY: test-cpu
+test-cpu: $(STAMP)
+	MOTIONFX_CPU_CHECK=1 $(PY) -m pytest -q tests/test_reproducible.py
 # Jupyter (nbclient running a notebook) and MoviePy v2: tests/integrations/ (issue 24); installs
 # the integrations extra on first use.
 .PHONY: test-integrations
@@ -49,10 +54,12 @@ test-integrations: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
+	$(PY) benchmarks/bench_affine.py
 	$(PY) benchmarks/bench_render.py
 	$(PY) benchmarks/bench_formats.py
 	$(PY) benchmarks/bench_batch.py
 	$(PY) benchmarks/bench_chunked.py
+	$(PY) benchmarks/bench_e2e.py
 
 presets: $(STAMP)
 	$(PY) -m motionfx render-all --out out

@@ -15,39 +15,38 @@ import sys
 from ..errors import MotionfxError
 from ..presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
 from .analysis import cmd_validate, cmd_validate_all
+from .arguments import (
+    _batch_options,
+    _camera_options,
+    _fps,
+    _methods,
+    _non_negative_int,
+    _output_options,
+    _positive_int,
+    _size,
+    _whole_number,
+    add_max_pixels,
+)
 from .plumbing import (
     EXIT_IOERR,
     EXIT_PIPE,
     _configure_output,
     _has_fd,
     _log,
-    _methods,
-    _non_negative_int,
     _Parser,
-    _positive_float,
-    _positive_int,
     _quiet_fd,
     _reopen_closed_std_fds,
     _report,
     _set_threads,
     _Signals,
-    _size,
     _Stdout,
     _StreamError,
     _Terminated,
     _version,
-    _whole_number,
 )
 from .presets import cmd_new, cmd_presets, cmd_preview, cmd_show
-from .render import (
-    add_max_pixels,
-    add_output_flags,
-    cmd_compare,
-    cmd_compare_all,
-    cmd_render,
-    cmd_render_all,
-)
-from .workflows import add_batch_options, cmd_batch, cmd_dataset
+from .render import add_output_flags, cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
+from .workflows import cmd_batch, cmd_dataset
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -76,7 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("-o", "--output", help=output_help)
         p.add_argument(
             "--fps",
-            type=_positive_float,
+            type=_fps,
             help="frame rate (default: the video's, else the preset's)",
         )
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
@@ -120,6 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="write only output frame N, as a still image (-o still.png)",
     )
+    _camera_options(p)
     p.add_argument(
         "--workers",
         type=_positive_int,
@@ -259,12 +259,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="mp4 (default), webm, gif, webp, or png (a folder of frames per input)",
     )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
-    p.add_argument("--fps", type=_positive_float, help="frame rate (as for render)")
+    p.add_argument("--fps", type=_fps, help="frame rate (as for render)")
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
     add_max_pixels(p)
     p.add_argument("-c", "--codec", help="video codec (as for render)")
     p.add_argument("-q:v", "--quality", type=float, dest="quality", help="as for render")
-    add_batch_options(p)
+    _batch_options(p)
 
     p = sub.add_parser(
         "dataset",
@@ -284,30 +284,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=METHOD_NAMES, help="override the presets' method")
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
     add_max_pixels(p)
-    add_batch_options(p)
+    _batch_options(p)
 
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
     return parser
-
-
-def _output_options(p: argparse.ArgumentParser, top: bool) -> None:
-    """-q and -v, accepted before and after the command's name; a command's own defaults are
-    SUPPRESS so that they do not undo 'motionfx -q CMD'."""
-    p.add_argument(
-        "-q",
-        "--quiet",
-        action="store_true",
-        default=False if top else argparse.SUPPRESS,
-        help="errors only: no progress bar, no messages",
-    )
-    p.add_argument(
-        "-v",
-        "--verbose",
-        action="count",
-        default=0 if top else argparse.SUPPRESS,
-        help="more detail: which files were used",
-    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -325,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
                     if interrupted == signal.SIGINT
                     else "motionfx: terminated"
                 )
-                status = 130 if interrupted == signal.SIGINT else 143
+                status = 128 + int(interrupted)
             return status
     finally:
         sys.stdout = real_stdout
@@ -363,9 +344,9 @@ def _run(argv, out: _Stdout) -> int:
     except KeyboardInterrupt:
         _report("motionfx: interrupted")
         return 130
-    except _Terminated:
+    except _Terminated as exc:
         _report("motionfx: terminated")
-        return 143
+        return exc.status
 
 
 def cmd_warmup(args) -> int:

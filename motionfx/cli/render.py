@@ -14,20 +14,8 @@ from ..presets import PRESETS_DIR
 from .plumbing import (
     _detail_preset,
     _log,
-    _positive_int,
     _StreamError,
 )
-
-
-def add_max_pixels(p) -> None:
-    """``--max-pixels``, every command that reads an input."""
-    p.add_argument(
-        "--max-pixels",
-        type=_positive_int,
-        default=None,
-        metavar="N",
-        help="largest input frame accepted, in pixels (default 50000000)",
-    )
 
 
 def add_output_flags(p) -> None:
@@ -119,6 +107,10 @@ def cmd_render(args) -> int:
             frame=args.frame,
             workers=args.workers,
             scheduler=scheduler_address(args.scheduler),
+            blur=args.blur,
+            shutter=args.shutter,
+            duration=args.duration,
+            repeat=args.repeat,
             **_render_kwargs(args),
         )
     except BrokenPipeError:  # the reader of -o - left: quietly, as 'show ... | head' does

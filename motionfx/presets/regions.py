@@ -24,12 +24,15 @@ import os
 import stat
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
 from yaml.nodes import Node, SequenceNode
 
 from .fields import MAX_REFERENCE_SIDE, _describe, _is_null, _keys, _number, _string
 from .loading import _Doc
+
+if TYPE_CHECKING:  # NumPy is imported where a mask is made: `--version` needs none
+    import numpy as np
 
 #: The shapes a region may be, one per region.
 SHAPES = ("ellipse", "rect", "polygon", "mask")
@@ -108,6 +111,7 @@ def region_mask(
     feather ramps from its non-black pixels.
     """
     import cv2
+    import numpy as np
 
     width, height = size
     ref_w, ref_h = reference_size
@@ -117,7 +121,9 @@ def region_mask(
     mask: np.ndarray
     if region.shape == "ellipse":
         cx, cy, rx, ry = region.values
-        inside = ((x - cx * sx) / (rx * sx)) ** 2 + ((y - cy * sy) / (ry * sy)) ** 2 <= 1.0
+        # a radius far below a pixel overflows the quotient to inf: outside, as it should be
+        with np.errstate(over="ignore"):
+            inside = ((x - cx * sx) / (rx * sx)) ** 2 + ((y - cy * sy) / (ry * sy)) ** 2 <= 1.0
         mask = inside.astype(np.float32)
     elif region.shape == "rect":
         rx0, ry0, rw, rh = region.values
@@ -361,6 +367,7 @@ def _mask(
     refused), relative to the preset's folder; its grey levels (BGR to grey by OpenCV's
     luma weights, alpha ignored) scaled to [0, 1]."""
     import cv2
+    import numpy as np
 
     from ..engine.imaging import full_scale
     from ..errors import InputError

@@ -8,9 +8,12 @@ exists and the chunked render can build on the pipeline's per-frame functions.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import time
 from pathlib import Path
 
+from ..errors import MotionfxError
 from ..io import DEFAULT_MAX_PIXELS
 from ..presets import Preset
 from .chunked import render_chunked
@@ -42,6 +45,10 @@ def render(
     frame: int | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
+    blur: str | None = None,
+    shutter: float | None = None,
+    duration: float | None = None,
+    repeat: int | None = None,
 ) -> RenderSummary | RenderResult:
     """Render ``preset`` to ``output`` (format from its extension) and return a summary.
 
@@ -62,7 +69,8 @@ def render(
     ``quiet``. ``workers`` (local Dask worker processes) or ``scheduler`` (a Dask scheduler's
     address): a video input is rendered in time ranges on those workers and joined into the
     .mp4 or .webm output (:func:`motionfx.rendering.chunked.render_chunked`); other inputs
-    ignore them.
+    ignore them. ``blur``, ``shutter`` (a fraction, 0 to 1), ``duration`` (seconds) and
+    ``repeat`` override the preset's fields of the same names (:func:`with_overrides`).
 
     Examples
     --------
@@ -77,7 +85,7 @@ def render(
     >>> len(result), result[0].shape, result.times[1] == 1 / 12
     (16, (128, 128, 3), True)
     """
-    preset = as_preset(preset)
+    preset = with_overrides(as_preset(preset), blur, shutter, duration, repeat)
     method = method or preset.method
     if output is None:
         return _in_memory(preset, input, method, frame, fps, size, max_pixels)
@@ -109,12 +117,66 @@ def render(
         max_pixels,
         lambda source: _frames(preset, source, method),
         encoding,
+        viewport=preset.uses_viewport,
     )
+
+
+def with_overrides(
+    preset: Preset,
+    blur: str | None = None,
+    shutter: float | None = None,
+    duration: float | None = None,
+    repeat: int | None = None,
+) -> Preset:
+    """``preset`` with its ``blur``, ``shutter`` (fraction 0 to 1), ``duration`` (seconds:
+    round(duration × fps) frames, the last keyframe held to the end; fewer frames than the
+    keyframes make are refused) and ``repeat`` replaced where given.
+
+    Examples
+    --------
+    >>> from motionfx import resolve_preset
+    >>> from motionfx.rendering.api import with_overrides
+    >>> preset = with_overrides(resolve_preset("zoom-in"), blur="shutter", repeat=2)
+    >>> preset.blur, len(preset.schedule())      # its 16 frames, twice
+    ('shutter', 32)
+    """
+    changes: dict = {}
+    if blur is not None:
+        if blur not in ("from-input", "shutter"):
+            raise MotionfxError(f"blur {blur!r} is not one of from-input, shutter")
+        changes["blur"] = blur
+    if shutter is not None:
+        if not 0.0 <= shutter <= 1.0:
+            raise MotionfxError(f"shutter {shutter:g} is outside 0 to 1 (a fraction of a frame)")
+        changes["shutter"] = float(shutter)
+    if duration is not None:
+        frames = duration * preset.fps
+        if not (math.isfinite(frames) and 0.5 <= frames <= 100_000):
+            raise MotionfxError(f"duration {duration:g} s is not 1 to 100000 frames")
+        length = math.floor(frames + 0.5)
+        made = max(sum(1 + k.tween for k in layer.keyframes) for layer in preset.layers)
+        if length < made:
+            raise MotionfxError(
+                f"duration {duration:g} s is {length} frames, fewer than the {made} the "
+                f"keyframes of {preset.name!r} make"
+            )
+        changes["length"] = length
+    if repeat is not None:
+        if not 1 <= repeat <= 1000:
+            raise MotionfxError(f"repeat {repeat} is outside 1 to 1000")
+        changes["repeat"] = int(repeat)
+    return dataclasses.replace(preset, **changes) if changes else preset
 
 
 def _in_memory(preset, input, method, frame, fps, size, max_pixels) -> RenderResult:
     t0 = time.perf_counter()
-    source = _open_source(preset.sample if input is None else input, size, max_pixels, fps)
+    source = _open_source(
+        preset.sample if input is None else input,
+        size,
+        max_pixels,
+        fps,
+        viewport=preset.uses_viewport,
+    )
     try:
         rate = fps or source.fps or preset.fps
         if (
@@ -122,8 +184,6 @@ def _in_memory(preset, input, method, frame, fps, size, max_pixels) -> RenderRes
             and source.still
             and not 0 <= frame < len(preset.schedule(source.size))
         ):
-            from ..errors import MotionfxError
-
             raise MotionfxError(
                 f"frame {frame} is outside the schedule of {preset.name!r}: "
                 f"0 to {len(preset.schedule(source.size)) - 1}"
@@ -132,8 +192,6 @@ def _in_memory(preset, input, method, frame, fps, size, max_pixels) -> RenderRes
     finally:
         source.close()
     if not images:
-        from ..errors import MotionfxError
-
         raise MotionfxError(f"frame {frame} is past the end of the input")
     notes = (
         ("the input's audio is not kept in memory; give an output to keep it",)
