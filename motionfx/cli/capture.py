@@ -10,7 +10,7 @@ import os
 from pathlib import Path
 
 from ..errors import MotionfxError, OutputError
-from .arguments import _positive_float, _positive_int
+from .arguments import _positive_float, _positive_int, add_max_pixels
 from .plumbing import _log
 
 
@@ -93,7 +93,7 @@ def add_parsers(sub, methods) -> None:
         action="store_true",
         help="print the fits (per frame: residual, inlier fraction) as JSON",
     )
-    p.add_argument("--max-pixels", type=_positive_int, default=None)
+    add_max_pixels(p)
 
     p = sub.add_parser(
         "motionmap", help="maps of a clip's local motion coefficients (.png picture, .npz arrays)"
@@ -131,7 +131,7 @@ def add_parsers(sub, methods) -> None:
     p.add_argument("--fps", type=_positive_float, help="an image sequence's frame rate")
     p.add_argument("--no-clobber", action="store_true", help="refuse to replace an output")
     p.add_argument("--json", action="store_true", help="print a summary per scale as JSON")
-    p.add_argument("--max-pixels", type=_positive_int, default=None)
+    add_max_pixels(p)
 
 
 def _max_pixels(args):
