@@ -26,6 +26,7 @@ from .arguments import (
     _positive_int,
     _size,
     _whole_number,
+    add_max_pixels,
 )
 from .plumbing import (
     EXIT_IOERR,
@@ -81,12 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
         )
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
         add_output_flags(p)  # -y, -n, -f
-        p.add_argument(
-            "--max-pixels",
-            type=_positive_int,
-            default=None,
-            help="largest input frame accepted (default 50000000)",
-        )
+        add_max_pixels(p)
         p.add_argument(
             "-c",
             "--codec",
@@ -151,7 +147,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
     p = sub.add_parser("show", help="print a preset's resolved per-frame table")
-    p.add_argument("preset")
+    p.add_argument("preset", help="a preset name or a YAML file")
+    p.add_argument("--json", action="store_true", help="print the schedule as JSON")
     p.add_argument("--size", type=_size, metavar="WxH", help="scale the schedule to this size")
 
     p = sub.add_parser(
@@ -194,12 +191,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    p.add_argument("--max-pixels", type=_positive_int, default=None)
+    add_max_pixels(p)
 
     p = sub.add_parser(
         "validate-all", help="write the paper's six validation cases to a Markdown file"
     )
-    p.add_argument("--output", default="docs/validation.md")
+    p.add_argument("--output", default="docs/validation.md", help="the Markdown file")
 
     sub.add_parser("warmup", help="compile the filter kernels now (once per machine; cached)")
 
@@ -235,7 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
     p.add_argument("--no-clobber", action="store_true", help="refuse to replace an existing output")
-    p.add_argument("--max-pixels", type=_positive_int, default=None)
+    add_max_pixels(p)
 
     p = sub.add_parser("new", help="write a commented starter preset NAME.yaml to edit")
     p.add_argument("name", help="the new preset's name (also its file name, NAME.yaml)")
@@ -266,9 +263,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=METHOD_NAMES, help="override the preset's method")
     p.add_argument("--fps", type=_fps, help="frame rate (as for render)")
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
-    p.add_argument("--max-pixels", type=_positive_int, default=None)
+    add_max_pixels(p)
     p.add_argument("-c", "--codec", help="video codec (as for render)")
-    p.add_argument("-q:v", "--quality", type=float, dest="quality", metavar="Q")
+    p.add_argument("-q:v", "--quality", type=float, dest="quality", help="as for render")
     _batch_options(p)
 
     p = sub.add_parser(
@@ -288,7 +285,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="the dataset folder")
     p.add_argument("--method", choices=METHOD_NAMES, help="override the presets' method")
     p.add_argument("--size", type=_size, metavar="WxH", help="resize each input first")
-    p.add_argument("--max-pixels", type=_positive_int, default=None)
+    add_max_pixels(p)
     _batch_options(p)
     add_studio_parser(sub)
 
