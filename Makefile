@@ -57,7 +57,8 @@ test-browser: $(STAMP)
 	$(PY) -c "import playwright" 2>/dev/null || $(PY) -m pip install --quiet 'playwright>=1.40'
 	$(PY) tests/browser/studio_check.py
 
-# The kernels compiled again for the baseline x86-64 (no AVX, no FMA) give this machine's bytes
+# The kernels compiled again for the baseline x86-64 (no AVX, no FMA) give this machine's bytes,
+# and the estimators move within the stated bound on OpenCV's scalar path
 # (tests/test_reproducible.py; minutes, as every kernel is compiled once more).
 .PHONY: test-cpu
 test-cpu: $(STAMP)
@@ -79,6 +80,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_batch.py
 	$(PY) benchmarks/bench_chunked.py
 	$(PY) benchmarks/bench_camera.py
+	$(PY) benchmarks/bench_warp.py
 	$(PY) benchmarks/bench_e2e.py
 	$(PY) -c "import playwright" 2>/dev/null || $(PY) -m pip install --quiet 'playwright>=1.40'
 	$(PY) benchmarks/bench_studio.py
