@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--screenshot", type=Path, help="keep a screenshot of the page here")
     parser.add_argument("--browser", help="the Chromium binary (default: $CHROMIUM, then PATH)")
-    parser.add_argument("--timeout", type=float, default=60.0, help="per browser step, s")
+    parser.add_argument("--timeout", type=float, default=120.0, help="per browser step, s")
     args = parser.parse_args(argv)
     browser_path = check_playback.find_browser(args.browser)
     if browser_path is None:
@@ -145,7 +145,8 @@ def main(argv: list[str] | None = None) -> int:
                     lambda exc: print(f"studio-check: page error: {exc}", file=sys.stderr),
                 )
                 page.goto(url)
-                page.wait_for_function(_SETTLED)
+                # the first preview waits for the kernels (compiled once per machine, minutes)
+                page.wait_for_function(_SETTLED, timeout=600_000)
                 first = canvas(page.evaluate(_BLOB, "main"))
 
                 # 1. the left eye's second keyframe; drag its fixed point 30 px right, 12 up
