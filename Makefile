@@ -34,6 +34,12 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check motionfx tests benchmarks docs
 	$(VENV)/bin/mypy motionfx
 
+# The long end-to-end checks of motion capture and motion maps (issue 25): 64-frame clips
+# rendered from known camera paths, captured back (tests/test_capture.py).
+.PHONY: test-capture
+test-capture: $(STAMP)
+	MOTIONFX_LONG_TESTS=1 $(PY) -m pytest -q tests/test_capture.py
+
 # Plays the rendered .mp4/.webm/.gif (and controls) in headless Chromium: tests/browser/;
 # then drives motionfx studio in it with Playwright (installed on first use; the system's
 # Chromium, no browser download).
@@ -48,6 +54,7 @@ test-browser: $(STAMP)
 .PHONY: test-cpu
 test-cpu: $(STAMP)
 	MOTIONFX_CPU_CHECK=1 $(PY) -m pytest -q tests/test_reproducible.py
+
 # Jupyter (nbclient running a notebook) and MoviePy v2: tests/integrations/ (issue 24); installs
 # the integrations extra on first use.
 .PHONY: test-integrations
@@ -85,6 +92,12 @@ gallery: $(STAMP)
 figures: $(STAMP)
 	$(PY) -c "import matplotlib" 2>/dev/null || $(PY) -m pip install --quiet -e '.[docs]'
 	$(PY) docs/make_figures.py
+
+# docs/capture.png: the README's picture of motion capture (needs the docs extra).
+.PHONY: capture-figure
+capture-figure: $(STAMP)
+	$(PY) -c "import matplotlib" 2>/dev/null || $(PY) -m pip install --quiet -e '.[docs]'
+	$(PY) docs/make_capture_figure.py
 
 clean:
 	rm -rf $(VENV) out build motionfx.egg-info

@@ -14,6 +14,7 @@ import sys
 
 from ..errors import MotionfxError
 from ..presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
+from . import capture as _capture
 from .analysis import cmd_validate, cmd_validate_all
 from .arguments import (
     _batch_options,
@@ -291,6 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
     _batch_options(p)
     add_studio_parser(sub)
 
+    _capture.add_parsers(sub, METHOD_NAMES)  # capture, motionmap
     for p in sub.choices.values():  # every command, after or before its name
         _output_options(p, top=False)
     return parser
@@ -379,6 +381,7 @@ _COMMANDS = {
     "new": cmd_new,
     "batch": cmd_batch,
     "dataset": cmd_dataset,
+    **_capture.COMMANDS,
     "studio": cmd_studio,
 }
 
