@@ -77,8 +77,9 @@ class Preset:
     >>> frames = preset.schedule()                   # one FrameFlow per output frame
     >>> len(frames), frames[-1].x
     (16, Flow1D(u0=-0.5, u1=0.0078125))
-    >>> preset.schedule(size=(256, 256))[-1].x       # the same motion on an image twice as large
-    Flow1D(u0=-1.0, u1=0.0078125)
+    >>> flow = preset.schedule(size=(256, 256))[-1].x  # the same motion on an image twice as large
+    >>> flow, flow.fixed_point                       # x_U 64 -> (64 + 1/2)·2 − 1/2, a pixel centre
+    (Flow1D(u0=-1.00390625, u1=0.0078125), 128.5)
     """
 
     name: str
