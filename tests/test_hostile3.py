@@ -462,7 +462,7 @@ def test_class21_a_sample_that_is_not_a_string_says_so_once(tmp_path, value, kin
 # ------------------------------------------------------------ class 7: SIGHUP as SIGTERM
 
 
-@pytest.mark.parametrize("output", ["out.gif", "frames/"])
+@pytest.mark.parametrize("output", ["out.mp4", "frames/"])
 def test_class7_sighup_cleans_up_like_sigterm(tmp_path, output):
     """A hang-up mid-render: status 129, one line, nothing staged or created left behind."""
     import signal
