@@ -40,6 +40,14 @@ lint: $(STAMP)
 test-capture: $(STAMP)
 	MOTIONFX_LONG_TESTS=1 $(PY) -m pytest -q tests/test_capture.py
 
+# Camera moves (issue 21): the long physics checks, and docs/camera.md's table and picture rebuilt (camera-docs).
+.PHONY: test-camera camera-docs
+test-camera: $(STAMP)
+	MOTIONFX_LONG_TESTS=1 $(PY) -m pytest -q tests/test_camera.py
+
+camera-docs: $(STAMP)
+	$(PY) docs/make_camera.py
+
 # Plays the rendered .mp4/.webm/.gif (and controls) in headless Chromium: tests/browser/;
 # then drives motionfx studio in it with Playwright (installed on first use; the system's
 # Chromium, no browser download).
@@ -49,7 +57,8 @@ test-browser: $(STAMP)
 	$(PY) -c "import playwright" 2>/dev/null || $(PY) -m pip install --quiet 'playwright>=1.40'
 	$(PY) tests/browser/studio_check.py
 
-# The kernels compiled again for the baseline x86-64 (no AVX, no FMA) give this machine's bytes
+# The kernels compiled again for the baseline x86-64 (no AVX, no FMA) give this machine's bytes,
+# and the estimators move within the stated bound on OpenCV's scalar path
 # (tests/test_reproducible.py; minutes, as every kernel is compiled once more).
 .PHONY: test-cpu
 test-cpu: $(STAMP)
@@ -70,6 +79,8 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_formats.py
 	$(PY) benchmarks/bench_batch.py
 	$(PY) benchmarks/bench_chunked.py
+	$(PY) benchmarks/bench_camera.py
+	$(PY) benchmarks/bench_warp.py
 	$(PY) benchmarks/bench_e2e.py
 	$(PY) -c "import playwright" 2>/dev/null || $(PY) -m pip install --quiet 'playwright>=1.40'
 	$(PY) benchmarks/bench_studio.py
@@ -87,6 +98,8 @@ validate: $(STAMP)
 gallery: $(STAMP)
 	$(PY) -m motionfx render-all --out docs/gallery --formats gif --quiet
 	$(PY) -m motionfx compare fig8 --still 4 -o docs/fig8.png
+	for p in ken-burns dolly-in pan-across; do \
+		$(PY) -m motionfx -q render $$p --size 192x108 -o docs/gallery/$$p.gif || exit 1; done
 
 # docs/paper.md and docs/paper/*.png: the paper's figures and tables (needs the docs extra).
 figures: $(STAMP)
