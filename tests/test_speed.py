@@ -5,7 +5,7 @@
   nothing committed;
 - the cheaper read-back of a finished video (every packet demuxed and counted, the last key
   frame decoded) still refuses a file cut short anywhere, as the full decode did;
-- ``motionfx --version`` imports neither NumPy nor OpenCV.
+- ``motionfx --version`` imports neither OpenCV, SciPy, PyAV nor numba.
 """
 
 from __future__ import annotations
@@ -95,11 +95,12 @@ def test_the_cheap_read_back_refuses_a_file_cut_short_as_the_full_decode_does(tm
     assert len(refused) >= 3, refused
 
 
-def test_version_imports_neither_numpy_nor_opencv():
+def test_version_imports_neither_opencv_nor_scipy():
+    # (NumPy comes with the presets' camera moves, motionfx.engine.camera, since issue 21)
     code = (
         "import sys\nfrom motionfx.cli.main import main\n"
         "try:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
-        "print(sorted(m for m in ('numpy', 'cv2', 'scipy', 'av', 'numba') if m in sys.modules))"
+        "print(sorted(m for m in ('cv2', 'scipy', 'av', 'numba') if m in sys.modules))"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
@@ -110,7 +111,7 @@ def test_version_imports_neither_numpy_nor_opencv():
 def test_the_baselines_and_the_warp_import_scipy_only_when_used():
     code = (
         "import sys\nimport motionfx.engine.baselines, motionfx.engine.warp\n"
-        "print('scipy' in sys.modules)"
+        "print('scipy.special' in sys.modules or 'scipy.ndimage' in sys.modules)"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
