@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import subprocess
 import sys
 
@@ -385,3 +386,54 @@ def test_motionfx_new_writes_blur_shutter(tmp_path):
     preset, paper = load_preset(path), load_preset(PRESETS_DIR / "zoom-in.yaml")
     assert preset.blur == "shutter" and paper.blur == "from-input"
     assert preset.keyframes[0].x == paper.keyframes[0].x
+
+
+@pytest.mark.skipif(
+    not os.environ.get("MOTIONFX_LONG_TESTS"),
+    reason="300 frames: run by 'make test-camera' (CI), MOTIONFX_LONG_TESTS=1",
+)
+def test_an_independent_estimator_follows_the_schedule_over_300_frames(strip):
+    # every frame of the fast zoom-pan against the exact view the schedule asks for, by
+    # OpenCV's findTransformECC (affine): at most 1 px at the frame corners, at every frame,
+    # so no drift. Measured: 0.24 px at worst.
+    folder, sample, image = strip
+    case = "zoom-pan fast"
+    path = folder / "ecc.yaml"
+    path.write_text(phys.preset_text(case, sample, OUT, "shutter"))
+    preset = load_preset(path)
+    frames = camera_frames(
+        preset, itertools.repeat((image, None), phys.FRAMES), "green", None, render_frame
+    )
+    w, h = OUT
+    corners = np.array([[0, 0, 1], [w - 1, 0, 1], [0, h - 1, 1], [w - 1, h - 1, 1.0]]).T
+    criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 100, 1e-6)
+    worst = 0.0
+    count = 0
+    for k, (frame, _) in enumerate(frames):
+        view = phys.view_map(*phys.view_at(case, k / phys.FPS), (1200, 120), OUT)
+        exact = cv2.cvtColor(phys.warp(image, view, OUT), cv2.COLOR_BGR2GRAY)
+        gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY).astype(np.float32)
+        _, warp = cv2.findTransformECC(
+            gray, exact, np.eye(2, 3, dtype=np.float32), cv2.MOTION_AFFINE, criteria, None, 5
+        )
+        moved = np.vstack([warp, [0, 0, 1]]) @ corners
+        worst = max(worst, float(np.abs(moved - corners)[:2].max()))
+        count += 1
+    assert count == phys.FRAMES
+    assert worst <= 1.0, worst
+
+
+def test_regions_in_image_coordinates_are_the_same_pixels(tmp_path):
+    from motionfx.presets import region_mask
+
+    def mask(region):
+        preset = load_preset(_preset(tmp_path, f"region: {region}\nframes: [{{}}]\n", "r.yaml"))
+        return region_mask(preset.layers[0].region, (400, 300), (400, 300))
+
+    # the top-left 40x20 pixels: rows 0..19 of the image, y 280..299 up from the bottom row
+    image, paper = mask("{rect: [0, 0, 40, 20], coords: image}"), mask("{rect: [0, 280, 40, 20]}")
+    assert np.array_equal(image, paper) and image[:20, :40].all() and image.sum() == 800
+    ell = mask("{ellipse: [100.5, 50.5, 10, 6], coords: image}")
+    assert np.array_equal(ell, mask("{ellipse: [100, 249, 10, 6]}")) and ell[50, 100] == 1
+    tri = mask("{polygon: [[10.5, 10.5], [60.5, 10.5], [10.5, 60.5]], coords: image}")
+    assert tri[12, 12] == 1 and tri[58, 58] == 0

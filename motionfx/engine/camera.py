@@ -13,7 +13,7 @@ at the centre of the output, given in editor coordinates (top-left corner of the
 ``fit`` as CSS ``object-fit`` does. The *step* of frame k is D_k = A_k · A_(k−1)⁻¹, the map from
 where the content stood at frame k − 1 to where it stands at frame k; during the exposure of
 frame k the content moves by the fraction ``shutter`` of that step, centred on the frame's
-own position (:func:`shutter_maps`; docs/operator.md, section 6).
+own position (:func:`shutter_maps`; docs/operator.md, section 7).
 
 Examples
 --------
