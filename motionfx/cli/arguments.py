@@ -154,3 +154,14 @@ def _camera_options(p) -> None:
         help="exactly SECONDS x fps frames (10 or 10s); the last keyframe is held",
     )
     p.add_argument("--repeat", type=_positive_int, metavar="N", help="play the schedule N times")
+
+
+def add_max_pixels(p) -> None:
+    """``--max-pixels``, every command that reads an input."""
+    p.add_argument(
+        "--max-pixels",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="largest input frame accepted, in pixels (default 50000000)",
+    )

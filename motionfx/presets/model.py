@@ -5,8 +5,9 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
+from types import MappingProxyType
 
 from .keyframes import FrameFlow, Keyframe
 from .regions import Region
@@ -76,8 +77,9 @@ class Preset:
     >>> frames = preset.schedule()                   # one FrameFlow per output frame
     >>> len(frames), frames[-1].x
     (16, Flow1D(u0=-0.5, u1=0.0078125))
-    >>> preset.schedule(size=(256, 256))[-1].x       # twice as large: x_U 64 -> 128.5
-    Flow1D(u0=-1.00390625, u1=0.0078125)
+    >>> flow = preset.schedule(size=(256, 256))[-1].x  # the same motion on an image twice as large
+    >>> flow, flow.fixed_point                       # x_U 64 -> (64 + 1/2)·2 − 1/2, a pixel centre
+    (Flow1D(u0=-1.00390625, u1=0.0078125), 128.5)
     """
 
     name: str
@@ -101,6 +103,14 @@ class Preset:
     def __post_init__(self) -> None:
         if not self.layers:  # built from keyframes alone: one layer over the whole frame
             object.__setattr__(self, "layers", (Layer("", None, self.keyframes),))
+
+    def __reduce__(self):
+        """Pickled with its read-only option mappings as dicts (a mappingproxy does not
+        pickle), so that a Dask task receives the preset read once, not its path to read
+        again (a FIFO or ``/dev/stdin`` preset cannot be read twice)."""
+        state = {f.name: getattr(self, f.name) for f in fields(self)}
+        state["options"] = {m: dict(o) for m, o in self.options.items()}
+        return (_rebuild_preset, (state,))
 
     @property
     def has_camera(self) -> bool:
@@ -176,3 +186,8 @@ class Preset:
                 raise ValueError(f"size must be two positive integers (W, H), got {size!r}")
         ref_w, ref_h = self.reference_size
         return width / ref_w, height / ref_h
+
+
+def _rebuild_preset(state: dict) -> Preset:
+    options = MappingProxyType({m: MappingProxyType(o) for m, o in state["options"].items()})
+    return Preset(**{**state, "options": options})
