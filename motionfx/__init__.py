@@ -12,7 +12,7 @@ import importlib.machinery
 import sys
 import warnings
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 
 # public name -> module that defines it
 _EXPORTS = {
