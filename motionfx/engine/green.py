@@ -537,8 +537,6 @@ def _tables(n: int, flow: Flow1D, dtype: np.dtype) -> tuple[np.ndarray, ...]:
 def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
     """Apply a pass along axis 1 of the (outer, N, inner) array ``f3`` into ``out`` (same
     shape, any kernel dtype; ``f3`` itself for an in-place pass), threads permitting."""
-    if not _cache_checked:
-        return _first_run(f3, tables, out)
     n_outer, _, n_inner = f3.shape
     serial = f3.size < _SERIAL_SAMPLES
     chunk = _lane_chunk(n_outer, n_inner, 1 if serial else threads.get_threads())
@@ -551,23 +549,6 @@ def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
         lambda t0, t1: call(f3, out, t0, t1, chunk, *tables), n_tasks, serial=serial
     )
     return out
-
-
-_cache_checked = False
-
-
-def _first_run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
-    """The process's first pass. If numba had to compile for it (a cold cache: a fresh
-    install), every other specialisation is compiled now too (:func:`warmup`), under the one
-    notice, so that no later process compiles again: the notice appears once per install."""
-    global _cache_checked
-    _cache_checked = True
-    kernels: tuple[Any, ...] = (_sweep_inner, _sweep_outer)
-    before = sum(sum(k._cache_misses.values()) for k in kernels)
-    result = _run(f3, tables, out)
-    if sum(sum(k._cache_misses.values()) for k in kernels) > before:
-        warmup(quiet=True)
-    return result
 
 
 def _lane_chunk(n_outer: int, n_inner: int, n_threads: int) -> int:
