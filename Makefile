@@ -25,6 +25,13 @@ $(STAMP): pyproject.toml
 test: $(STAMP)
 	$(PY) -m pytest -q
 
+# The long end-to-end files that make test leaves out (tests/conftest.py, LONG_FILES): Dask
+# clusters, signals to real renders, cold compiles. CI runs them.
+.PHONY: test-long
+test-long: $(STAMP)
+	MOTIONFX_LONG_TESTS=1 $(PY) -m pytest -q tests/test_hostile2.py tests/test_hostile3.py \
+		tests/test_chunked.py tests/test_batch.py tests/test_dataset.py
+
 # ruff and mypy as configured in pyproject.toml (installs the lint extra on first use).
 .PHONY: lint
 lint: $(STAMP)
