@@ -20,36 +20,12 @@ import pytest
 
 from motionfx.errors import MotionfxError
 
+from .test_hostile2 import motionfx, one_error_line  # the round-two helpers, shared
+
 W, H = 24, 16
 
 
 # --------------------------------------------------------------------------------- helpers
-
-
-def motionfx(*args, cwd: Path, timeout: float = 120, env=None, **kw):
-    return subprocess.run(
-        [sys.executable, "-m", "motionfx", *args],
-        cwd=cwd,
-        capture_output="stdout" not in kw and "stderr" not in kw,
-        timeout=timeout,
-        env=env,
-        **kw,
-    )
-
-
-def one_error_line(proc, *needles: str, status: int = 2) -> str:
-    """``status``, and stderr is one printable line ``motionfx: error: ...`` with every
-    needle, no traceback."""
-    err = proc.stderr.decode() if isinstance(proc.stderr, bytes) else proc.stderr
-    assert proc.returncode == status, err
-    assert "Traceback" not in err and "Exception ignored" not in err, err
-    lines = err.splitlines()
-    assert len(lines) == 1, err
-    line = lines[0]
-    assert line.startswith("motionfx: error: ") and line.isprintable(), repr(line)
-    for needle in needles:
-        assert needle in line, (needle, line)
-    return line
 
 
 # ----------------------------------------------- class 1: other users let into the cluster
