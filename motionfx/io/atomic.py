@@ -5,7 +5,9 @@ rename is atomic) and renamed onto the target only when it is complete and check
 exception, ``KeyboardInterrupt`` or an abort removes the temporary output and leaves an
 existing target untouched.
 
-Temporary names are ``.<target name>.motionfx-<host>-<pid>-<random>.tmp[.ext]``: a later run
+Temporary names are ``.<target name>.motionfx-<host>-<pid>-<random>.tmp[.ext]`` (a target
+name of more than :data:`NAME_BYTES` bytes is cut and given a hash of itself, so that the
+temporary name fits the filesystem's 255 bytes wherever the target's does): a later run
 that writes the same target recognises a leftover of a run that was killed (SIGKILL, power
 loss) by the marker, and removes it when it is old (:data:`STALE_SECONDS`) and its process is
 gone from this host (:func:`clear_stale`); nothing else is ever touched.
@@ -43,17 +45,42 @@ _HOST = re.sub(r"[^A-Za-z0-9]", "", socket.gethostname())[:24] or "host"
 _MARK = "motionfx"
 
 
+#: A target name longer than this (bytes) is cut in temporary names: the rest of a temporary
+#: name (marker, host, pid, random parts, suffix) takes at most 80 bytes of the usual 255.
+NAME_BYTES = 120
+
+
+def _name_part(name: str) -> str:
+    """``name``, or for a long one its first bytes (whole characters) and 12 hex digits of
+    its SHA-256: unique per target, and short enough for a temporary name."""
+    raw = os.fsencode(name)
+    if len(raw) <= NAME_BYTES:
+        return name
+    import hashlib
+
+    head = raw[: NAME_BYTES - 16].decode("utf-8", "ignore") if _utf8(raw) else name[:40]
+    return f"{head}~{hashlib.sha256(raw).hexdigest()[:12]}"
+
+
+def _utf8(raw: bytes) -> bool:
+    try:
+        raw.decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return True
+
+
 def _stale_pattern(name: str) -> re.Pattern[str]:
     # temp_prefix, then mkstemp's random part, then the suffix (tmp[.ext], probe or old)
     return re.compile(
-        re.escape(f".{name}.{_MARK}-") + r"(?P<host>[A-Za-z0-9]*)-(?P<pid>\d+)-"
+        re.escape(f".{_name_part(name)}.{_MARK}-") + r"(?P<host>[A-Za-z0-9]*)-(?P<pid>\d+)-"
         r"[0-9a-f]+\.[A-Za-z0-9_]*(tmp|probe|old)(\.[A-Za-z0-9]+)?"
     )
 
 
 def temp_prefix(target: Path) -> str:
     """The start of a temporary name for ``target``: recognisable by :func:`clear_stale`."""
-    return f".{target.name}.{_MARK}-{_HOST}-{os.getpid()}-{secrets.token_hex(4)}."
+    return f".{_name_part(target.name)}.{_MARK}-{_HOST}-{os.getpid()}-{secrets.token_hex(4)}."
 
 
 @contextlib.contextmanager

@@ -16,8 +16,11 @@ Names
 Completion
     After an output is committed, a stamp ``OUTDIR/.motionfx-batch/<output name>.json`` is
     written atomically with what made it: the input's absolute path, size and modification
-    time (ns), the SHA-256 of the preset file, and the options (format, method, size, fps,
-    encoding). A rerun skips an item whose output exists and whose stamp matches exactly; any
+    time (ns), the SHA-256 of the preset file, the options (format, method, size, fps,
+    encoding), and the output's own size and SHA-256 (:func:`output_digest`). Before an item
+    renders, the stamp's place is checked to be writable (an item whose stamp cannot be
+    written fails without replacing its output). A rerun skips an item whose stamp matches
+    exactly and whose output still has the recorded size and hash; any
     change (the input edited or touched, the preset edited, another option) renders it again,
     and ``force`` renders everything again. A stamp, rather than comparing modification times,
     because an output newer than its input says nothing about the preset's content or the
@@ -41,8 +44,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import MotionfxError, OutputError
-from ..io import DEFAULT_MAX_PIXELS, VIDEO_EXTENSIONS, write_file
-from ..io.formats import IMAGE_EXTENSIONS
+from ..io import DEFAULT_MAX_PIXELS, VIDEO_EXTENSIONS, check_file_output, write_file
+from ..io.formats import IMAGE_EXTENSIONS, output_kind
 from ..rendering.api import render
 from ..rendering.pipeline import Encoding, as_preset
 
@@ -288,32 +291,82 @@ def _digest(path: Path) -> str:
     return hashlib.sha256(os.fsencode(os.path.abspath(path))).hexdigest()[:8]
 
 
-def output_names(inputs: Sequence[Path]) -> list[str]:
-    """One output base name per input: its stem, or ``<stem>-<hash of its absolute path>``
-    for every input whose stem collides with another's (case-insensitively) or with the
-    stamp folder's name.
+#: A derived name (before its extension) is cut to this many bytes and given the input's
+#: hash: the output's name, its stamp's (``<name>.<ext>.json``) and their temporary names
+#: must fit the filesystem's 255 bytes (a 206-character stem failed on its stamp every run).
+MAX_NAME_BYTES = 200
+
+
+def _safe_stem(stem: str, folder: bool) -> tuple[str, bool]:
+    """``stem`` as one safe path component, and whether it had to be changed beyond its dots
+    (the name then gets the input's hash, so that it stays unique and stable).
+
+    A folder's name (PNG frames, a dataset's image folder) has no dot: ``clip.mp4`` would be
+    an MP4 file to the writer and ``photo.v2`` an unknown extension, and ``manifest.jsonl``
+    would displace a dataset's manifest. Leading dots (``.``, ``..``, hidden names) are
+    dropped, characters that cannot be printed (a newline in a file name) become ``_``."""
+    name = stem.replace(".", "_") if folder else stem
+    changed = False
+    if name.startswith("."):
+        name, changed = name.lstrip("."), True
+    printable = "".join(c if c.isprintable() and c != "/" else "_" for c in name)
+    if printable != name:
+        name, changed = printable, True
+    raw = os.fsencode(name)
+    if len(raw) > MAX_NAME_BYTES:
+        name = raw[:MAX_NAME_BYTES].decode("utf-8", "ignore")
+        changed = True
+    return name or "input", changed or not name
+
+
+def output_names(inputs: Sequence[Path], folders: bool = False) -> list[str]:
+    """One output base name per input: its stem made one safe path component
+    (:func:`_safe_stem`; ``folders``: the names are folders, without dots), with
+    ``-<hash of its absolute path>`` when the stem had to be changed, or when it collides
+    with another's (case-insensitively) or with the stamp folder's name.
 
     Examples
     --------
     >>> names = output_names([Path("a/x.png"), Path("b/x.jpg"), Path("y.png")])
     >>> [len(n) for n in names[:2]], names[0] != names[1], names[2]
     ([10, 10], True, 'y')
+    >>> output_names([Path("clip.mp4.png")], folders=True), output_names([Path("...png")])[0][:3]
+    (['clip_mp4'], 'inp')
     """
-    stems = [path.stem or path.name for path in inputs]
+    safe = [_safe_stem(path.stem or path.name, folders) for path in inputs]
     counts: dict[str, int] = {}
-    for stem in stems:
+    for stem, _ in safe:
         counts[stem.casefold()] = counts.get(stem.casefold(), 0) + 1
     return [
         f"{stem}-{_digest(path)}"
-        if counts[stem.casefold()] > 1 or stem.casefold() == STAMP_DIR
+        if changed or counts[stem.casefold()] > 1 or stem.casefold() == STAMP_DIR
         else stem
-        for stem, path in zip(stems, inputs)
+        for (stem, changed), path in zip(safe, inputs)
     ]
 
 
 def output_path(outdir: Path, name: str, fmt: str) -> Path:
     """``outdir/name.fmt``, or the folder ``outdir/name`` for PNG frames."""
     return outdir / name if fmt == "png" else outdir / f"{name}.{fmt}"
+
+
+def check_derived(outdir: Path, path: Path, fmt: str | None) -> str | None:
+    """Why the derived output ``path`` is not one path component inside ``outdir`` with the
+    format ``fmt`` (None: a folder), checked after resolution (an existing link there that
+    points elsewhere); None if it is."""
+    name = path.name
+    if path.parent != outdir or name in ("", ".", "..") or os.sep in name:
+        return f"the output name {name!r} is not one name inside {outdir}"
+    root = os.path.realpath(outdir)
+    if os.path.dirname(os.path.realpath(path)) != root:
+        return f"{path}: resolves outside the output folder {outdir} (a link?); remove it"
+    try:
+        kind = output_kind(path) if fmt is not None else None
+    except MotionfxError as exc:
+        return str(exc)
+    if fmt is not None and kind != fmt:
+        return f"{path}: would be written as {kind}, not {fmt}"
+    return None
 
 
 def plan_batch(
@@ -334,12 +387,13 @@ def plan_batch(
     if fmt not in BATCH_FORMATS:
         raise OutputError(f"format {fmt!r} is not one of {', '.join(BATCH_FORMATS)}")
     expanded = expand_inputs(inputs, exclude=outdir)
-    names = output_names([path for path, _ in expanded])
+    names = output_names([path for path, _ in expanded], folders=fmt == "png")
     folder = Path(outdir)
-    return [
-        BatchItem(path, output_path(folder, name, fmt), error)
-        for (path, error), name in zip(expanded, names)
-    ]
+    items = []
+    for (path, error), name in zip(expanded, names):
+        output = output_path(folder, name, fmt)
+        items.append(BatchItem(path, output, error or check_derived(folder, output, fmt)))
+    return items
 
 
 def preset_digest(preset: Preset) -> str:
@@ -379,14 +433,62 @@ def item_stamp(input: Path, preset_hash: str, options: dict[str, Any]) -> dict[s
     }
 
 
+def output_digest(path: str | os.PathLike[str]) -> dict[str, Any] | None:
+    """The size and SHA-256 of an output as it is now: a file's bytes, or for a folder (PNG
+    frames, a dataset item) its regular files' names and bytes in name order; None if there
+    is nothing (or something unreadable) there. A stamp records it, and a rerun skips an item
+    only if its output still has it."""
+    import stat
+
+    digest = hashlib.sha256()
+    size = 0
+    path = os.fspath(path)
+
+    def add(file: str) -> None:
+        nonlocal size
+        with open(file, "rb") as f:
+            while chunk := f.read(1 << 20):
+                size += len(chunk)
+                digest.update(chunk)
+
+    try:
+        st = os.stat(path)
+        if stat.S_ISREG(st.st_mode):
+            add(path)
+        elif stat.S_ISDIR(st.st_mode):
+            for entry in sorted(os.scandir(path), key=lambda e: e.name):
+                digest.update(os.fsencode(entry.name) + b"\0")
+                if entry.is_file(follow_symlinks=False):
+                    add(entry.path)
+                else:
+                    digest.update(b"<not a file>\0")
+        else:
+            return None
+    except OSError:
+        return None
+    return {"size": size, "sha256": digest.hexdigest()}
+
+
+def read_stamp(output: Path) -> dict[str, Any] | None:
+    """The stamp saved for ``output``, or None (missing, unreadable, not a JSON object)."""
+    try:
+        saved = json.loads(stamp_path(output).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return saved if isinstance(saved, dict) else None
+
+
 def is_complete(output: Path, stamp: dict[str, Any] | None) -> bool:
-    """Whether ``output`` exists and its stamp records exactly ``stamp``."""
+    """Whether ``output`` exists, its stamp records exactly ``stamp``, and the output is
+    still the one the stamp was written for (its size and SHA-256: a run whose stamp could
+    not be written replaced the output, and must not make the old stamp vouch for it)."""
     if stamp is None or not os.path.exists(output):
         return False
-    try:
-        return bool(json.loads(stamp_path(output).read_text(encoding="utf-8")) == stamp)
-    except (OSError, ValueError):
+    saved = read_stamp(output)
+    if saved is None:
         return False
+    made = saved.pop("output", None)
+    return saved == stamp and made is not None and made == output_digest(output)
 
 
 def _render_options(
@@ -425,6 +527,8 @@ def render_item(
     """
     t0 = time.perf_counter()
     try:
+        if stamp is not None:  # a stamp that cannot be written fails the item before it runs
+            check_file_output(stamp_path(Path(output)))
         summary = render(
             preset_file,
             input,
@@ -438,7 +542,8 @@ def render_item(
             overwrite=True,
         )
         if stamp is not None:
-            write_file(stamp_path(Path(output)), json.dumps(stamp, sort_keys=True).encode("utf-8"))
+            made = {**stamp, "output": output_digest(output)}
+            write_file(stamp_path(Path(output)), json.dumps(made, sort_keys=True).encode("utf-8"))
     except MotionfxError as exc:
         return {"error": str(exc), "seconds": time.perf_counter() - t0}
     except (ValueError, OSError) as exc:  # a decoder's complaint about a broken file

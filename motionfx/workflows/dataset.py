@@ -69,6 +69,7 @@ from .batch import (
     BatchSummary,
     ItemResult,
     _progress_bar,
+    check_derived,
     item_stamp,
     output_names,
     preset_digest,
@@ -362,7 +363,7 @@ def make_dataset(
     if root.exists() and not root.is_dir():
         raise OutputError(f"{root}: is not a folder; give the folder the dataset goes in")
     expanded = _expand(inputs, exclude=root)
-    stems = output_names([path for path, _ in expanded])
+    stems = output_names([path for path, _ in expanded], folders=True)
     options: dict[str, Any] = {
         "kind": "dataset",
         "method": method,
@@ -397,6 +398,7 @@ def make_dataset(
                 folder = root / stem / preset.name
                 shown = (os.fspath(path), os.fspath(folder))
                 where[key] = shown
+                error = error or check_derived(root, root / stem, None)
                 if error is not None:
                     done(key, ItemResult(*shown, "failed", error=error))
                     continue

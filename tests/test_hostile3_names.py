@@ -1,0 +1,237 @@
+"""Hostile inputs, round three (issue 23), the fast cases of the classes round three's
+first pass left: derived output names (class 4), name lengths (class 19), batch stamps tied
+to their output (class 3) and dataset items staged whole (class 2).
+
+They run the batch and the dataset in this process (no cluster) on 24x16 images and a
+two-frame preset, so that the whole file takes seconds; the end-to-end signal and cluster
+cases are in tests/test_hostile3.py (make test-long).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from motionfx import batch_render, make_dataset
+from motionfx.io import atomic
+from motionfx.workflows.batch import MAX_NAME_BYTES, STAMP_DIR, output_names, plan_batch
+
+from .test_hostile2 import preset_text
+
+W, H = 24, 16
+
+
+def _image(path: Path, seed: int = 0) -> Path:
+    rng = np.random.default_rng(seed)
+    assert cv2.imwrite(str(path), rng.integers(0, 255, (H, W, 3), np.uint8))
+    return path
+
+
+@pytest.fixture()
+def preset(tmp_path) -> Path:
+    sample = _image(tmp_path / "sample.png")
+    path = tmp_path / "two.yaml"
+    path.write_text(preset_text("two", sample=sample, frames="- x: {u0: 0}\n- x: {u0: 1.5}\n"))
+    return path
+
+
+def _tree(root: Path) -> list[str]:
+    return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
+
+
+# ------------------------------------------------- class 4: derived names, one safe component
+
+# input file name -> the batch output name under --format png (a folder of frames)
+PNG_NAMES = {
+    "photo.v2.png": "photo_v2",  # was: "unsupported output extension '.v2'"
+    "clip.mp4.png": "clip_mp4",  # was: an MP4 file named clip.mp4
+    "manifest.jsonl.png": "manifest_jsonl",
+}
+
+
+@pytest.mark.parametrize("name", sorted(PNG_NAMES))
+def test_class4_a_dotted_stem_is_a_png_folder_with_no_extension(tmp_path, preset, name):
+    src = _image(tmp_path / name)
+    out = tmp_path / "out"
+    summary = batch_render(preset, [src], out, "png")
+    assert [i.status for i in summary.items] == ["rendered"], summary.items
+    folder = out / PNG_NAMES[name]
+    assert sorted(os.listdir(folder)) == ["frame_00000.png", "frame_00001.png"]
+    assert sorted(os.listdir(out)) == sorted([STAMP_DIR, PNG_NAMES[name]])
+
+
+@pytest.mark.parametrize("name", ["...png", "..png", ".hidden.png", "a\nb.png"])
+@pytest.mark.parametrize("fmt", ["png", "gif"])
+def test_class4_a_stem_never_leaves_or_hides_in_the_output_folder(tmp_path, preset, name, fmt):
+    src = _image(tmp_path / name)
+    out = tmp_path / "out"
+    before = set(_tree(tmp_path)) - {"out"}
+    summary = batch_render(preset, [src], out, fmt)
+    assert [i.status for i in summary.items] == ["rendered"], summary.items
+    written = Path(summary.items[0].output)
+    assert written.parent == out and not written.name.startswith(".")
+    assert written.name.isprintable()
+    # nothing appeared outside the output folder
+    assert {p for p in _tree(tmp_path) if not p.startswith("out")} == before
+
+
+def test_class4_the_neighbours_keep_their_names(tmp_path, preset):
+    # a plain stem, and a dotted stem under a file format (the extension decides there)
+    inputs = [_image(tmp_path / "plain.png"), _image(tmp_path / "clip.mp4.png", 1)]
+    items = plan_batch(inputs, tmp_path / "out", "gif")
+    assert [i.output.name for i in items] == ["plain.gif", "clip.mp4.gif"]
+    assert [i.error for i in items] == [None, None]
+    assert output_names([Path("a.b.png")]) == ["a.b"]
+
+
+def test_class4_a_link_in_the_output_folder_pointing_out_is_refused(tmp_path, preset):
+    src = _image(tmp_path / "x.png")
+    out = tmp_path / "out"
+    out.mkdir()
+    elsewhere = tmp_path / "elsewhere.gif"
+    elsewhere.write_bytes(b"keep")
+    (out / "x.gif").symlink_to(elsewhere)
+    summary = batch_render(preset, [src], out, "gif")
+    assert [i.status for i in summary.items] == ["failed"]
+    assert "outside the output folder" in summary.items[0].error
+    assert elsewhere.read_bytes() == b"keep"
+
+
+def test_class4_a_folder_where_a_file_output_goes_is_one_items_error(tmp_path, preset):
+    src = _image(tmp_path / "x.png")
+    (tmp_path / "out" / "x.gif").mkdir(parents=True)
+    summary = batch_render(preset, [src], tmp_path / "out", "gif")
+    assert summary.items[0].status == "failed" and "not gif" in summary.items[0].error
+
+
+@pytest.mark.parametrize("name", ["manifest.jsonl.png", "...png", "photo.v2.png"])
+def test_class4_dataset_folders_stay_inside_and_keep_the_manifest(tmp_path, preset, name):
+    src = _image(tmp_path / name)
+    out = tmp_path / "ds"
+    summary = make_dataset([preset], [src], out)
+    assert [i.status for i in summary.items] == ["rendered"], summary.items
+    lines = (out / "manifest.jsonl").read_text().splitlines()
+    assert len(lines) == 2
+    for line in lines:
+        record = json.loads(line)
+        image = (out / record["image"]).resolve()
+        assert image.is_file() and out.resolve() in image.parents
+    assert {p for p in _tree(tmp_path) if not p.startswith("ds")} == {
+        "sample.png",
+        "two.yaml",
+        name,
+    }
+
+
+# ----------------------------------------------------------------- class 19: name lengths
+
+
+def test_class19_an_output_name_of_244_bytes_is_written(tmp_path, preset):
+    from motionfx import render
+
+    target = tmp_path / ("a" * 240 + ".gif")
+    render(preset, _image(tmp_path / "in.png"), target, quiet=True)
+    assert target.stat().st_size > 0
+    assert sorted(os.listdir(tmp_path)) == sorted(["in.png", "sample.png", "two.yaml", target.name])
+
+
+def test_class19_long_temporary_names_are_still_recognised_as_stale(tmp_path):
+    target = tmp_path / ("é" * 120 + ".gif")  # 244 bytes in UTF-8
+    prefix = atomic.temp_prefix(target)
+    assert len(os.fsencode(prefix)) < 180
+    # a leftover of a dead process of this host, old enough
+    dead = os.fsencode(prefix).replace(os.fsencode(f"-{os.getpid()}-"), b"-999999999-")
+    leftover = tmp_path / (os.fsdecode(dead) + "abcd1234tmp.gif")
+    leftover.write_bytes(b"x")
+    os.utime(leftover, (0, 0))
+    assert atomic.clear_stale(target) == [leftover.name]
+    # the same prefix for another long name is not matched
+    other = tmp_path / ("é" * 120 + "x.gif")
+    leftover.write_bytes(b"x")
+    os.utime(leftover, (0, 0))
+    assert atomic.clear_stale(other) == []
+
+
+@pytest.mark.parametrize("length", [206, 251])
+def test_class19_a_long_batch_stem_renders_then_skips(tmp_path, preset, length):
+    src = _image(tmp_path / ("b" * length + ".png"))
+    out = tmp_path / "out"
+    first = batch_render(preset, [src], out, "gif")
+    assert [i.status for i in first.items] == ["rendered"], first.items
+    name = Path(first.items[0].output).name
+    assert len(os.fsencode(name)) <= MAX_NAME_BYTES + 9 + len(".gif")
+    second = batch_render(preset, [src], out, "gif")
+    assert [i.status for i in second.items] == ["skipped"], second.items
+
+
+# ------------------------------------------- class 3: a stamp vouches only for its own output
+
+
+def test_class3_a_stamp_that_was_not_rewritten_does_not_vouch_for_a_new_output(
+    tmp_path, preset, monkeypatch
+):
+    import motionfx.workflows.batch as batch
+    from motionfx.errors import OutputError
+
+    src = _image(tmp_path / "a.png")
+    out = tmp_path / "out"
+    assert batch_render(preset, [src], out, "gif").items[0].status == "rendered"
+    first = (out / "a.gif").read_bytes()
+    # run 2: another method replaces a.gif, and its stamp cannot be written
+    real = batch.write_file
+
+    def no_stamps(path, data, **kw):
+        if STAMP_DIR in Path(path).parts:
+            raise OutputError(f"{path}: cannot write the file: Read-only file system")
+        return real(path, data, **kw)
+
+    monkeypatch.setattr(batch, "write_file", no_stamps)
+    second = batch_render(preset, [src], out, "gif", method="exact")
+    assert second.items[0].status == "failed" and "Read-only" in second.items[0].error
+    assert (out / "a.gif").read_bytes() != first
+    monkeypatch.setattr(batch, "write_file", real)
+    # run 3: the old stamp matches run 1's options, but the file is run 2's: rendered again
+    third = batch_render(preset, [src], out, "gif")
+    assert third.items[0].status == "rendered"
+    assert (out / "a.gif").read_bytes() == first
+    assert batch_render(preset, [src], out, "gif").items[0].status == "skipped"  # neighbour
+
+
+def test_class3_an_unwritable_stamp_fails_the_item_before_the_output_is_replaced(tmp_path, preset):
+    src = _image(tmp_path / "a.png")
+    out = tmp_path / "out"
+    batch_render(preset, [src], out, "gif")
+    before = (out / "a.gif").read_bytes()
+    stamp = out / STAMP_DIR / "a.gif.json"
+    stamp.unlink()
+    stamp.mkdir()  # the stamp's place cannot take a file
+    summary = batch_render(preset, [src], out, "gif", method="exact")
+    assert summary.items[0].status == "failed" and "a.gif.json" in summary.items[0].error
+    assert (out / "a.gif").read_bytes() == before
+
+
+@pytest.mark.parametrize("change", ["edited", "truncated", "frame-removed", "frame-edited"])
+def test_class3_an_output_changed_behind_its_stamp_is_rendered_again(tmp_path, preset, change):
+    src = _image(tmp_path / "a.png")
+    out = tmp_path / "out"
+    fmt = "gif" if change in ("edited", "truncated") else "png"
+    batch_render(preset, [src], out, fmt)
+    assert batch_render(preset, [src], out, fmt).items[0].status == "skipped"
+    if change == "edited":
+        data = bytearray((out / "a.gif").read_bytes())
+        data[-2] ^= 0xFF
+        (out / "a.gif").write_bytes(bytes(data))
+    elif change == "truncated":
+        with open(out / "a.gif", "r+b") as f:
+            f.truncate(10)
+    elif change == "frame-removed":
+        (out / "a" / "frame_00001.png").unlink()
+    else:
+        _image(out / "a" / "frame_00001.png", seed=7)
+    assert batch_render(preset, [src], out, fmt).items[0].status == "rendered"
+    assert batch_render(preset, [src], out, fmt).items[0].status == "skipped"
