@@ -235,3 +235,96 @@ def test_class3_an_output_changed_behind_its_stamp_is_rendered_again(tmp_path, p
         _image(out / "a" / "frame_00001.png", seed=7)
     assert batch_render(preset, [src], out, fmt).items[0].status == "rendered"
     assert batch_render(preset, [src], out, fmt).items[0].status == "skipped"
+
+
+# ------------------------------------------------ class 2: a dataset item is committed whole
+
+
+def _dataset_files(root: Path) -> dict[str, bytes]:
+    return {
+        str(p.relative_to(root)): p.read_bytes()
+        for p in sorted(root.rglob("*"))
+        if p.is_file() and STAMP_DIR not in p.parts and p.name != "manifest.jsonl"
+    }
+
+
+def _fail_on_write(monkeypatch, after: int, exc: BaseException) -> None:
+    import motionfx.workflows.dataset as dataset
+
+    real, count = dataset.write_file, [0]
+
+    def write_file(path, data, **kw):
+        count[0] += Path(path).suffix == ".flo"
+        if Path(path).suffix == ".flo" and count[0] > after:
+            raise exc
+        return real(path, data, **kw)
+
+    monkeypatch.setattr(dataset, "write_file", write_file)
+
+
+@pytest.mark.parametrize(
+    "exc", [KeyboardInterrupt(), OSError(28, "No space left on device")], ids=["signal", "full"]
+)
+def test_class2_an_item_stopped_at_another_size_leaves_the_complete_one(
+    tmp_path, preset, monkeypatch, exc
+):
+    src = _image(tmp_path / "img.png")
+    out = tmp_path / "ds"
+    assert make_dataset([preset], [src], out, size=(W, H)).items[0].status == "rendered"
+    before = _dataset_files(out)
+    _fail_on_write(monkeypatch, 1, exc)  # the first frame is written, then it stops
+    if isinstance(exc, KeyboardInterrupt):
+        with pytest.raises(KeyboardInterrupt):
+            make_dataset([preset], [src], out, size=(4 * W, 4 * H))
+    else:
+        item = make_dataset([preset], [src], out, size=(4 * W, 4 * H)).items[0]
+        assert item.status == "failed" and "No space left" in item.error
+    monkeypatch.undo()
+    assert _dataset_files(out) == before  # nothing of the stopped item, no staged folder
+    assert sorted(p.name for p in (out / "img").iterdir()) == sorted(["two", STAMP_DIR])
+    again = make_dataset([preset], [src], out, size=(W, H))
+    assert again.items[0].status == "skipped"
+    for line in (out / "manifest.jsonl").read_text().splitlines():
+        record = json.loads(line)
+        assert cv2.imread(str(out / record["image"])).shape[:2] == (H, W)
+
+
+def test_class2_a_first_item_that_fails_leaves_no_files(tmp_path, preset, monkeypatch):
+    src = _image(tmp_path / "img.png")
+    out = tmp_path / "ds"
+    _fail_on_write(monkeypatch, 1, OSError(28, "No space left on device"))
+    item = make_dataset([preset], [src], out).items[0]
+    assert item.status == "failed"
+    assert _dataset_files(out) == {}
+    assert not (out / "img").exists()
+
+
+@pytest.mark.parametrize("change", ["resized", "flow-edited", "removed", "none"])
+def test_class2_a_resumed_run_verifies_what_it_skips(tmp_path, preset, change):
+    src = _image(tmp_path / "img.png")
+    out = tmp_path / "ds"
+    make_dataset([preset], [src], out)
+    item = out / "img" / "two"
+    if change == "resized":
+        assert cv2.imwrite(str(item / "0001.png"), np.zeros((4 * H, 4 * W, 3), np.uint8))
+    elif change == "flow-edited":
+        data = bytearray((item / "0000.flo").read_bytes())
+        data[20] ^= 1
+        (item / "0000.flo").write_bytes(bytes(data))
+    elif change == "removed":
+        (item / "0001.flo").unlink()
+    status = make_dataset([preset], [src], out).items[0].status
+    assert status == ("skipped" if change == "none" else "rendered")
+    assert make_dataset([preset], [src], out).items[0].status == "skipped"
+
+
+def test_class2_a_users_file_in_an_item_folder_is_kept(tmp_path, preset):
+    src = _image(tmp_path / "img.png")
+    out = tmp_path / "ds"
+    make_dataset([preset], [src], out)
+    notes = out / "img" / "two" / "notes.txt"
+    notes.write_text("mine")
+    item = make_dataset([preset], [src], out, method="exact").items[0]
+    assert item.status == "failed" and "notes.txt" in item.error
+    assert notes.read_text() == "mine"
+    assert sorted(p.name for p in (out / "img").iterdir()) == sorted(["two", STAMP_DIR])

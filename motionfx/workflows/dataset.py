@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import json
 import os
+import tempfile
 import time
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -62,7 +63,22 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError, MotionfxError, OutputError
-from ..io import DEFAULT_MAX_PIXELS, is_sequence, is_video, write_file, write_image
+from ..io import (
+    DEFAULT_MAX_PIXELS,
+    check_file_output,
+    clear_stale,
+    is_sequence,
+    is_video,
+    write_file,
+    write_image,
+)
+from ..io.atomic import (
+    make_parents,
+    remove_dirs,
+    remove_files_and_dir,
+    swap_directory,
+    temp_prefix,
+)
 from ..presets import FrameFlow, Preset, region_mask
 from ..rendering.pipeline import as_preset, render_frames
 from .batch import (
@@ -71,6 +87,7 @@ from .batch import (
     _progress_bar,
     check_derived,
     item_stamp,
+    output_digest,
     output_names,
     preset_digest,
     run_items,
@@ -222,46 +239,53 @@ def dataset_item(
         schedules: list[list[FrameFlow]] = []
         masks: list[np.ndarray | None] = []
         out = Path(folder)
+        check_file_output(stamp_path(out))  # a stamp that cannot be written: fail first
         frames = render_frames(preset, input, method=chosen, size=size, max_pixels=max_pixels)
-        for k, image in enumerate(frames):
-            w, h = image.shape[1], image.shape[0]
-            if not schedules:  # the rendered size is known with the first frame
-                schedules = preset.layer_schedules((w, h))
-                masks = [
-                    None
-                    if layer.region is None
-                    else region_mask(layer.region, (w, h), preset.reference_size)
-                    for layer in preset.layers
-                ]
-            layer_frames = [schedule[k] for schedule in schedules]
-            if preset.is_plain:
-                flow = flow_field(layer_frames[0], (w, h))
-            else:
-                flow = layered_flow_field(layer_frames, masks, (w, h))
-            write_image(out / f"{k:04d}.png", image)
-            write_file(out / f"{k:04d}.flo", flo_bytes(flow))
-            record = {
-                "input": os.path.abspath(input),
-                "preset": preset.name,
-                "preset_file": str(preset.path),
-                "frame": k,
-                "size": [w, h],
-                "method": chosen,
-                "parameters": frame_parameters(layer_frames[0]),
-                "image": f"{relative}/{k:04d}.png",
-                "flow": f"{relative}/{k:04d}.flo",
-            }
-            if not preset.is_plain:
-                record["layers"] = [
-                    {"name": layer.name, "parameters": frame_parameters(frame)}
-                    for layer, frame in zip(preset.layers, layer_frames)
-                ]
-            records.append(record)
-        _remove_extra_frames(out, len(records))
-        write_file(
-            stamp_path(out),
-            json.dumps({**stamp, "records": records}, sort_keys=True).encode("utf-8"),
-        )
+        created = make_parents(out.parent, out)
+        clear_stale(out)
+        stage = Path(tempfile.mkdtemp(prefix=temp_prefix(out), suffix="tmp", dir=out.parent))
+        try:
+            for k, image in enumerate(frames):
+                w, h = image.shape[1], image.shape[0]
+                if not schedules:  # the rendered size is known with the first frame
+                    schedules = preset.layer_schedules((w, h))
+                    masks = [
+                        None
+                        if layer.region is None
+                        else region_mask(layer.region, (w, h), preset.reference_size)
+                        for layer in preset.layers
+                    ]
+                layer_frames = [schedule[k] for schedule in schedules]
+                if preset.is_plain:
+                    flow = flow_field(layer_frames[0], (w, h))
+                else:
+                    flow = layered_flow_field(layer_frames, masks, (w, h))
+                write_image(stage / f"{k:04d}.png", image)
+                write_file(stage / f"{k:04d}.flo", flo_bytes(flow))
+                record = {
+                    "input": os.path.abspath(input),
+                    "preset": preset.name,
+                    "preset_file": str(preset.path),
+                    "frame": k,
+                    "size": [w, h],
+                    "method": chosen,
+                    "parameters": frame_parameters(layer_frames[0]),
+                    "image": f"{relative}/{k:04d}.png",
+                    "flow": f"{relative}/{k:04d}.flo",
+                }
+                if not preset.is_plain:
+                    record["layers"] = [
+                        {"name": layer.name, "parameters": frame_parameters(frame)}
+                        for layer, frame in zip(preset.layers, layer_frames)
+                    ]
+                records.append(record)
+            swap_directory(os.fspath(stage), out, out, check=lambda: _check_item_folder(out))
+        except BaseException:
+            remove_files_and_dir(os.fspath(stage))  # nothing half-written is left
+            remove_dirs(created)
+            raise
+        made = {**stamp, "records": records, "output": output_digest(out)}
+        write_file(stamp_path(out), json.dumps(made, sort_keys=True).encode("utf-8"))
     except MotionfxError as exc:
         return {"error": str(exc), "seconds": time.perf_counter() - t0}
     except (ValueError, OSError) as exc:
@@ -269,25 +293,33 @@ def dataset_item(
     return {"records": records, "frames": len(records), "seconds": time.perf_counter() - t0}
 
 
-def _remove_extra_frames(folder: Path, count: int) -> None:
-    """Remove the NNNN.png/.flo files of an earlier run past ``count`` (the schedule got
-    shorter), so that the folder holds what the manifest lists."""
-    for path in folder.iterdir():
-        stem, suffix = path.stem, path.suffix
-        if suffix in (".png", ".flo") and len(stem) == 4 and stem.isdigit() and int(stem) >= count:
-            path.unlink()
+def _check_item_folder(folder: Path) -> None:
+    """OutputError unless the existing ``folder`` holds only an item's files (regular
+    ``NNNN.png`` and ``NNNN.flo``): replacing it removes them, and nothing else is ours."""
+    with os.scandir(folder) as entries:
+        for entry in entries:
+            stem, suffix = os.path.splitext(entry.name)
+            ours = suffix in (".png", ".flo") and len(stem) == 4 and stem.isdigit()
+            if not (ours and entry.is_file(follow_symlinks=False)):
+                raise OutputError(
+                    f"{folder}: holds {entry.name!r}, which is not a frame or flow of a "
+                    "dataset item; move it away (the item's folder is replaced whole)"
+                )
 
 
 def _complete_records(folder: Path, stamp: dict[str, Any] | None) -> list | None:
-    """The records of a complete item (stamp matching, files present), else None."""
+    """The records of a complete item, else None: the stamp matches, and the item's folder
+    still holds exactly what was stamped (the size and SHA-256 of its files: a run stopped
+    at another ``--size`` must not be skipped as complete)."""
     if stamp is None:
         return None
     try:
         saved = json.loads(stamp_path(folder).read_text(encoding="utf-8"))
         records = saved.pop("records")
-    except (OSError, ValueError, KeyError, AttributeError):
+        made = saved.pop("output")
+    except (OSError, ValueError, KeyError, AttributeError, TypeError):
         return None
-    if saved != stamp or not isinstance(records, list):
+    if saved != stamp or not isinstance(records, list) or made != output_digest(folder):
         return None
     root = folder.parent.parent
     for record in records:
