@@ -328,3 +328,52 @@ def test_class2_a_users_file_in_an_item_folder_is_kept(tmp_path, preset):
     assert item.status == "failed" and "notes.txt" in item.error
     assert notes.read_text() == "mine"
     assert sorted(p.name for p in (out / "img").iterdir()) == sorted(["two", STAMP_DIR])
+
+
+# ------------------------- class 5, the rest: the cleanup of leftovers removes files by type
+
+
+def _stale(target: Path, suffix: str) -> Path:
+    prefix = os.fsencode(atomic.temp_prefix(target))
+    dead = prefix.replace(os.fsencode(f"-{os.getpid()}-"), b"-999999999-")
+    path = target.parent / (os.fsdecode(dead) + "abcd1234" + suffix)
+    path.mkdir()
+    return path
+
+
+def test_class5_a_stale_moved_aside_folder_keeps_a_users_sub_folder(tmp_path):
+    target = tmp_path / "frames"
+    old = _stale(target, "old")
+    (old / "frame_00000.png").write_bytes(b"x")
+    (old / "frame_00099.png").mkdir()
+    (old / "frame_00099.png" / "notes.txt").write_text("mine")
+    for path in (old / "frame_00000.png", old):
+        os.utime(path, (0, 0))
+    assert atomic.clear_stale(target) == []  # not removed: it holds something not ours
+    assert (old / "frame_00099.png" / "notes.txt").read_text() == "mine"
+    assert not (old / "frame_00000.png").exists()
+    # the neighbour: a stale staged folder of frames only is removed whole
+    staged = _stale(target, "tmp")
+    (staged / "frame_00000.png").write_bytes(b"x")
+    os.utime(staged, (0, 0))
+    assert atomic.clear_stale(target) == [staged.name]
+    assert not staged.exists()
+
+
+def test_class5_discarding_a_staged_folder_removes_only_its_files(tmp_path):
+    staging = atomic.Staging()
+    folder = tmp_path / "stage"
+    folder.mkdir()
+    (folder / "000000.png").write_bytes(b"x")
+    (folder / "sub").mkdir()
+    (folder / "sub" / "keep.txt").write_text("k")
+    staging.folder = os.fspath(folder)
+    staging.discard()
+    assert (folder / "sub" / "keep.txt").read_text() == "k"
+    assert not (folder / "000000.png").exists()
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    (plain / "000000.png").write_bytes(b"x")
+    staging.folder = os.fspath(plain)
+    staging.discard()
+    assert not plain.exists()

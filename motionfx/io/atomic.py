@@ -24,7 +24,6 @@ import contextlib
 import os
 import re
 import secrets
-import shutil
 import signal
 import socket
 import stat
@@ -242,7 +241,11 @@ def clear_stale(target: Path, *, now: float | None = None) -> list[str]:
             if now - st.st_mtime < STALE_SECONDS:
                 continue
             if stat.S_ISDIR(st.st_mode):
-                shutil.rmtree(entry.path)
+                # its regular files only: a replaced frame folder moved aside (``...old``)
+                # keeps a sub-folder a user had put there, and it is not ours to delete
+                remove_files_and_dir(entry.path)
+                if os.path.lexists(entry.path):
+                    continue
             else:
                 os.unlink(entry.path)
         except OSError:
@@ -335,7 +338,7 @@ class Staging:
                 os.unlink(self.file)
             self.file = None
         if self.folder is not None:
-            shutil.rmtree(self.folder, ignore_errors=True)
+            remove_files_and_dir(self.folder)  # what a writer staged: regular files
             self.folder = None
         remove_dirs(self.created)
         self.created = []
