@@ -31,6 +31,34 @@ def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     )
 
 
+def without_compile_notice(err: str) -> list[str]:
+    """The lines of ``err`` but the compile notice, which a cold kernel cache adds once
+    (where the first uncached kernel is called: not always first); a second notice fails."""
+    from motionfx.engine.jit import COMPILE_NOTICE
+
+    lines = err.splitlines()
+    notice = f"motionfx: {COMPILE_NOTICE}"
+    if notice in lines:
+        lines.remove(notice)
+    assert notice not in lines, err
+    return lines
+
+
+def test_without_compile_notice_removes_one_notice_and_nothing_else():
+    from motionfx.engine.jit import COMPILE_NOTICE
+
+    notice = f"motionfx: {COMPILE_NOTICE}"
+    assert without_compile_notice(f"{notice}\nmotionfx: a: 2 frames\n") == ["motionfx: a: 2 frames"]
+    assert without_compile_notice("motionfx: a: 2 frames\n") == ["motionfx: a: 2 frames"]
+    with pytest.raises(AssertionError):
+        without_compile_notice(f"{notice}\n{notice}\n")
+    assert without_compile_notice(f"motionfx: a\n{notice}\nmotionfx: b") == [
+        "motionfx: a",
+        "motionfx: b",
+    ]
+    assert without_compile_notice(f"motionfx: {COMPILE_NOTICE[:-1]}") != []  # only the notice
+
+
 def test_render_all_is_make_presets(tmp_path, capsys):
     # every bundled preset, .mp4 and .gif, decodes with the schedule's frame count and the
     # sample's size (MP4 pads an odd side by one replicated row or column: its encoder needs
@@ -49,7 +77,7 @@ def test_render_all_is_make_presets(tmp_path, capsys):
         f"{p.name}{s}" for p in presets for s in (".mp4", ".gif")
     )
     out, err = capsys.readouterr()  # one message per preset, on stderr
-    lines = err.splitlines()
+    lines = without_compile_notice(err)  # and the compile notice, if the cache was cold
     assert out == "" and len(lines) == 11 and all(" frames, " in line for line in lines)
 
 

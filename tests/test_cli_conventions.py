@@ -30,7 +30,7 @@ from motionfx.presets import (
     resolve_preset,
 )
 
-from .test_cli import CAMERA_PRESETS
+from .test_cli import CAMERA_PRESETS, without_compile_notice
 from .test_render import count_frames
 
 PYPROJECT = Path(__file__).resolve().parent.parent / "pyproject.toml"
@@ -246,7 +246,8 @@ def test_a_user_preset_renders_from_the_command_line(library, tmp_path):
     a, b, files = library
     proc = run("render", "my-zoom", "-o", "m.gif", cwd=tmp_path, env={})
     assert proc.returncode == 0, proc.stderr
-    assert proc.stderr.startswith("motionfx: my-zoom: 2 frames, 128x128,")
+    lines = without_compile_notice(proc.stderr)  # a cold kernel cache adds its notice first
+    assert len(lines) == 1 and lines[0].startswith("motionfx: my-zoom: 2 frames, 128x128,")
     assert count_frames(tmp_path / "m.gif") == (2, (128, 128))
 
 

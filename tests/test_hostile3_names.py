@@ -377,3 +377,56 @@ def test_class5_discarding_a_staged_folder_removes_only_its_files(tmp_path):
     staging.folder = os.fspath(plain)
     staging.discard()
     assert not plain.exists()
+
+
+# ------------------------------------------ class 13, the rest: 'new' reads its source once
+
+
+def test_class13_new_from_a_pipe_or_a_fifo_reads_the_preset_once(tmp_path, preset):
+    import subprocess
+    import sys
+    import threading
+
+    def new(name, source, **kw):
+        return subprocess.run(
+            [sys.executable, "-m", "motionfx", "new", name, "--from", source, "-q"],
+            cwd=tmp_path,
+            capture_output=True,
+            timeout=60,
+            **kw,
+        )
+
+    text = preset.read_bytes()
+    regular = new("a", str(preset))
+    piped = new("b", "/dev/stdin", input=text)  # a pipe: a second read finds it empty
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    writer = threading.Thread(target=lambda: fifo.write_bytes(text), daemon=True)
+    writer.start()
+    from_fifo = new("c", "./fifo")  # a second open would wait for a writer forever
+    writer.join(5)
+    for proc in (regular, piped, from_fifo):
+        assert (proc.returncode, proc.stderr) == (0, b""), proc.stderr
+    written = [(tmp_path / f"{n}.yaml").read_text().splitlines() for n in "abc"]
+    # the same starter whatever the source's kind, but for the name
+    assert [
+        [line for line in w if "name:" not in line and ".yaml" not in line] for w in written[1:]
+    ] == [[line for line in written[0] if "name:" not in line and ".yaml" not in line]] * 2
+    assert "name: b" in written[1] and "name: c" in written[2]
+
+
+def test_class13_the_preset_keeps_its_text_and_a_dict_has_none(preset):
+    import pickle
+
+    from motionfx import load_preset
+    from motionfx.presets.build import preset_from_dict
+
+    loaded = load_preset(preset)
+    assert loaded.text == preset.read_text()
+    assert pickle.loads(pickle.dumps(loaded)).text == loaded.text
+    assert "text" not in repr(loaded)
+    made = preset_from_dict(
+        {"name": "d", "sample": "x.png", "reference_size": [8, 8], "fps": 5, "frames": [{}]},
+        check_sample=False,
+    )
+    assert made.text is None

@@ -61,6 +61,11 @@ def release_cache_dir() -> None:
     _config.CACHE_DIR = _previous_cache_dir
 
 
+#: What a process says once when it starts compiling the kernels (cold cache).
+COMPILE_NOTICE = (
+    "compiling the filter kernels for this machine (once; 'motionfx warmup' does it ahead)"
+)
+
 _notice_shown = False
 _ours: set = set()  # the dispatchers whose compiling is announced
 
@@ -73,9 +78,7 @@ class _CompileNotice(event.Listener):
         _notice_shown = True
         # Through the package's logger: the CLI shows it on stderr (not with -q), as
         # "motionfx: compiling ...".
-        logging.getLogger("motionfx").info(
-            "compiling the filter kernels for this machine (once; 'motionfx warmup' does it ahead)"
-        )
+        logging.getLogger("motionfx").info(COMPILE_NOTICE)
 
     def on_end(self, ev):
         pass

@@ -230,6 +230,7 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
         options=options,
         keyframes=keyframes,
         layers=layers,
+        text=doc.text,
         **camera,
     )
 

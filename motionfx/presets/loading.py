@@ -45,6 +45,7 @@ class _Doc:
 
     def __init__(self, path: Path):
         self.path = path
+        self.text: str | None = None  # the file's text, once read
         self.mask_pixels = 0  # the masks' pixels read so far (regions bound their sum)
 
     def error(self, node: Node | None, field: str | None, message: str) -> PresetError:
@@ -110,6 +111,7 @@ def _compose(doc: _Doc, path: Path, top_keys: tuple[str, ...]) -> Node:
                 f"the file is larger than {MAX_FILE_BYTES} bytes; a preset is a small text file",
             )
         text = data.decode("utf-8")
+        doc.text = text
     except PresetError:
         raise
     except FileNotFoundError:

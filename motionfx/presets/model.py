@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from types import MappingProxyType
 
@@ -69,6 +69,9 @@ class Preset:
         Frames of the schedule (``duration`` × fps), before ``repeat``; None: as the keyframes.
     repeat : int
         How many times the schedule plays.
+    text : str or None
+        The file's text as it was read (None for a dict): what ``motionfx new`` copies, so
+        that a preset on a FIFO or ``/dev/stdin`` is read once.
 
     Examples
     --------
@@ -99,6 +102,7 @@ class Preset:
     fit: str = "cover"
     length: int | None = None
     repeat: int = 1
+    text: str | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.layers:  # built from keyframes alone: one layer over the whole frame

@@ -137,7 +137,8 @@ def starter_text(name: str, source: str | os.PathLike = DEFAULT_SOURCE) -> str:
                 f"{preset.path}: uses a mask image ({layer.region.path.name}); a starter is "
                 "made from presets without masks: copy the preset and its mask instead"
             )
-    text = preset.path.read_text(encoding="utf-8")
+    # the text read when it was loaded: a FIFO or /dev/stdin cannot be read again
+    text = preset.text if preset.text is not None else preset.path.read_text(encoding="utf-8")
     text = _MODELINE.sub("", text, count=1) if _MODELINE.match(text) else text
     text = _replace(text, "sample", json.dumps(str(preset.sample)))
     text = _replace(text, "name", _plain_name(name))
