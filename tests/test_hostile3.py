@@ -699,6 +699,56 @@ def test_class18_too_few_file_descriptors_for_workers_is_one_line(tmp_path):
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").rglob("*.gif"))
 
 
+def _render_under_address_limit(tmp_path: Path, kilobytes: int, env=None):
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (kilobytes * 1024, kilobytes * 1024))
+
+    return subprocess.run(
+        [sys.executable, "-m", "motionfx", "render", "zoom-in", "-o", "x.gif"],
+        cwd=tmp_path,
+        capture_output=True,
+        timeout=150,
+        preexec_fn=limit,
+        env=env,
+    )
+
+
+@pytest.mark.parametrize("kilobytes", [300_000, 700_000])
+def test_class18_too_little_address_space_is_one_line(tmp_path, kilobytes):
+    # 700000 kB: llvmlite's library cannot be mapped; 300000 kB: OpenCV's (measured here)
+    proc = _render_under_address_limit(tmp_path, kilobytes)
+    one_error_line(proc, "not enough memory to load", f"is {kilobytes} kB", "ulimit -v")
+    assert not (tmp_path / "x.gif").exists()
+
+
+def test_class18_a_million_kilobytes_renders_or_says_one_line(tmp_path):
+    # the limit: OpenBLAS's thread buffers spun at it without end (SIGTERM unanswered)
+    # until the command asked for one BLAS thread; here it renders, elsewhere it may be short
+    proc = _render_under_address_limit(tmp_path, 1_000_000)
+    if proc.returncode == 0:
+        assert (tmp_path / "x.gif").stat().st_size > 0
+    else:
+        one_error_line(proc, "ulimit -v")
+
+
+def test_class18_blas_threads_are_limited_only_under_a_limit_and_if_unset(monkeypatch):
+    from motionfx.cli import limits
+
+    env: dict[str, str] = {}
+    monkeypatch.setattr(limits, "address_space_limit", lambda: None)
+    assert not limits.limit_blas_threads(env) and env == {}
+    monkeypatch.setattr(limits, "address_space_limit", lambda: 10**9)
+    assert limits.limit_blas_threads(env) and env == {"OPENBLAS_NUM_THREADS": "1"}
+    mine = {"OPENBLAS_NUM_THREADS": "2"}
+    assert not limits.limit_blas_threads(mine) and mine == {"OPENBLAS_NUM_THREADS": "2"}
+    assert "libllvmlite.so" in limits.memory_error_line(
+        OSError("Could not find/load shared object file 'libllvmlite.so' from resource")
+    )
+    assert limits.memory_error_line(OSError(2, "No such file or directory")) is None
+
+
 # ------------------------------------------------ class 9: mask pixels per layer and in sum
 
 

@@ -9,6 +9,7 @@ motionfx imports it but ``python -m motionfx``.
 
 from __future__ import annotations
 
+from . import limits as _limits  # noqa: F401 - first: before NumPy loads OpenBLAS
 from .main import build_parser, main
 from .plumbing import one_line
 from .presets import first_sentence

@@ -28,6 +28,7 @@ from .arguments import (
     _whole_number,
     add_max_pixels,
 )
+from .limits import memory_error_line
 from .plumbing import (
     EXIT_IOERR,
     EXIT_PIPE,
@@ -348,6 +349,12 @@ def _run(argv, out: _Stdout) -> int:
     except KeyboardInterrupt:
         _report("motionfx: interrupted")
         return 130
+    except (MemoryError, ImportError, OSError) as exc:
+        line = memory_error_line(exc)  # a library that cannot load under ulimit -v
+        if line is None:
+            raise
+        _report(f"motionfx: error: {line}")
+        return 2
     except _Terminated as exc:
         _report("motionfx: terminated")
         return exc.status
