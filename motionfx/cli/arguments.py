@@ -4,6 +4,8 @@ encoding, batch workers), so that each command's parser reads as a list of its f
 from __future__ import annotations
 
 import argparse
+import re
+from fractions import Fraction
 
 from ..errors import MotionfxError
 from ..presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
@@ -106,6 +108,34 @@ def _seconds(text: str) -> float:
     if not 0 < seconds < float("inf"):
         raise argparse.ArgumentTypeError(f"{text!r} must be a positive time")
     return seconds
+
+
+_CLOCK = re.compile(r"(?:([0-9]+):)?([0-9]{1,2}):([0-9]{1,2}(?:\.[0-9]*)?)")
+_SECONDS = re.compile(r"([0-9]+(?:\.[0-9]*)?|\.[0-9]+)(s|ms|us)?")
+
+
+def _time(text: str) -> Fraction:
+    """A time as FFmpeg writes one (its ``-ss``, ``-t``, ``-to``): ``[HH:]MM:SS[.m...]`` or
+    seconds ``S[.m...]`` with an optional ``s``, ``ms`` or ``us`` unit; 0 or more.
+
+    Examples
+    --------
+    >>> from motionfx.cli.arguments import _time
+    >>> [float(_time(t)) for t in ("1.5", "01:02.5", "1:00:00", "250ms", "40000us")]
+    [1.5, 62.5, 3600.0, 0.25, 0.04]
+    """
+    clock, plain = _CLOCK.fullmatch(text), _SECONDS.fullmatch(text)
+    if clock is not None:
+        hours, minutes, seconds = clock.groups()
+        if int(minutes) >= 60 or float(seconds) >= 60:
+            raise argparse.ArgumentTypeError(f"{text!r}: minutes and seconds must be under 60")
+        return int(hours or 0) * 3600 + int(minutes) * 60 + Fraction(seconds)
+    if plain is not None:
+        unit = {None: Fraction(1), "s": Fraction(1), "ms": Fraction(1, 1000)}
+        return Fraction(plain[1]) * unit.get(plain[2], Fraction(1, 1_000_000))
+    raise argparse.ArgumentTypeError(
+        f"{text!r} is not a time: [HH:]MM:SS[.m...] or seconds (1.5, 250ms), as FFmpeg's"
+    )
 
 
 def _size(text: str) -> tuple[int, int]:

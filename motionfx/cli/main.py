@@ -46,7 +46,14 @@ from .plumbing import (
     _version,
 )
 from .presets import cmd_new, cmd_presets, cmd_preview, cmd_show
-from .render import add_output_flags, cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
+from .render import (
+    add_output_flags,
+    add_trim_flags,
+    cmd_compare,
+    cmd_compare_all,
+    cmd_render,
+    cmd_render_all,
+)
 from .studio import add_studio_parser, cmd_studio
 from .workflows import cmd_batch, cmd_dataset
 
@@ -82,6 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
         )
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
         add_output_flags(p)  # -y, -n, -f
+        add_trim_flags(p)  # -ss, -t, --to
         add_max_pixels(p)
         p.add_argument(
             "-c",

@@ -43,6 +43,49 @@ def add_output_flags(p) -> None:
     )
 
 
+def add_trim_flags(p) -> None:
+    """FFmpeg's trimming of a video input: ``-ss`` (start), ``-t`` (duration) or ``--to``
+    (end), on the input's timeline wherever they stand on the line."""
+    from .arguments import _time
+
+    p.add_argument(
+        "-ss",
+        type=_time,
+        metavar="TIME",
+        help="a video input: start at its first frame at or after TIME (s or [HH:]MM:SS[.m]); "
+        "frame-accurate, audio cut with it",
+    )
+    end = p.add_mutually_exclusive_group()
+    end.add_argument(
+        "-t", type=_time, metavar="DURATION", help="a video input: keep DURATION from -ss on"
+    )
+    end.add_argument(
+        "--to",
+        "-to",
+        type=_time,
+        metavar="TIME",
+        help="a video input: stop before its frame at TIME (the input's time, as -ss)",
+    )
+
+
+def _trim(args):
+    """(start, end) of the input's window from -ss, -t, --to; None if none is given."""
+    start = getattr(args, "ss", None)
+    duration, to = getattr(args, "t", None), getattr(args, "to", None)
+    if start is None and duration is None and to is None:
+        return None
+    start = start or 0
+    if duration is not None and duration <= 0:
+        raise MotionfxError(f"-t {float(duration):g}: the duration must be above 0")
+    end = start + duration if duration is not None else to
+    if end is not None and end <= start:
+        raise MotionfxError(
+            f"--to {float(end):g} is not after -ss {float(start):g}; --to is a time of the "
+            "input, -t a duration"
+        )
+    return (start, end)
+
+
 def _render_kwargs(args) -> dict:
     from ..rendering.pipeline import DEFAULT_MAX_PIXELS, Encoding
 
@@ -60,6 +103,7 @@ def _render_kwargs(args) -> dict:
         overwrite=not args.no_clobber,
         max_pixels=args.max_pixels or DEFAULT_MAX_PIXELS,
         encoding=encoding,
+        trim=_trim(args),
     )
 
 
@@ -162,6 +206,10 @@ def cmd_compare(args) -> int:
             args.output or Path("out") / "compare" / f"{preset.name}-frame{args.still}.png"
         )
         del kwargs["encoding"]
+        if kwargs.pop("trim") is not None:
+            raise MotionfxError(
+                "a still (--still) is one frame of an image; -ss/-t/--to trim a video"
+            )
         media.check_image_output(output, overwrite=kwargs["overwrite"])  # before computing
         figure = comparison_still(
             preset,

@@ -44,7 +44,9 @@ class AudioPass:
             raise OutputError(
                 f"{shown}: cannot read the audio of {track.path}: {reason(err)}"
             ) from None
-        self.copy = track.codec in CONTAINER_AUDIO[kind]
+        # A trimmed input's audio is re-encoded so that its cut is to the sample, as FFmpeg's
+        # -ss does when it transcodes (a copy could only cut between packets).
+        self.copy = track.codec in CONTAINER_AUDIO[kind] and not track.trimmed
         if self.copy:
             self.out = container.add_stream_from_template(self._in)
         else:

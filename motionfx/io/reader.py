@@ -50,6 +50,7 @@ class AudioTrack:
     codec: str  # FFmpeg's codec name (aac, opus, ...)
     start: Fraction  # the input's time (s) that the output's t = 0 corresponds to
     duration: Fraction | None = None  # the output's duration (s), to trim the audio to
+    trimmed: bool = False  # cut by -ss/-t/--to: re-encoded, so that the cut is to the sample
 
 
 def open_container(path: Path):
@@ -101,9 +102,13 @@ class VideoReader:
     several times; each pass closes the file when it ends or is abandoned.
     """
 
-    def __init__(self, path: Path, max_pixels: int | None) -> None:
+    def __init__(
+        self, path: Path, max_pixels: int | None, trim: tuple[float, float | None] | None = None
+    ) -> None:
         self.path = path
         self._max_pixels = max_pixels
+        self._trim = check_trim(trim)
+        self._origin: Fraction | None = None  # the file's first frame time, before a trim
         self._open_pass: tuple | None = self._open()
         container, _, stream, first, _ = self._open_pass
         self.size = (first.shape[1], first.shape[0])
@@ -120,10 +125,29 @@ class VideoReader:
             end = Fraction(container.duration, 1_000_000) + Fraction(
                 container.start_time or 0, 1_000_000
             )
+        if self._trim is not None:
+            assert self._origin is not None, "set by _open"
+            self.frame_count = None
+            cut = self._trim[1]
+            if cut is not None and (end is None or self._origin + cut < end):
+                # Cut inside the video: it ends where its first frame left out starts, which
+                # is known only once decoded; on the frame grid of the average rate (exact
+                # for a constant rate), else at the cut itself.
+                end = self._origin + cut
+                if rate:
+                    step = 1 / Fraction(rate)
+                    end = self.start + math.ceil((end - self.start) / step) * step
         self.duration = end - self.start if end is not None and end > self.start else None
         self.audio = None
         for a in container.streams.audio:
-            self.audio = AudioTrack(path, a.index, a.codec_context.name, self.start, self.duration)
+            self.audio = AudioTrack(
+                path,
+                a.index,
+                a.codec_context.name,
+                self.start,
+                self.duration,
+                trimmed=self._trim is not None,
+            )
             break
 
     def _open(self):
@@ -140,12 +164,48 @@ class VideoReader:
             check_pixels(
                 self.path, first[0].shape[1], first[0].shape[0], self._max_pixels, "a frame"
             )
+            if self._origin is None:
+                self._origin = first[1]
+            if self._trim is not None:
+                first, frames = self._cut(container, stream, first, frames)
         except BaseException:
             container.close()
             handle.close()
             raise
         self._first_time = first[1]
         return container, handle, stream, first[0], frames
+
+    def _cut(self, container, stream, first, frames):
+        """The first frame and the frames after it of the trimmed window
+        [origin + start, origin + end): sought to the key frame at or before the start, the
+        frames before it decoded and dropped (frame-accurate, as FFmpeg's ``-ss`` before
+        ``-i``)."""
+        assert self._trim is not None and self._origin is not None
+        start, end = self._trim
+        begin = self._origin + Fraction(start)
+        stop = None if end is None else self._origin + Fraction(end)
+        if begin > first[1]:
+            base = Fraction(stream.time_base) if stream.time_base else None
+            try:
+                if base is not None:
+                    container.seek(math.floor(begin / base), stream=stream, backward=True)
+                    frames.close()
+                    frames = self._decode(container, stream)
+            except (FFmpegError, ValueError, OSError):
+                pass  # a container that cannot seek: decoded on from its first frame
+            first = next(((f, t) for f, t in frames if t >= begin), None)
+            if first is None:
+                length = Fraction(container.duration or 0, 1_000_000)
+                raise InputError(
+                    f"{self.path}: -ss {float(start):g} s is at or past the end of the video"
+                    + (f" ({float(length):g} s)" if length else "")
+                )
+        if stop is not None and first[1] >= stop:
+            raise InputError(
+                f"{self.path}: the trim from {float(start):g} s to {float(stop - self._origin):g}"
+                " s holds no frame"
+            )
+        return first, _until(frames, stop)
 
     def _decode(self, container, stream) -> Iterator[tuple[np.ndarray, Fraction]]:
         """(BGR frame, presentation time in s) in display order; a decoding error ends the
@@ -243,7 +303,42 @@ class VideoReader:
         )
 
 
-def open_video(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIXELS) -> VideoReader:
+def _until(frames, stop: Fraction | None) -> Iterator[tuple[np.ndarray, Fraction]]:
+    """The frames of ``frames`` before time ``stop`` (None: all)."""
+    try:
+        for image, t in frames:
+            if stop is not None and t >= stop:
+                return
+            yield image, t
+    finally:
+        frames.close()
+
+
+def check_trim(trim) -> tuple[Fraction, Fraction | None] | None:
+    """``(start, end)`` in seconds of the input (``end`` None: to its end) as Fractions;
+    InputError for a negative or non-finite start or an end not after the start."""
+    if trim is None:
+        return None
+    try:
+        start, end = trim
+        start = Fraction(0) if start is None else Fraction(start)
+        end = None if end is None else Fraction(end)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(
+            f"trim {trim!r} must be (start, end) in seconds, end None for the video's end"
+        ) from None
+    if start < 0:
+        raise InputError(f"trim start {float(start):g} s is negative; it must be 0 or more")
+    if end is not None and end <= start:
+        raise InputError(f"trim end {float(end):g} s is not after its start {float(start):g} s")
+    return (start, end) if start or end is not None else None
+
+
+def open_video(
+    path: str | os.PathLike,
+    max_pixels: int | None = DEFAULT_MAX_PIXELS,
+    trim: tuple[float, float | None] | None = None,
+) -> VideoReader:
     """Open a video file (through FFmpeg's libraries) and decode its first frame.
 
     Parameters
@@ -253,6 +348,12 @@ def open_video(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIX
         may hold any bytes.
     max_pixels : int or None, optional
         Refuse frames with more than this many pixels.
+    trim : (float, float or None), optional
+        Only the frames whose time, in seconds from the file's first frame, is in
+        [start, end) (``end`` None: to the end), as FFmpeg's ``-ss``/``-to`` before ``-i``:
+        sought to the key frame before ``start`` and decoded from there, so the first frame is
+        the first one at or after ``start`` whatever the key frames. Times, ``start`` and the
+        audio then count from that frame.
 
     Returns
     -------
@@ -285,7 +386,7 @@ def open_video(path: str | os.PathLike, max_pixels: int | None = DEFAULT_MAX_PIX
     """
     path = Path(path)
     stat_input(path)
-    return VideoReader(path, max_pixels)
+    return VideoReader(path, max_pixels, trim)
 
 
 def resample(

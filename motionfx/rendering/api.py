@@ -49,6 +49,7 @@ def render(
     shutter: float | None = None,
     duration: float | None = None,
     repeat: int | None = None,
+    trim: tuple[float, float | None] | None = None,
 ) -> RenderSummary | RenderResult:
     """Render ``preset`` to ``output`` (format from its extension) and return a summary.
 
@@ -71,6 +72,9 @@ def render(
     .mp4 or .webm output (:func:`motionfx.rendering.chunked.render_chunked`); other inputs
     ignore them. ``blur``, ``shutter`` (a fraction, 0 to 1), ``duration`` (seconds) and
     ``repeat`` override the preset's fields of the same names (:func:`with_overrides`).
+    ``trim``: (start, end) in seconds of a video input (``end`` None: to its end), as FFmpeg's
+    ``-ss``/``-to`` before ``-i``: frame-accurate, its audio cut with it, times counted from
+    its first frame kept (:func:`motionfx.io.open_video`).
 
     Examples
     --------
@@ -88,10 +92,17 @@ def render(
     preset = with_overrides(as_preset(preset), blur, shutter, duration, repeat)
     method = method or preset.method
     if output is None:
-        return _in_memory(preset, input, method, frame, fps, size, max_pixels)
+        return _in_memory(preset, input, method, frame, fps, size, max_pixels, trim)
     if frame is not None:
-        return _render_still(preset, input, output, frame, method, size, overwrite, max_pixels)
+        return _render_still(
+            preset, input, output, frame, method, size, overwrite, max_pixels, trim
+        )
     if (workers is not None or scheduler is not None) and _is_video_file(input):
+        if trim is not None:
+            raise MotionfxError(
+                "trimming (-ss, -t, --to) and --workers/--scheduler do not go together yet; "
+                "trim first, or render in one process"
+            )
         assert isinstance(input, (str, Path))
         return render_chunked(
             preset,
@@ -118,6 +129,7 @@ def render(
         lambda source: _frames(preset, source, method),
         encoding,
         viewport=preset.uses_viewport,
+        trim=trim,
     )
 
 
@@ -168,7 +180,7 @@ def with_overrides(
     return dataclasses.replace(preset, **changes) if changes else preset
 
 
-def _in_memory(preset, input, method, frame, fps, size, max_pixels) -> RenderResult:
+def _in_memory(preset, input, method, frame, fps, size, max_pixels, trim=None) -> RenderResult:
     t0 = time.perf_counter()
     source = _open_source(
         preset.sample if input is None else input,
@@ -176,6 +188,7 @@ def _in_memory(preset, input, method, frame, fps, size, max_pixels) -> RenderRes
         max_pixels,
         fps,
         viewport=preset.uses_viewport,
+        trim=trim,
     )
     try:
         rate = fps or source.fps or preset.fps

@@ -146,15 +146,16 @@ class _Source:
 
 
 def _open_source(
-    input, size, max_pixels, fps: float | None = None, viewport: bool = False
+    input, size, max_pixels, fps: float | None = None, viewport: bool = False, trim=None
 ) -> _Source:
     """The input as a frame source. ``fps`` resamples a video to that rate, keeping its
     duration (FFmpeg's ``-r``); for stills and sequences it is only the output's rate. With
-    ``viewport`` the frames keep their full resolution and ``size`` is the view's."""
+    ``viewport`` the frames keep their full resolution and ``size`` is the view's. ``trim``
+    (start, end) in seconds keeps that window of a video (:func:`motionfx.io.open_video`)."""
     if viewport:
         if size is not None:
             _open_source(np.zeros((1, 1), np.uint8), size, max_pixels)  # the pixel limit
-        source = _open_source(input, None, max_pixels, fps)
+        source = _open_source(input, None, max_pixels, fps, trim=trim)
         source.view_size = size
         return source
     # The pixel limit bounds the frames filtered, so it holds for a requested size too.
@@ -164,7 +165,12 @@ def _open_source(
             f"limit of {max_pixels} pixels (max_pixels)"
         )
     if hasattr(input, "read"):  # a stream (-i -): copied to a file first, removed at close
-        return _spooled(input, size, max_pixels, fps)
+        return _spooled(input, size, max_pixels, fps, trim)
+    if trim is not None and not _is_video_file(input):
+        raise InputError(
+            f"{_shown(input)}: trimming (-ss, -t, --to) is for a video input, not an image, "
+            "a sequence or frames in memory"
+        )
     if _is_container(input):
         return _container_source(input, size, max_pixels)
     if (isinstance(input, np.ndarray) and input.ndim == 4) or (
@@ -184,7 +190,7 @@ def _open_source(
         files = tuple(seq.files)
         return _Source(frames, (w, h), False, seq.frame_count, None, frames.close, (path, *files))
     if media.is_video(path):
-        video = media.open_video(path, max_pixels=max_pixels)
+        video = media.open_video(path, max_pixels=max_pixels, trim=trim)
         w, h = size or video.size
         timed = video.timed()
         count = video.frame_count
@@ -292,12 +298,16 @@ def _container_source(container, size, max_pixels) -> _Source:
     )
 
 
-def _spooled(stream, size, max_pixels, fps) -> _Source:
+def _shown(input) -> str:
+    return os.fsdecode(input) if isinstance(input, (str, bytes, Path)) else "the input"
+
+
+def _spooled(stream, size, max_pixels, fps, trim=None) -> _Source:
     from ..io.pipe import Spool
 
     spool = Spool(stream)
     try:
-        source = _open_source(spool.path, size, max_pixels, fps)
+        source = _open_source(spool.path, size, max_pixels, fps, trim=trim)
     except BaseException:
         spool.close()
         raise
@@ -323,6 +333,7 @@ def render_frames(
     max_pixels: int = DEFAULT_MAX_PIXELS,
     fps: float | None = None,
     timestamps: bool = False,
+    trim: tuple[float, float | None] | None = None,
 ) -> Iterator:
     """Generate the rendered frames of ``preset`` one at a time.
 
@@ -342,6 +353,13 @@ def render_frames(
     size : (W, H), optional
         Resize the input to this size first. The schedule is always scaled from the preset's
         ``reference_size`` to the size actually rendered.
+    fps : float, optional
+        The rate of frames without times (default the input's, else the preset's).
+    timestamps : bool, optional
+        Yield (frame, seconds) pairs.
+    trim : (float, float or None), optional
+        A video input's window [start, end) in seconds (FFmpeg's ``-ss``/``-to``), frame
+        accurate; times count from its first frame (:func:`motionfx.io.open_video`).
 
     Yields
     ------
@@ -367,6 +385,7 @@ def render_frames(
         max_pixels,
         fps,
         viewport=preset.uses_viewport,
+        trim=trim,
     )
     step = 1 / Fraction(fps or source.fps or preset.fps).limit_denominator(1_000_000)
     try:
@@ -650,7 +669,7 @@ def _is_video_file(input) -> bool:
     return isinstance(input, (str, Path)) and not media.is_sequence(input) and media.is_video(input)
 
 
-def _render_still(preset, input, output, frame, method, size, overwrite, max_pixels):
+def _render_still(preset, input, output, frame, method, size, overwrite, max_pixels, trim=None):
     if output is None:
         output = Path("out") / f"{preset.name}-frame{frame}.png"
     if not isinstance(output, (str, Path)):
@@ -658,7 +677,11 @@ def _render_still(preset, input, output, frame, method, size, overwrite, max_pix
     media.check_image_output(output, overwrite=overwrite)  # before computing
     t0 = time.perf_counter()
     source = _open_source(
-        preset.sample if input is None else input, size, max_pixels, viewport=preset.uses_viewport
+        preset.sample if input is None else input,
+        size,
+        max_pixels,
+        viewport=preset.uses_viewport,
+        trim=trim,
     )
     try:
         media.check_not_input(output, list(source.paths))
@@ -692,6 +715,7 @@ def render_comparison(
     overwrite: bool = True,
     max_pixels: int = DEFAULT_MAX_PIXELS,
     encoding: Encoding = Encoding(),
+    trim: tuple[float, float | None] | None = None,
 ) -> RenderSummary:
     """Render a comparison video: every frame a labelled grid of the input and ``methods``
     on the same schedule frame (:func:`motionfx.rendering.compare.compare_grid`). Default output:
@@ -713,6 +737,7 @@ def render_comparison(
         max_pixels,
         lambda source: comparison_frames(preset, source, methods),
         encoding,
+        trim=trim,
     )
 
 
@@ -728,6 +753,7 @@ def _render_stream(
     make_frames,
     encoding=Encoding(),
     viewport=False,
+    trim=None,
 ):
     if fps is not None and not (MIN_FPS <= fps <= MAX_FPS):
         raise MotionfxError(f"fps must be from {MIN_FPS:g} to {MAX_FPS:g}, got {fps}")
@@ -744,7 +770,12 @@ def _render_stream(
         media.output_kind(path)  # an unsupported extension fails before the input is read
     t0 = time.perf_counter()
     source = _open_source(
-        preset.sample if input is None else input, size, max_pixels, fps, viewport=viewport
+        preset.sample if input is None else input,
+        size,
+        max_pixels,
+        fps,
+        viewport=viewport,
+        trim=trim,
     )
     notes = []
     try:
