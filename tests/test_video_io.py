@@ -324,7 +324,8 @@ def test_no_clobber(tmp_path):
 
 
 def test_output_kind():
-    assert SUPPORTED_OUTPUTS == ("mp4", "webm", "gif", "webp", "apng", "png")
+    assert SUPPORTED_OUTPUTS == ("mp4", "webm", "mov", "mkv", "gif", "webp", "apng", "png")
+    assert output_kind("x.MOV") == "mov" and output_kind("x.mkv") == "mkv"
     assert output_kind("a/b.mp4") == "mp4"
     assert output_kind("B.WEBM") == "webm"
     assert output_kind("x.gif") == "gif"
@@ -332,7 +333,7 @@ def test_output_kind():
     assert output_kind("x.APNG") == "apng"
     assert output_kind("out/frames") == "png"
     assert output_kind("out/run.v2/") == "png"  # a trailing separator means a directory
-    for bad in ("x.avi", "x.png", "x.mkv"):
+    for bad in ("x.avi", "x.png", "x.flv"):
         with pytest.raises(OutputError) as info:
             output_kind(bad)
         text = one_line(info.value, bad)

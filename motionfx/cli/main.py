@@ -48,6 +48,7 @@ from .plumbing import (
 from .presets import cmd_new, cmd_presets, cmd_preview, cmd_show
 from .render import (
     add_output_flags,
+    add_pix_fmt,
     add_trim_flags,
     cmd_compare,
     cmd_compare_all,
@@ -90,6 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
         add_output_flags(p)  # -y, -n, -f
         add_trim_flags(p)  # -ss, -t, --to
+        add_pix_fmt(p)
         add_max_pixels(p)
         p.add_argument(
             "-c",

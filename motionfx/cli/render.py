@@ -43,6 +43,17 @@ def add_output_flags(p) -> None:
     )
 
 
+def add_pix_fmt(p) -> None:
+    """``--pix-fmt`` (FFmpeg's ``-pix_fmt``) of a video output."""
+    p.add_argument(
+        "--pix-fmt",
+        "-pix_fmt",
+        metavar="FMT",
+        help="a video's pixel format: yuv420p (default), yuv420p10le (hevc, vp9, av1: a "
+        "16-bit input kept to 10 bits)",
+    )
+
+
 def add_trim_flags(p) -> None:
     """FFmpeg's trimming of a video input: ``-ss`` (start), ``-t`` (duration) or ``--to``
     (end), on the input's timeline wherever they stand on the line."""
@@ -95,6 +106,7 @@ def _render_kwargs(args) -> dict:
         compression_level=args.compression_level,
         audio=not args.no_audio,
         format=args.format,
+        pix_fmt=args.pix_fmt,
     )
     return dict(
         fps=args.fps,

@@ -14,19 +14,24 @@ from .atomic import output_stat
 from .native import reason
 
 #: Output kinds, as returned by :func:`output_kind`; ``'png'`` is a directory of PNG frames.
-SUPPORTED_OUTPUTS = ("mp4", "webm", "gif", "webp", "apng", "png")
+SUPPORTED_OUTPUTS = ("mp4", "webm", "mov", "mkv", "gif", "webp", "apng", "png")
 _OUTPUT_EXTENSIONS = {
     ".mp4": "mp4",
     ".webm": "webm",
+    ".mov": "mov",
+    ".mkv": "mkv",
     ".gif": "gif",
     ".webp": "webp",
     ".apng": "apng",
 }
 _ALLOWED_OUTPUTS_TEXT = (
-    ".mp4, .webm, .gif, .webp, .apng, or a directory (a path with no extension) for PNG frames"
+    ".mp4, .webm, .mov, .mkv, .gif, .webp, .apng, or a directory (a path with no extension) "
+    "for PNG frames"
 )
 #: The kinds that are video containers (with codecs, quality and audio).
-VIDEO_KINDS = ("mp4", "webm")
+VIDEO_KINDS = ("mp4", "webm", "mov", "mkv")
+#: FFmpeg's muxer of each video kind, where its name is not the kind's.
+MUXERS = {"mkv": "matroska"}
 #: The output kind of a stream (``-o -``: standard output, or a writable binary file object):
 #: a streamable container, chosen by ``format`` (:data:`PIPE_FORMATS`), never a folder.
 PIPE = "pipe"
@@ -108,16 +113,61 @@ _CODEC_ALIASES = {
     "mpeg4": "mp4v",
 }
 #: The codecs each video container takes, default first.
-CONTAINER_CODECS = {"mp4": ("h264", "hevc", "vp9", "av1", "mp4v"), "webm": ("vp9", "av1")}
+CONTAINER_CODECS = {
+    "mp4": ("h264", "hevc", "vp9", "av1", "mp4v"),
+    "webm": ("vp9", "av1"),
+    "mov": ("h264", "hevc", "mp4v"),
+    "mkv": ("h264", "hevc", "vp9", "av1"),
+}
 #: The audio codecs each container can take as they are (copied); others are re-encoded to
 #: the first.
 CONTAINER_AUDIO = {
     "mp4": ("aac", "mp3", "ac3", "eac3", "alac", "opus", "flac"),
     "webm": ("opus", "vorbis"),
+    "mov": ("aac", "mp3", "ac3", "eac3", "alac"),
+    "mkv": ("aac", "mp3", "ac3", "eac3", "alac", "opus", "vorbis", "flac"),
     "matroska": ("aac", "mp3", "ac3", "eac3", "alac", "opus", "vorbis", "flac"),
     "nut": ("aac", "mp3", "ac3", "opus", "vorbis", "flac"),
 }
 AUDIO_ENCODERS = {"aac": "aac", "opus": "libopus"}
+
+#: The pixel formats of a video output (``--pix-fmt``, FFmpeg's names) and the codecs that
+#: take each; the first is the default.
+PIX_FMTS = {
+    "yuv420p": ("h264", "hevc", "vp9", "av1", "mp4v"),
+    "yuv420p10le": ("hevc", "vp9", "av1"),
+}
+
+
+def check_pix_fmt(pix_fmt: str | None, codec: Codec, shown: Path) -> str:
+    """``pix_fmt`` (None: ``yuv420p``) if ``codec`` can be encoded in it; OutputError naming
+    the pixel formats and codecs allowed otherwise."""
+    if pix_fmt is None:
+        return "yuv420p"
+    name = str(pix_fmt).lower()
+    if name not in PIX_FMTS:
+        raise OutputError(f"{shown}: pixel format '{pix_fmt}' is not one of {', '.join(PIX_FMTS)}")
+    if codec.name not in PIX_FMTS[name]:
+        raise OutputError(
+            f"{shown}: {codec.name} is not written as {name} here; {name} is for "
+            f"{', '.join(PIX_FMTS[name])}"
+        )
+    return name
+
+
+@dataclass(frozen=True)
+class Colour:
+    """A video's colour properties, as FFmpeg's enumerations number them (``AVColorSpace``,
+    ``AVColorPrimaries``, ``AVColorTransferCharacteristic``, ``AVColorRange``; 2 and 0 mean
+    unspecified): the matrix of its RGB <-> YUV conversion, the primaries and transfer of its
+    RGB values (carried as tags: the pixels are never linearised), and its range (1: limited,
+    "tv"; 2: full, "pc")."""
+
+    matrix: int = 2
+    primaries: int = 2
+    transfer: int = 2
+    range: int = 0
+
 
 #: --quality of WebP (libwebp's 0..100, higher is better) and its default.
 WEBP_QUALITY = 90.0

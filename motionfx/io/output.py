@@ -13,7 +13,7 @@ from fractions import Fraction
 from pathlib import Path
 
 from ..errors import OutputError
-from .formats import PIPE, codec_for, output_kind, pipe_format
+from .formats import PIPE, Colour, codec_for, output_kind, pipe_format
 from .writer import FrameWriter, check_fps
 
 
@@ -29,6 +29,8 @@ def open_writer(
     time_base: Fraction | None = None,
     compression_level: int | None = None,
     format: str | None = None,
+    pix_fmt: str | None = None,
+    colour: Colour | None = None,
 ) -> FrameWriter:
     """Open an output; the format follows the path (:func:`~motionfx.io.output_kind`).
 
@@ -65,6 +67,12 @@ def open_writer(
         The container of a stream output (FFmpeg's ``-f``): ``matroska`` (default, also
         ``mkv``), ``mp4`` (fragmented), ``nut`` or ``yuv4mpegpipe`` (``y4m``, raw frames);
         refused for a file, whose format follows its extension.
+    pix_fmt : str, optional
+        A video's pixel format (FFmpeg's ``-pix_fmt``): ``yuv420p`` (default) or
+        ``yuv420p10le`` (HEVC, VP9, AV1: 16-bit frames kept to 10 bits).
+    colour : Colour, optional
+        A video's colour properties (an input's, :attr:`~motionfx.io.VideoReader.colour`): its
+        tags, and the matrix and range of its RGB -> YUV conversion; default BT.601, limited.
 
     Returns
     -------
@@ -98,6 +106,8 @@ def open_writer(
     (False, ['frame_00000.png', 'frame_00001.png', 'frame_00002.png'])
     """
     kind = output_kind(path)
+    if kind == PIPE and pix_fmt not in (None, "yuv420p"):
+        raise OutputError("-: a stream (-o -) is 8-bit yuv420p here; --pix-fmt is for a file")
     if kind == PIPE:
         return _open_stream(path, fps, format, codec, quality, audio, time_base)
     if format is not None:
@@ -118,6 +128,8 @@ def open_writer(
                 f"{path}: quality {quality:g} is outside {lo:g}..{hi:g} for "
                 f"{chosen.name if chosen else kind}"
             )
+    if pix_fmt is not None and chosen is None:
+        raise OutputError(f"{path}: a .{kind} output has no pixel format choice (--pix-fmt)")
     if compression_level is not None and kind != "png":
         raise OutputError(f"{path}: the compression level is for PNG frames only")
     if compression_level is not None and not (
@@ -130,6 +142,8 @@ def open_writer(
         from .video import OpenCVVideoWriter, VideoWriter
 
         if chosen.encoder == "opencv":
+            if pix_fmt not in (None, "yuv420p"):
+                raise OutputError(f"{path}: OpenCV's mp4v writer is 8-bit yuv420p only")
             return OpenCVVideoWriter(path, kind, fps, overwrite, quality=quality)
         return VideoWriter(
             path,
@@ -140,6 +154,8 @@ def open_writer(
             quality=quality,
             audio=audio,
             time_base=time_base,
+            pix_fmt=pix_fmt,
+            colour=colour,
         )
     if kind in ("gif", "webp", "apng"):
         from .animations import ANIMATION_WRITERS

@@ -25,6 +25,7 @@ from .formats import (
     DEFAULT_MAX_PIXELS,
     IMAGE_EXTENSIONS,
     VIDEO_EXTENSIONS,
+    Colour,
     check_pixels,
     sequence_pattern,
     stat_input,
@@ -97,6 +98,9 @@ class VideoReader:
         The video stream's time base (timestamps are multiples of it).
     audio : AudioTrack or None
         The first audio stream, if any.
+    colour : Colour
+        The video's matrix, primaries, transfer and range as its decoder reports them (its
+        frames are converted to BGR with that matrix and range).
 
     Iterating opens the file again if a previous pass has ended, so a reader can be iterated
     several times; each pass closes the file when it ends or is abandoned.
@@ -112,6 +116,13 @@ class VideoReader:
         self._open_pass: tuple | None = self._open()
         container, _, stream, first, _ = self._open_pass
         self.size = (first.shape[1], first.shape[0])
+        ctx = stream.codec_context
+        self.colour = Colour(
+            int(ctx.colorspace or 2),
+            int(ctx.color_primaries or 2),
+            int(ctx.color_trc or 2),
+            int(ctx.color_range or 0),
+        )
         rate = stream.average_rate or stream.guessed_rate
         fps = float(rate) if rate else math.nan
         self.fps = fps if math.isfinite(fps) and 0 < fps <= 1000 else None
@@ -220,7 +231,11 @@ class VideoReader:
                     t = _seconds(frame.pts, frame.time_base)
                     if t is None:
                         t = Fraction(index) / Fraction(rate)
-                    image = frame.to_ndarray(format="bgr24")
+                    # swscale takes the frame's matrix; its range only when told (full-range
+                    # "pc" video would otherwise be read as limited)
+                    image = frame.reformat(
+                        format="bgr24", src_color_range=frame.color_range or None
+                    ).to_ndarray()
                     turn = _ROTATE.get(int(round(frame.rotation or 0)))
                     if turn is not None:
                         image = cv2.rotate(image, turn)

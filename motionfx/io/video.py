@@ -1,6 +1,6 @@
-"""Video outputs: H.264, HEVC, VP9 and AV1 through FFmpeg's libraries (PyAV), in .mp4 or
-.webm, with the input's audio; and OpenCV's MPEG-4 Part 2 (``mp4v``) encoder, kept for those
-who relied on it.
+"""Video outputs: H.264, HEVC, VP9 and AV1 through FFmpeg's libraries (PyAV), in .mp4,
+.webm, .mov (QuickTime: H.264, HEVC) or .mkv (Matroska: all four), with the input's audio;
+and OpenCV's MPEG-4 Part 2 (``mp4v``) encoder, kept for those who relied on it.
 
 Defaults: ``.mp4`` is H.264 (libx264, ``yuv420p``, High profile, CRF 18, preset
 ``veryfast``) with the ``moov`` atom before the media data (``+faststart``), so that browsers
@@ -18,11 +18,12 @@ from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
+from av.video.reformatter import Interpolation
 from av.video.stream import VideoStream
 
 from ..errors import OutputError
 from .audio import AudioPass
-from .formats import Codec
+from .formats import MUXERS, Codec, Colour, check_pix_fmt
 from .native import FFmpegError, av, quiet_native_stderr, reason
 from .writer import FrameWriter
 
@@ -138,8 +139,55 @@ def _yuv420(image: np.ndarray) -> av.VideoFrame:
     return frame
 
 
+# chroma averaged over each 2×2 block (the inverse of the reader's bilinear upsampling on flat
+# areas), rounded accurately: measured within 1 level of a BT.709 pattern's YUV inside its
+# patches, 2 at their edges (tests/test_containers.py)
+_ACCURATE = Interpolation.AREA | Interpolation.ACCURATE_RND
+
+
+def _bgr16(frame: np.ndarray) -> np.ndarray:
+    """A frame as a 10-bit output takes it: contiguous 16-bit BGR (8-bit scaled by 257, gray
+    replicated, BGRA composited over black as :func:`~motionfx.io.images.bgr8_frame` does)."""
+    if frame.dtype == np.uint8:
+        frame = frame.astype(np.uint16) * np.uint16(257)
+    if frame.ndim == 3 and frame.shape[2] == 4:
+        alpha = frame[:, :, 3:4].astype(np.float32) / 65535.0
+        frame = np.rint(frame[:, :, :3].astype(np.float32) * alpha).astype(np.uint16)
+    if frame.ndim == 2:
+        frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
+    return np.ascontiguousarray(frame)
+
+
+def _converted(image: np.ndarray, pix_fmt: str, colour: Colour | None) -> av.VideoFrame:
+    """A BGR frame in ``pix_fmt`` with the matrix and range of ``colour`` (swscale, accurate
+    rounding), tagged with all four of its properties; the 8-bit BT.601 limited-range default
+    goes through OpenCV (:func:`_yuv420`), as before."""
+    matrix = colour.matrix if colour is not None and colour.matrix != 2 else _SMPTE170M
+    range_ = colour.range if colour is not None and colour.range else _TV_RANGE
+    if pix_fmt == "yuv420p" and matrix in (_SMPTE170M, 5) and range_ == _TV_RANGE:
+        frame = _yuv420(image)  # BT.601's matrix: bt470bg (5) and smpte170m (6) are one
+    else:
+        source = "bgr48le" if image.dtype == np.uint16 else "bgr24"
+        frame = av.VideoFrame.from_ndarray(image, format=source).reformat(
+            format=pix_fmt,
+            dst_colorspace=matrix,
+            dst_color_range=range_,
+            interpolation=_ACCURATE,
+        )
+    frame.colorspace = matrix
+    frame.color_range = range_
+    if colour is not None:
+        frame.color_primaries = colour.primaries
+        frame.color_trc = colour.transfer
+    return frame
+
+
 class VideoWriter(FrameWriter):
-    """``.mp4`` / ``.webm`` through PyAV (see the module notes)."""
+    """``.mp4`` / ``.webm`` / ``.mov`` / ``.mkv`` through PyAV (see the module notes).
+
+    ``pix_fmt`` ``yuv420p10le`` (HEVC, VP9, AV1) keeps 16-bit frames to 10 bits. ``colour``
+    (an input video's :class:`~motionfx.io.formats.Colour`) gives the output's tags and the
+    matrix and range its frames are converted with; None: BT.601, limited range."""
 
     #: Decode the finished file back before committing it. Off only for a chunked render's
     #: segments (:mod:`motionfx.rendering.chunked`): the joined output is decoded back, every frame.
@@ -156,8 +204,23 @@ class VideoWriter(FrameWriter):
         quality: float | None,
         audio=None,
         time_base: Fraction | None = None,
+        pix_fmt: str | None = None,
+        colour: Colour | None = None,
     ) -> None:
         self.codec = codec
+        self.pix_fmt = check_pix_fmt(pix_fmt, codec, path)
+        if self.pix_fmt != "yuv420p":
+            try:
+                formats = [f.name for f in av.codec.Codec(codec.encoder, "w").video_formats or ()]
+            except (FFmpegError, ValueError):
+                formats = []
+            if self.pix_fmt not in formats:
+                raise OutputError(
+                    f"{path}: this build of FFmpeg's {codec.encoder} has no {self.pix_fmt} "
+                    f"(it takes {', '.join(formats) or 'none'})"
+                )
+        self.colour = colour
+        self.keeps_depth = self.pix_fmt != "yuv420p"
         self.quality = codec.quality if quality is None else quality
         self.audio_track = audio
         self._time_base = Fraction(time_base) if time_base else None
@@ -176,9 +239,11 @@ class VideoWriter(FrameWriter):
         # real path holds.
         self._fd = fd
         name = f"/proc/self/fd/{fd}" if os.path.isdir("/proc/self/fd") else self._temp
-        options = {"movflags": "+faststart"} if self.kind == "mp4" else {}
+        options = {"movflags": "+faststart"} if self.kind in ("mp4", "mov") else {}
         try:
-            self._container = av.open(name, "w", format=self.kind, options=options)
+            self._container = av.open(
+                name, "w", format=MUXERS.get(self.kind, self.kind), options=options
+            )
         except (FFmpegError, ValueError, UnicodeError) as err:
             os.close(fd)
             self._fd = None
@@ -213,12 +278,22 @@ class VideoWriter(FrameWriter):
         if not isinstance(stream, VideoStream):
             raise OutputError(f"{self.path}: {self.codec.encoder} is not a video encoder")
         stream.width, stream.height = width, height
-        stream.pix_fmt = "yuv420p"
+        stream.pix_fmt = self.pix_fmt
         stream.codec_context.time_base = self._time_base or 1 / rate
-        stream.codec_context.colorspace = _SMPTE170M
-        stream.codec_context.color_range = _TV_RANGE
+        colour = self.colour
+        stream.codec_context.colorspace = (
+            colour.matrix if colour is not None and colour.matrix != 2 else _SMPTE170M
+        )
+        stream.codec_context.color_range = (
+            colour.range if colour is not None and colour.range else _TV_RANGE
+        )
+        if colour is not None:
+            stream.codec_context.color_primaries = colour.primaries
+            stream.codec_context.color_trc = colour.transfer
         options: dict[str, object] = dict(_ENCODER_OPTIONS.get(self.codec.encoder, {}))
         options["crf"] = f"{self.quality:g}"
+        if self.codec.encoder == "libx264" and self.quality == 0:
+            del options["profile"]  # lossless (-crf 0) is High 4:4:4 Predictive, not High
         if self.codec.encoder == "libx264" and width * height <= _LARGE:
             # frame threads, as FFmpeg's command line uses, rather than PyAV's sliced ones
             # (measured: benchmarks/README.md)
@@ -244,6 +319,8 @@ class VideoWriter(FrameWriter):
 
     def _encode(self, frame: np.ndarray, t: Fraction) -> None:
         h, w = frame.shape[:2]
+        if self.keeps_depth:
+            frame = _bgr16(frame)
         if self.codec.even and (h % 2 or w % 2):  # pad by replicating the last row/column
             frame = cv2.copyMakeBorder(frame, 0, h % 2, 0, w % 2, cv2.BORDER_REPLICATE)
         if self._stream is None:
@@ -262,7 +339,7 @@ class VideoWriter(FrameWriter):
             return
         image, pts = self._pending
         self._pending = None
-        frame = _yuv420(image)
+        frame = _converted(image, self.pix_fmt, self.colour)
         frame.pts = pts
         frame.time_base = self._time_base_of()
         if next_pts is not None:

@@ -51,7 +51,7 @@ def check_chunked(output: object, encoding: Encoding, fps: float | None) -> tupl
         raise OutputError("a chunked render (--workers, --scheduler) writes one output file")
     output = Path(output)
     kind = media.output_kind(output)
-    if kind not in media.VIDEO_KINDS:
+    if kind not in ("mp4", "webm"):  # what io.segments joins
         raise OutputError(
             f"{output}: a chunked render (--workers, --scheduler) writes .mp4 or .webm, "
             f"not .{kind}; render it without them"

@@ -143,6 +143,7 @@ class _Source:
     time_base: Fraction | None = None  # of a video's timestamps (kept in the output)
     duration: Fraction | None = None
     view_size: tuple[int, int] | None = None  # a viewport preset's requested size (--size)
+    colour: media.Colour | None = None  # a video's colour properties (kept in the output)
 
 
 def _open_source(
@@ -222,6 +223,7 @@ def _open_source(
             video.audio,
             None if fps is not None else video.time_base,
             video.duration,
+            colour=video.colour,
         )
     image = _resize(media.read_image(path, max_pixels=max_pixels), size)
     return _Source(
@@ -529,13 +531,15 @@ class Encoding:
     """How outputs are encoded (see :func:`motionfx.io.open_writer`): ``codec`` and
     ``quality`` for .mp4/.webm (quality also for .webp), ``compression_level`` for PNG
     frames, ``audio`` False to drop an input video's audio, ``format`` the container of a
-    stream output (``-o -``: matroska, mp4, nut, yuv4mpegpipe)."""
+    stream output (``-o -``: matroska, mp4, nut, yuv4mpegpipe), ``pix_fmt`` a video's pixel
+    format (yuv420p, yuv420p10le)."""
 
     codec: str | None = None
     quality: float | None = None
     compression_level: int | None = None
     audio: bool = True
     format: str | None = None
+    pix_fmt: str | None = None
 
 
 def write_frames(
@@ -552,6 +556,7 @@ def write_frames(
     audio: media.AudioTrack | None = None,
     time_base: Fraction | None = None,
     duration: Fraction | None = None,
+    colour: media.Colour | None = None,
 ) -> tuple[int, tuple[int, int] | None]:
     """Write one frame stream to every path of ``outputs`` at once.
 
@@ -589,6 +594,8 @@ def write_frames(
                             audio=audio if video and encoding.audio else None,
                             time_base=time_base if video else None,
                             format=encoding.format if kind == media.PIPE else None,
+                            pix_fmt=encoding.pix_fmt,
+                            **(dict(colour=colour) if kind in media.VIDEO_KINDS else {}),
                         )
                     )
                 )
@@ -812,6 +819,7 @@ def _render_stream(
             audio=source.audio if encoding.codec not in ("mp4v", "mpeg4") else None,
             time_base=source.time_base if keep_times else None,
             duration=source.duration,
+            colour=source.colour,
         )
     finally:
         source.close()

@@ -9,7 +9,12 @@ FORMATS, makes the controls below, and runs check_playback.py on all of them:
   of an output is the output's fault and not a browser built without a codec;
 - a negative control, MPEG-4 Part 2 (``mp4v``) through ``cv2.VideoWriter``, which Chromium
   refuses (DEMUXER_ERROR_NO_SUPPORTED_STREAMS): it must be reported as not playable, which shows
-  the check can fail.
+  the check can fail;
+- the README's claim that HEVC does not play in Chromium: the CLI's ``--codec hevc`` in
+  ``.mp4`` and ``.mkv`` must be refused (if a Chromium with an HEVC decoder plays them, this
+  fails and the README's sentence is to change);
+- the README's claim of which ``.mkv`` codecs play: VP9 and AV1 in ``.mkv`` (the default
+  ``.mkv`` and ``.mov``, H.264, are among FORMATS).
 
 The expected frame count of every file is what an independent decoder counts in it: FFmpeg's
 (PyAV) for video, OpenCV's ``imreadanimation`` for GIF, WebP and APNG.
@@ -35,7 +40,10 @@ import check_playback  # noqa: E402 - a sibling script, not a package
 PRESET = "zoom-in"
 SIZE = (640, 640)
 # The CLI's outputs under test.
-FORMATS = [".mp4", ".webm", ".gif", ".webp", ".apng"]
+FORMATS = [".mp4", ".webm", ".mov", ".mkv", ".gif", ".webp", ".apng"]
+# (name, codec) renders besides FORMATS: those that play, and those the README says do not.
+PLAYS = [("zoom-in-vp9.mkv", "vp9"), ("zoom-in-av1.mkv", "av1")]
+REFUSED = [("zoom-in-hevc.mp4", "hevc"), ("zoom-in-hevc.mkv", "hevc")]
 
 CONTROL_SIZE = (320, 240)  # not the renders' size, so a size taken from the wrong file shows
 CONTROL_FRAMES = 24
@@ -194,6 +202,24 @@ def main(argv: list[str] | None = None) -> int:
             timeout=600,
         )
         expects.append(check_playback.Expect(cli_mp4v, playable=False, label=cli_mp4v.name))
+        for (name, codec), plays in [(c, True) for c in PLAYS] + [(c, False) for c in REFUSED]:
+            target = out / name
+            subprocess.run(
+                [*motionfx_command(), "render", PRESET, "--codec", codec, "-o", str(target)],
+                stdin=subprocess.DEVNULL,
+                capture_output=True,
+                check=True,
+                timeout=600,
+            )
+            if plays:
+                w0, h0 = 128, 128  # zoom-in's own size
+                expects.append(
+                    check_playback.Expect(
+                        target, width=w0, height=h0, frames=count_frames(target), label=name
+                    )
+                )
+            else:
+                expects.append(check_playback.Expect(target, playable=False, label=name))
         print(f"files in {out}")
         try:
             failed = check_playback.check(expects, args.browser, args.timeout)
