@@ -37,7 +37,9 @@ def test_render_all_is_make_presets(tmp_path, capsys):
     # even sizes)
     assert main(["render-all", "--out", str(tmp_path)]) == 0
     presets = list_presets()
-    assert len(presets) == 11  # the paper's 8, and 3 with regions or layers (issue 12)
+    assert (
+        len(presets) == 15
+    )  # the paper's 8, 3 with regions or layers (issue 12), 4 rotate or shear (22)
     for preset in presets:
         h, w = cv2.imread(str(preset.sample)).shape[:2]
         n = len(preset.schedule())
@@ -50,7 +52,7 @@ def test_render_all_is_make_presets(tmp_path, capsys):
     )
     out, err = capsys.readouterr()  # one message per preset, on stderr
     lines = err.splitlines()
-    assert out == "" and len(lines) == 11 and all(" frames, " in line for line in lines)
+    assert out == "" and len(lines) == 15 and all(" frames, " in line for line in lines)
 
 
 def test_render_subprocess_summary_and_default_output(tmp_path):

@@ -124,9 +124,13 @@ def expect_error(path: Path, line: int, field: str | None, *fragments: str) -> s
 REGION_PRESETS = {"beating-heart": (256, 256), "both-eyes": (240, 240), "rocket-rises": (320, 213)}
 
 
+# Bundled presets of the general 2D affine flow of eq. (16) (issue 22): rotation and shear
+AFFINE_PRESETS = {"spin": "rotate", "vortex": "rotate", "wheel": "rotate", "tilt": "shear"}
+
+
 def test_bundled_presets_are_the_eight_of_the_paper_and_the_region_ones():
     names = [preset.name for preset in list_presets()]
-    assert names == sorted([*PAPER, *REGION_PRESETS])
+    assert names == sorted([*PAPER, *REGION_PRESETS, *AFFINE_PRESETS])
     # package data, so that a wheel installed anywhere carries them
     assert PRESETS_DIR == PACKAGE / "data" / "presets"
     assert SAMPLES_DIR == PACKAGE / "data" / "samples"
@@ -134,7 +138,20 @@ def test_bundled_presets_are_the_eight_of_the_paper_and_the_region_ones():
         assert preset.path.stem == preset.name
         assert preset.method == "green"
         assert preset.fps > 0
-        assert re.search(r"Fig\. \d+", preset.description), preset.name
+        cites = r"eq\. \(16\)" if preset.name in AFFINE_PRESETS else r"Fig\. \d+"
+        assert re.search(cites, preset.description), preset.name
+        assert preset.is_affine == (preset.name in AFFINE_PRESETS), preset.name
+
+
+@pytest.mark.parametrize("name", sorted(AFFINE_PRESETS))
+def test_bundled_affine_presets_are_small_and_say_what_they_move(name):
+    preset = resolve_preset(name)
+    image = cv2.imread(str(preset.sample), cv2.IMREAD_UNCHANGED)
+    assert (image.shape[1], image.shape[0]) == preset.reference_size
+    assert max(preset.reference_size) <= 192 and len(preset.schedule()) <= 16  # make presets
+    moving = [k.affine for layer in preset.layers for k in layer.keyframes if k.affine]
+    field = AFFINE_PRESETS[name]
+    assert moving and all(getattr(a, field) != 0.0 for a in moving)
 
 
 @pytest.mark.parametrize("name", sorted(REGION_PRESETS))

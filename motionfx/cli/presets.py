@@ -124,7 +124,7 @@ def cmd_show(args) -> int:
         f"fps {preset.fps:g}, loop {preset.loop}, method {preset.method}"
         + (f", blur shutter {preset.shutter * 360:g} deg" if preset.blur == "shutter" else "")
     )
-    header = ("frame", "time", "key", "u0", "u1", "x_U", "v0", "v2", "y_V")
+    header: tuple[str, ...] = ("frame", "time", "key", "u0", "u1", "x_U", "v0", "v2", "y_V")
 
     def cells(flow):
         if flow is None or flow.is_identity:
@@ -145,6 +145,8 @@ def cmd_show(args) -> int:
             print("".join(f"{c:>10}" for c in row))
         return 0
     schedules = preset.layer_schedules((w, h))
+    if preset.is_affine:  # rotation, shear, the cross terms and their centre (y up)
+        header = (*header, "u2", "v1", "rotate", "shear", "cx", "cy")
     for layer, schedule in zip(preset.layers, schedules):
         if not preset.is_plain:  # one line per layer: its name and region
             region = layer.region.describe() if layer.region is not None else "whole frame"
@@ -153,8 +155,19 @@ def cmd_show(args) -> int:
         for frame in schedule:
             key = "" if frame.keyframe is None else str(frame.keyframe)
             row = [str(frame.index), f"{frame.time:.3f}s", key, *cells(frame.x), *cells(frame.y)]
+            if preset.is_affine:
+                row += _affine_cells(frame.affine)
             print("".join(f"{c:>10}" for c in row))
     return 0
+
+
+def _affine_cells(affine) -> list[str]:
+    """``show``'s u2, v1, rotate, shear, cx, cy columns of a frame ('0' and '-' without)."""
+    if affine is None:
+        return ["0", "0", "0", "0", "-", "-"]
+    center = ["-", "-"] if affine.center is None else [f"{v:.4g}" for v in affine.center]
+    values = (affine.u2, affine.v1, affine.rotate, affine.shear)
+    return [f"{v + 0.0:.4g}" for v in values] + center
 
 
 def _flow_json(flow, names: tuple[str, str, str]) -> dict | None:
@@ -162,6 +175,24 @@ def _flow_json(flow, names: tuple[str, str, str]) -> dict | None:
         return None
     fp = flow.fixed_point
     return {names[0]: flow.u0, names[1]: flow.u1, names[2]: fp}
+
+
+def _affine_json(frame) -> dict | None:
+    """A frame's rotation, shear, cross terms and centre, and the whole flow (A, b) of
+    eq. (16) they make with x and y; None for a separable frame."""
+    flow = frame.affine_flow()
+    if flow is None:
+        return None
+    affine = frame.affine
+    return {
+        "u2": affine.u2,
+        "v1": affine.v1,
+        "rotate": affine.rotate,
+        "shear": affine.shear,
+        "center": None if affine.center is None else list(affine.center),
+        "A": flow[0].tolist(),
+        "b": flow[1].tolist(),
+    }
 
 
 def _show_json(preset, size: tuple[int, int]) -> dict:
@@ -176,6 +207,7 @@ def _show_json(preset, size: tuple[int, int]) -> dict:
                 "keyframe": frame.keyframe,
                 "x": _flow_json(frame.x, ("u0", "u1", "x_U")),
                 "y": _flow_json(frame.y, ("v0", "v2", "y_V")),
+                "affine": _affine_json(frame),
             }
             for frame in schedule
         ]

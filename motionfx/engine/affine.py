@@ -30,7 +30,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .flow import Flow1D
-from .green import _filter_axis, _filter_lines_uniform
 from .imaging import check_image, restore_dtype, work_dtype
 
 #: The largest rotation per frame (degrees) the three-shear factorisation takes: beyond it
@@ -100,33 +99,20 @@ def decompose(shape: tuple[int, ...], A, b=(0.0, 0.0)) -> list[AffinePass]:
     ['scale', 'scale']
     """
     mi, bi = image_affine(shape, A, b)
+    problem = affine_problem(A)
+    if problem is not None:
+        raise ValueError(problem)
+    single = _single_shear(mi, bi)
+    if single is not None:
+        return [single]
     det = float(np.linalg.det(mi))
-    if not det > 0.0:
-        raise ValueError(
-            f"the affine map is singular or mirrors the image (det(I + A) = {det:.6g}); "
-            "allowed: det(I + A) > 0"
-        )
     # M = R(θ)·L, L = [[sx, 0], [k, sy]] with a positive diagonal: (R^T M)[0, 1] = 0
     rho = math.hypot(mi[0, 1], mi[1, 1])
     theta = math.atan2(-mi[0, 1], mi[1, 1])
-    if abs(math.degrees(theta)) > MAX_ROTATION + 1e-9:
-        raise ValueError(
-            f"the affine map rotates by {-math.degrees(theta):.6g}° per frame; "
-            f"allowed: at most ±{MAX_ROTATION:g}°"
-        )
     c, s = math.cos(theta), math.sin(theta)
     sy = rho  # L[1, 1]
     sx = det / rho  # L[0, 0]
     k = -s * mi[0, 0] + c * mi[1, 0]  # L[1, 0]
-    for name, scale in (("x", sx), ("y", sy)):
-        u1 = _clean(scale - 1.0)
-        if u1 != 0.0:
-            try:
-                Flow1D(0.0, u1)
-            except ValueError as exc:
-                raise ValueError(
-                    f"the affine map's scale along {name} is {scale:.6g}: {exc}"
-                ) from None
     # R(θ) = Sy(a)·Sx(−sin θ)·Sy(a), a = tan(θ/2); L = Sy(k/sx)·D
     a = _clean(math.tan(0.5 * theta))
     shear_x = _clean(-s)
@@ -159,6 +145,73 @@ def decompose(shape: tuple[int, ...], A, b=(0.0, 0.0)) -> list[AffinePass]:
         if h != 0.0:
             passes.append(AffinePass("shear", axis, shear=h, origin=float(origin)))
     return passes
+
+
+def affine_problem(A) -> str | None:
+    """Why :func:`decompose` would refuse the flow matrix ``A`` (eq. 16, paper frame), as one
+    sentence, or None when it takes it. It does not depend on the image or on b, so a preset
+    can be checked when it loads.
+
+    Refused: a non-finite entry, a singular or mirroring map (det(I + A) ≤ 0), a rotation part
+    beyond ±``MAX_ROTATION`` degrees, and a scale along x or y (of M = R(θ)·L) outside
+    Flow1D's range of u1.
+
+    Examples
+    --------
+    >>> from motionfx.engine.affine import affine_problem, rotation_flow
+    >>> affine_problem(rotation_flow(30.0, (0.0, 0.0))[0]) is None
+    True
+    >>> affine_problem([[-1.0, 0.0], [0.0, 0.0]])
+    'the affine map is singular or mirrors the image (det(I + A) = 0); allowed: det(I + A) > 0'
+    """
+    try:
+        (a00, a01), (a10, a11) = ((float(v) for v in row) for row in A)
+    except (TypeError, ValueError):
+        return f"A must be 2×2 real numbers, got {A!r}"
+    if not all(math.isfinite(v) for v in (a00, a01, a10, a11)):
+        return "the affine flow must be finite (A and b hold NaN or infinity)"
+    # image coordinates (column, row): the paper's y flipped, Mi = F·(I + A)·F, F = diag(1, −1)
+    m00, m01, m10, m11 = 1.0 + a00, -a01, -a10, 1.0 + a11
+    det = m00 * m11 - m01 * m10
+    if not det > 0.0:
+        return (
+            f"the affine map is singular or mirrors the image (det(I + A) = {det + 0.0:.6g}); "
+            "allowed: det(I + A) > 0"
+        )
+    rho = math.hypot(m01, m11)
+    theta = math.atan2(-m01, m11)
+    if abs(math.degrees(theta)) > MAX_ROTATION + 1e-9:
+        return (
+            f"the affine map rotates by {-math.degrees(theta):.6g}° per frame; "
+            f"allowed: at most ±{MAX_ROTATION:g}°"
+        )
+    for name, scale in (("x", det / rho), ("y", rho)):
+        u1 = _clean(scale - 1.0)
+        if u1 != 0.0:
+            try:
+                Flow1D(0.0, u1)
+            except ValueError as exc:
+                return f"the affine map's scale along {name} is {scale:.6g}: {exc}"
+    return None
+
+
+def _single_shear(mi: np.ndarray, bi: np.ndarray) -> AffinePass | None:
+    """A pure shear along rows (c' = c + h·r + t, r' = r) or along columns, with no motion
+    across its lines, as the one per-line uniform pass it is, about its fixed line: the exact
+    Green's filter of that flow, and no blur where nothing moves. (The three-shear path would
+    take it as a rotation by atan h with scales, about the frame's centre: the same motion,
+    but every pass blurs and the fixed line with them.) None for any other map."""
+    unit = abs(mi[0, 0] - 1.0) < 1e-13 and abs(mi[1, 1] - 1.0) < 1e-13
+    if not unit:
+        return None
+    scale = 1.0 + float(np.abs(bi).max())
+    if abs(mi[1, 0]) < 1e-13 and abs(bi[1]) < 1e-13 * scale and mi[0, 1] != 0.0:
+        h = float(mi[0, 1])  # row r moves along x by h·r + t = h·(r − origin)
+        return AffinePass("shear", 1, shear=h, origin=-float(bi[0]) / h)
+    if abs(mi[0, 1]) < 1e-13 and abs(bi[0]) < 1e-13 * scale and mi[1, 0] != 0.0:
+        h = float(mi[1, 0])  # column c moves along y by h·c + t
+        return AffinePass("shear", 0, shear=h, origin=-float(bi[1]) / h)
+    return None
 
 
 def _clean(value: float, ref: float = 1.0) -> float:
@@ -219,6 +272,8 @@ def affine_green_filter(image: np.ndarray, A, b=(0.0, 0.0)) -> np.ndarray:
 
 def _apply(work: np.ndarray, p: AffinePass) -> np.ndarray:
     """One pass, in place in the float frame ``work``."""
+    from .green import _filter_axis, _filter_lines_uniform  # loads the compiled kernels
+
     if p.kind == "scale":
         assert p.flow is not None
         return _filter_axis(work, p.flow, p.axis, work)

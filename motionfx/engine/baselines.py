@@ -390,6 +390,8 @@ def apply_method(
     index: int = 0,
     n_frames: int = 1,
     options: Mapping[str, Any] | None = None,
+    *,
+    affine: tuple[Any, Any] | None = None,
 ) -> np.ndarray:
     """Render one schedule frame — flows ``x``, ``y``, frame ``index`` of ``n_frames`` — by method.
 
@@ -419,10 +421,18 @@ def apply_method(
       ``theta`` (overrides), ``sigma`` (2), ``amplitude`` (1). A single direction cannot
       render a zoom: about a central fixed point the mean flow is near 0 and θ is arbitrary.
 
+    ``affine``, when given, is the frame's whole flow (A, b) of eq. (16) (paper frame, y up:
+    a rotation, a shear, u2 or v1), and ``x``, ``y`` are not used: ``green`` is
+    :func:`motionfx.engine.affine.affine_green_filter`, ``exact``
+    :func:`motionfx.engine.affine.exact_affine_warp`, ``freeman`` takes θ from that flow at the
+    image centre; ``acha-peleg`` and ``martinsen`` blur along one axis or one ray and cannot
+    follow a rotation or a shear: they raise ``ValueError``.
+
     Raises
     ------
     ValueError
-        For an unknown method name or option key (the message lists what is allowed).
+        For an unknown method name or option key (the message lists what is allowed), or an
+        ``affine`` flow given to a method that renders separable flows only.
 
     Examples
     --------
@@ -442,6 +452,8 @@ def apply_method(
         raise ValueError(f"method {name!r} has no option {unknown[0]!r}; allowed: {allowed}")
     _check_options(name, options)
     image = check_image(image)
+    if affine is not None:
+        return _apply_affine(name, image, affine, index, n_frames, options)
     x = None if x is None or x.is_identity else x
     y = None if y is None or y.is_identity else y
     if x is None and y is None:
@@ -476,6 +488,44 @@ def apply_method(
     else:
         mean_u = x((width - 1) / 2.0) if x is not None else 0.0
         mean_v = y((height - 1) / 2.0) if y is not None else 0.0
+        theta = math.degrees(math.atan2(mean_v, mean_u))
+    n_frames = _positive_int(n_frames, "n_frames")
+    phase = 2.0 * math.pi * (index % n_frames) / n_frames
+    return freeman_motion(
+        image,
+        theta=theta,
+        phase=phase,
+        sigma=options.get("sigma", 2.0),
+        amplitude=options.get("amplitude", 1.0),
+    )
+
+
+#: The methods that render a general 2D affine flow (rotation, shear); the others follow one
+#: axis (acha-peleg) or rays from one centre (martinsen).
+AFFINE_METHODS = ("green", "exact", "freeman")
+
+
+def _apply_affine(name, image, affine, index, n_frames, options) -> np.ndarray:
+    """:func:`apply_method` for a frame whose flow (A, b) is not separable."""
+    if name not in AFFINE_METHODS:
+        raise ValueError(
+            f"method {name!r} renders separable flows (x, y) only, not a rotation or a shear "
+            f"(rotate, shear, u2, v1); allowed for them: {', '.join(AFFINE_METHODS)}"
+        )
+    from .affine import affine_green_filter, exact_affine_warp
+
+    A, b = affine
+    if name == "green":
+        return affine_green_filter(image, A, b)
+    if name == "exact":
+        return exact_affine_warp(image, A, b)
+    height, width = image.shape[:2]
+    if "theta" in options:
+        theta = options["theta"]
+    else:  # the flow at the image centre, paper frame
+        cx, cy = (width - 1) / 2.0, (height - 1) / 2.0
+        mean_u = float(b[0]) + float(A[0][0]) * cx + float(A[0][1]) * cy
+        mean_v = float(b[1]) + float(A[1][0]) * cx + float(A[1][1]) * cy
         theta = math.degrees(math.atan2(mean_v, mean_u))
     n_frames = _positive_int(n_frames, "n_frames")
     phase = 2.0 * math.pi * (index % n_frames) / n_frames

@@ -9,6 +9,7 @@ from types import MappingProxyType
 from yaml.nodes import Node, SequenceNode
 
 from ..engine.camera import FITS
+from .affine import check_method, check_tweens, parse_affine
 from .camera import (
     BLURS,
     duration_frames,
@@ -218,6 +219,7 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
     keyframes = layers[0].keyframes
     every = tuple(key for layer in layers for key in layer.keyframes)
     _check_martinsen_length(doc, top, options, every)
+    check_method(doc, top, method, layers, camera)
     return Preset(
         name=name,
         description=description,
@@ -286,7 +288,7 @@ def _frames(
             if _is_null(frame_node)
             else _keys(doc, frame_node, name, _FRAME_KEYS, what="a frame: a mapping")
         )
-        flows = {
+        flows: dict = {
             axis: _axis(doc, keys[axis][1], f"{name}.{axis}", axis) if axis in keys else None
             for axis in _AXIS_KEYS
         }
@@ -294,6 +296,7 @@ def _frames(
         flows["camera"] = _keyframe_camera(
             doc, keys, name, field, first, reference_size, frame_node
         )
+        flows["affine"] = parse_affine(doc, keys, name, flows["x"], flows["y"], reference_size)
         tween: int | None = None
         if "tween" in keys:
             tween_node = keys["tween"][1]
@@ -337,9 +340,19 @@ def _frames(
             f"keyframe; {field}[0] has one only with loop: loop and a tween on the last frame)",
         )
     keyframes = tuple(
-        Keyframe(flows["x"], flows["y"], tween, line, ease or "linear", at, flows["camera"])
+        Keyframe(
+            flows["x"],
+            flows["y"],
+            tween,
+            line,
+            ease or "linear",
+            at,
+            flows["camera"],
+            flows["affine"],
+        )
         for (flows, line, ease, _), tween, at in zip(entries, resolved, ats)
     )
+    check_tweens(doc, node, field, keyframes, tween_nodes)
     total = sum(1 + k.tween for k in keyframes)
     if end is not None and total > end + 1:
         raise doc.error(
@@ -392,7 +405,7 @@ def _layers(
             reference_size,
             folder,
         )
-        frames = _frames(doc, keys["frames"][1], loop, fps, f"{field}.frames")
+        frames = _frames(doc, keys["frames"][1], loop, fps, f"{field}.frames", reference_size)
         layers.append(Layer(name, region, frames))
     longest = max(sum(1 + k.tween for k in layer.keyframes) for layer in layers)
     total = longest + (max(0, longest - 2) if loop == "pingpong" else 0)

@@ -98,7 +98,9 @@ _TOP_KEYS = (
 _REQUIRED = ("name", "sample", "reference_size", "fps", "frames")
 
 
-_FRAME_KEYS = ("x", "y", "tween", "at", "ease", "camera")
+_FRAME_KEYS: tuple[str, ...] = ("x", "y", "tween", "at", "ease", "camera")
+# the general 2D affine flow of eq. (16) (presets/affine.py)
+_FRAME_KEYS += ("rotate", "shear", "center", "u2", "v1")
 _LAYER_KEYS = ("name", "region", "frames")
 #: Most layers of a preset: each one filters every output frame.
 MAX_LAYERS = 16

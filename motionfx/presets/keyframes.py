@@ -3,13 +3,74 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+import numpy as np
 
 from ..engine.flow import Flow1D
 
 #: A camera view: (zoom, (cx, cy)), the zoom over the fitted view and the source point at the
 #: centre of the output as fractions of the source's width and height (y down).
 View = tuple[float, tuple[float, float]]
+
+
+@dataclass(frozen=True, slots=True)
+class Affine:
+    """The non-separable part of a frame's flow (eq. 16), beside its x and y flows.
+
+    ``u2`` (dU/dy) and ``v1`` (dV/dx) complete A = [[u1, u2], [v1, v2]] of eq. (16), about the
+    paper's origin as u1 and v2 are; ``rotate`` (degrees, counter-clockwise with y up) and
+    ``shear`` (degrees: the verticals lean right by this angle, x' = x + tan(shear)·(y − cy))
+    are applied after that flow, about ``center`` (x, y) in the paper's frame: the frame moves
+    by T = R_c(rotate) ∘ S_c(shear) ∘ (p ↦ p + b + A·p). ``center`` is None only when
+    ``rotate`` and ``shear`` are 0 (it then does not matter).
+    """
+
+    u2: float = 0.0
+    v1: float = 0.0
+    rotate: float = 0.0
+    shear: float = 0.0
+    center: tuple[float, float] | None = None
+
+    @property
+    def is_zero(self) -> bool:
+        """No cross term, no rotation, no shear: the frame's flow is separable."""
+        return self.u2 == 0.0 and self.v1 == 0.0 and self.rotate == 0.0 and self.shear == 0.0
+
+
+def compose_affine(
+    x: Flow1D | None, y: Flow1D | None, affine: Affine
+) -> tuple[tuple[tuple[float, float], tuple[float, float]], tuple[float, float]]:
+    """(A, b) of eq. (16), paper frame, of the flows x, y with ``affine`` (rule in
+    :class:`Affine`), as plain floats.
+
+    Examples
+    --------
+    >>> from motionfx.presets.keyframes import Affine, compose_affine
+    >>> A, b = compose_affine(None, None, Affine(rotate=90.0, center=(1.0, 0.0)))
+    >>> [[round(v, 12) + 0.0 for v in row] for row in A], [round(v, 12) + 0.0 for v in b]
+    ([[-1.0, -1.0], [1.0, -1.0]], [1.0, -1.0])
+    """
+    u0, u1 = (x.u0, x.u1) if x is not None else (0.0, 0.0)
+    v0, v2 = (y.u0, y.u1) if y is not None else (0.0, 0.0)
+    # M16 = I + A16, b16: the flow of eq. (16) itself
+    m = ((1.0 + u1, affine.u2), (affine.v1, 1.0 + v2))
+    b = (u0, v0)
+    if affine.rotate != 0.0 or affine.shear != 0.0:
+        assert affine.center is not None
+        cx, cy = affine.center
+        t = math.radians(affine.rotate)
+        c, s = math.cos(t), math.sin(t)
+        k = math.tan(math.radians(affine.shear))
+        g = ((c, c * k - s), (s, s * k + c))  # R·S: rotation after the shear
+        m = tuple(  # type: ignore[assignment]
+            tuple(g[i][0] * m[0][j] + g[i][1] * m[1][j] for j in range(2)) for i in range(2)
+        )
+        d = (b[0] - cx, b[1] - cy)
+        b = (cx + g[0][0] * d[0] + g[0][1] * d[1], cy + g[1][0] * d[0] + g[1][1] * d[1])
+    A = ((m[0][0] - 1.0, m[0][1]), (m[1][0], m[1][1] - 1.0))
+    return A, b
 
 
 @dataclass(frozen=True, slots=True)
@@ -23,7 +84,8 @@ class Keyframe:
     tween that leads *to* this keyframe (:data:`motionfx.presets.schedule.EASES`); ``at`` the
     time in seconds the file gave it, None when placed by the previous keyframe's ``tween``;
     ``camera`` its view (:data:`View`) when the frame is given as ``camera:`` (then ``x`` and
-    ``y`` are None).
+    ``y`` are None); ``affine`` its rotation, shear and cross terms (:class:`Affine`), None
+    when it has none.
     """
 
     x: Flow1D | None
@@ -33,6 +95,7 @@ class Keyframe:
     ease: str = "linear"
     at: float | None = None
     camera: View | None = None
+    affine: Affine | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,6 +120,9 @@ class FrameFlow:
     camera : (zoom, (cx, cy)) or None
         The frame's camera view (:data:`View`) in a preset of ``camera:`` keyframes, eased
         between them (zoom geometrically, centre linearly); None otherwise.
+    affine : Affine or None
+        The frame's rotation, shear and cross terms u2, v1 (:class:`Affine`), in pixels of
+        the rendered size; None when the flow is separable (:meth:`affine_flow`).
 
     Examples
     --------
@@ -72,10 +138,22 @@ class FrameFlow:
     keyframe: int | None = None
     time: float = 0.0
     camera: View | None = None
+    affine: Affine | None = None
 
     @property
     def is_identity(self) -> bool:
         """True when neither axis moves: the frame is the input image itself."""
-        return self.camera is None and all(
-            flow is None or flow.is_identity for flow in (self.x, self.y)
+        return (
+            self.camera is None
+            and (self.affine is None or self.affine.is_zero)
+            and all(flow is None or flow.is_identity for flow in (self.x, self.y))
         )
+
+    def affine_flow(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(A, b) of eq. (16) (paper frame, pixels of the rendered size) when the frame
+        rotates, shears or has u2 or v1 (:func:`compose_affine`); None for a separable flow,
+        which its ``x`` and ``y`` describe."""
+        if self.affine is None or self.affine.is_zero:
+            return None
+        A, b = compose_affine(self.x, self.y, self.affine)
+        return np.array(A, np.float64), np.array(b, np.float64)

@@ -125,6 +125,12 @@ class Preset:
         return self.blur == "shutter" or self.has_camera or self.output_size is not None
 
     @property
+    def is_affine(self) -> bool:
+        """Some keyframe rotates, shears or has u2 or v1: frames of the general 2D affine flow
+        of eq. (16), which only ``green``, ``exact`` and ``freeman`` render."""
+        return any(key.affine is not None for layer in self.layers for key in layer.keyframes)
+
+    @property
     def is_plain(self) -> bool:
         """One layer over the whole frame: each output frame is the filtered input itself."""
         return len(self.layers) == 1 and self.layers[0].region is None

@@ -21,7 +21,7 @@ from yaml.nodes import Node, ScalarNode
 from ..engine.camera import interpolate_view
 from ..engine.flow import Flow1D
 from .fields import _TAG, MAX_FRAMES, _describe, _number, _shown
-from .keyframes import FrameFlow, Keyframe
+from .keyframes import Affine, FrameFlow, Keyframe
 from .loading import _Doc
 
 
@@ -75,6 +75,53 @@ def _scaled(flow: Flow1D | None, scale: float) -> Flow1D | None:
     if flow is None or scale == 1.0:
         return flow
     return Flow1D(flow.u0 * scale - flow.u1 * (scale - 1.0) * 0.5 + 0.0, flow.u1)
+
+
+def _tween_affine(a: Affine | None, b: Affine | None, t: float) -> Affine | None:
+    """The rotation, shear and cross terms a fraction t of the way from a to b: each linear
+    (an absent one counts as 0), the centre linear between the ends' centres, an end that
+    neither rotates nor shears taking the other end's."""
+    if a is None and b is None:
+        return None
+    a = a or Affine()
+    b = b or Affine()
+    ca = a.center if a.center is not None else b.center
+    cb = b.center if b.center is not None else ca
+    center = None
+    if ca is not None and cb is not None:
+        center = (ca[0] + t * (cb[0] - ca[0]) + 0.0, ca[1] + t * (cb[1] - ca[1]) + 0.0)
+
+    def lerp(p: float, q: float) -> float:
+        return p + t * (q - p) + 0.0
+
+    rotate, shear = lerp(a.rotate, b.rotate), lerp(a.shear, b.shear)
+    turns = rotate != 0.0 or shear != 0.0
+    return Affine(lerp(a.u2, b.u2), lerp(a.v1, b.v1), rotate, shear, center if turns else None)
+
+
+def _scaled_frame(x, y, affine: Affine | None, scales: tuple[float, float]):
+    """(x, y, affine) written for the reference size, on an image ``scales`` = (sx, sy)
+    times as large: x and y as :func:`_scaled`; u2 and v1 are coefficients, scaled as the
+    coordinates are (u2·sx/sy, v1·sy/sx, their share of u0 and v0 with them); ``rotate`` and
+    ``shear`` are angles and keep them, about the centre scaled as a fixed point is."""
+    sx, sy = scales
+    x, y = _scaled(x, sx), _scaled(y, sy)
+    if affine is None or (sx == 1.0 and sy == 1.0):
+        return x, y, affine
+    # U'(x', y') = sx·U(x, y), x = (x' + 1/2)/sx - 1/2: u2 adds u2·(sx/sy)·(1 - sy)/2 to u0
+    du0 = affine.u2 * (sx / sy) * (1.0 - sy) * 0.5
+    dv0 = affine.v1 * (sy / sx) * (1.0 - sx) * 0.5
+    if du0:
+        x = Flow1D((x.u0 if x else 0.0) + du0 + 0.0, x.u1 if x else 0.0)
+    if dv0:
+        y = Flow1D((y.u0 if y else 0.0) + dv0 + 0.0, y.u1 if y else 0.0)
+    center = affine.center
+    if center is not None:
+        center = ((center[0] + 0.5) * sx - 0.5 + 0.0, (center[1] + 0.5) * sy - 0.5 + 0.0)
+    scaled = Affine(
+        affine.u2 * sx / sy + 0.0, affine.v1 * sy / sx + 0.0, affine.rotate, affine.shear, center
+    )
+    return x, y, scaled
 
 
 def parse_at(doc: _Doc, node: Node, field: str) -> float:
@@ -173,32 +220,30 @@ def expand(
     """The per-frame flows of every layer (its keyframes), all of one length (at least
     ``length``: a ``duration``), scaled by ``scales`` (x, y), the whole ``repeat`` times
     (:meth:`Preset.schedule` and :meth:`Preset.layer_schedules` document the rules)."""
-    scale_x, scale_y = scales
     layers = [_frames(keyframes) for keyframes in layer_keyframes]
     length = max([len(frames) for frames in layers] + [length or 0])
     schedules = []
     for frames in layers:
         last = frames[-1]
-        held = frames + [(last[0], last[1], None, last[3])] * (length - len(frames))
+        held = frames + [(last[0], last[1], None, last[3], last[4])] * (length - len(frames))
         if loop == "pingpong":
             held = held + held[-2:0:-1]
         held = held * repeat
-        schedules.append(
-            [
-                FrameFlow(_scaled(x, scale_x), _scaled(y, scale_y), i, k, i / fps, view)
-                for i, (x, y, k, view) in enumerate(held)
-            ]
-        )
+        schedule = []
+        for i, (x, y, k, view, affine) in enumerate(held):
+            x, y, affine = _scaled_frame(x, y, affine, scales)
+            schedule.append(FrameFlow(x, y, i, k, i / fps, view, affine))
+        schedules.append(schedule)
     return schedules
 
 
 def _frames(keyframes: tuple[Keyframe, ...]) -> list[tuple]:
-    """One layer's (x, y, keyframe index, camera view) per frame, tweens eased, before
-    scaling."""
+    """One layer's (x, y, keyframe index, camera view, affine) per frame, tweens eased,
+    before scaling."""
     frames: list[tuple] = []
     count = len(keyframes)
     for k, key in enumerate(keyframes):
-        frames.append((key.x, key.y, k, key.camera))
+        frames.append((key.x, key.y, k, key.camera, key.affine))
         if key.tween:
             nxt = keyframes[(k + 1) % count]
             ease = EASES[nxt.ease]
@@ -208,6 +253,12 @@ def _frames(keyframes: tuple[Keyframe, ...]) -> list[tuple]:
                 if key.camera is not None and nxt.camera is not None:
                     view = interpolate_view(key.camera, nxt.camera, t)
                 frames.append(
-                    (_tween_flow(key.x, nxt.x, t), _tween_flow(key.y, nxt.y, t), None, view)
+                    (
+                        _tween_flow(key.x, nxt.x, t),
+                        _tween_flow(key.y, nxt.y, t),
+                        None,
+                        view,
+                        _tween_affine(key.affine, nxt.affine, t),
+                    )
                 )
     return frames

@@ -59,6 +59,11 @@ HEADER = """\
 #     tween: N          N in-between frames interpolated to the next keyframe (at most 1000)
 #     at: 1.5s          or place the keyframe in time (seconds; frame round(at * fps))
 #     ease: in-out      the tween leading here: linear (default) | in | out | in-out | sine
+#     rotate: 5         degrees per frame, counter-clockwise (y up), about center: [x, y]
+#                       (y up; default the flows' fixed points x_U, y_V, else the image's
+#                       centre); at most 90. shear: 4 leans the verticals right by 4 degrees
+#                       about center; u2, v1 the cross terms of eq. (16), U = u0 + u1*x + u2*y,
+#                       V = v0 + v1*x + v2*y. The frame: flows, then shear, then rotation
 #     camera: {{zoom: 1.25, center: [x, y]}}  instead of x and y: a view of the input, zoomed
 #                       over the fitted view, centred on pixel (x, y) of the reference image
 #                       (y down, top-left origin) or on fractions [0.5, 0.5]
@@ -141,8 +146,9 @@ def starter_text(name: str, source: str | os.PathLike = DEFAULT_SOURCE) -> str:
     text = _MODELINE.sub("", text, count=1) if _MODELINE.match(text) else text
     text = _replace(text, "sample", json.dumps(str(preset.sample)))
     text = _replace(text, "name", _plain_name(name))
-    if preset.blur == "from-input" and not _has_top_key(text, "blur"):
-        # a new preset blurs by each frame's own motion (the bundled paper presets keep theirs)
+    if preset.blur == "from-input" and not _has_top_key(text, "blur") and not preset.is_affine:
+        # a new preset blurs by each frame's own motion (the bundled paper presets keep theirs;
+        # a rotation or shear is not followed by the shutter model yet: it keeps from-input)
         end = text.index("\n", _top_value(text, "fps")[1]) + 1
         text = (
             text[:end]

@@ -262,6 +262,12 @@ def check_methods(methods: Sequence[str]) -> tuple[str, ...]:
     return names
 
 
+def not_available(image: np.ndarray) -> np.ndarray:
+    """The tile of a method that cannot render a frame: mid-grey, the image's shape and
+    dtype."""
+    return np.full_like(image, full_scale(image.dtype) // 2)
+
+
 def method_tiles(
     image: np.ndarray,
     methods: Sequence[str],
@@ -270,16 +276,28 @@ def method_tiles(
     index: int = 0,
     n_frames: int = 1,
     options: Mapping[str, Mapping[str, Any]] | None = None,
+    *,
+    affine: tuple[Any, Any] | None = None,
 ) -> list[Tile]:
     """The tiles of one comparison frame: ``("input", image)``, then each method's rendering.
 
     ``options`` maps a method name to its options for
     :func:`motionfx.engine.baselines.apply_method` (e.g. ``{"acha-peleg": {"sigma": 5}}``).
+    ``affine`` is the frame's whole flow (A, b) when it rotates or shears; a method that
+    renders separable flows only then gets a mid-grey tile labelled ``NAME: n/a``.
     """
-    from ..engine.baselines import apply_method
+    from ..engine.baselines import AFFINE_METHODS, apply_method
 
     options = options or {}
     tiles: list[Tile] = [("input", image)]
     for name in check_methods(methods):
-        tiles.append((name, apply_method(name, image, x, y, index, n_frames, options.get(name))))
+        if affine is not None and name not in AFFINE_METHODS:
+            tiles.append((f"{name}: n/a", not_available(image)))
+            continue
+        tiles.append(
+            (
+                name,
+                apply_method(name, image, x, y, index, n_frames, options.get(name), affine=affine),
+            )
+        )
     return tiles

@@ -104,12 +104,24 @@ def render_frame(
 ) -> np.ndarray:
     """One output frame: ``method`` applied to ``image`` with the flows of ``frame``.
 
-    A 4-channel image is filtered with premultiplied alpha (:func:`_premultiplied`).
+    A 4-channel image is filtered with premultiplied alpha (:func:`_premultiplied`). A frame
+    that rotates or shears (:meth:`FrameFlow.affine_flow`) is rendered by its whole flow
+    (A, b) of eq. (16); a method that cannot render it, or a map the decomposition refuses at
+    this size, raises :class:`~motionfx.errors.MotionfxError` (one line).
     """
     from ..engine.baselines import apply_method
 
+    affine = frame.affine_flow()
+
     def op(img: np.ndarray) -> np.ndarray:
-        return apply_method(method, img, frame.x, frame.y, frame.index, n_frames, options)
+        if affine is None:
+            return apply_method(method, img, frame.x, frame.y, frame.index, n_frames, options)
+        try:
+            return apply_method(
+                method, img, None, None, frame.index, n_frames, options, affine=affine
+            )
+        except ValueError as exc:
+            raise MotionfxError(f"frame {frame.index}: {exc}") from None
 
     image = check_image(image)
     if image.ndim == 3 and image.shape[2] == 4 and not frame.is_identity:
@@ -398,6 +410,7 @@ def _scheduled(
 def _frames(
     preset: Preset, source: _Source, method: str, only: int | None = None
 ) -> Iterator[tuple[np.ndarray, Fraction | None]]:
+    check_affine_method(preset, method)
     if preset.uses_viewport:  # camera moves: views of the full-resolution input
         from .camera import camera_frames
 
@@ -419,6 +432,19 @@ def _frames(
             masks[size] = layer_masks(preset, size)
         layers = [schedule[frame.index] for schedule in schedules]
         yield render_layers(image, layers, masks[size], method, n, options), t
+
+
+def check_affine_method(preset: Preset, method: str) -> None:
+    """Refuse, before any frame, a method that cannot render the preset's rotation or shear
+    (``acha-peleg``, ``martinsen``: they blur along one axis or ray)."""
+    from ..presets.affine import AFFINE_METHODS
+
+    if preset.is_affine and method not in AFFINE_METHODS:
+        raise MotionfxError(
+            f"{preset.name}: method {method!r} renders separable flows (x, y) only, and this "
+            f"preset rotates or shears (rotate, shear, u2, v1); allowed: "
+            f"{', '.join(AFFINE_METHODS)}"
+        )
 
 
 def layer_masks(preset: Preset, size: tuple[int, int]) -> list[np.ndarray | None]:
@@ -811,7 +837,16 @@ def comparison_frames(
     schedules = preset.layer_schedules(source.size)
     for image, frame, n, t in _scheduled(preset, source):
         if preset.is_plain:
-            tiles = method_tiles(_opaque(image), methods, frame.x, frame.y, frame.index, n, options)
+            tiles = method_tiles(
+                _opaque(image),
+                methods,
+                frame.x,
+                frame.y,
+                frame.index,
+                n,
+                options,
+                affine=frame.affine_flow(),
+            )
         else:
             tiles = _layered_tiles(preset, _opaque(image), schedules, frame.index, methods, n)
         yield compare_grid(tiles), t
@@ -829,8 +864,14 @@ def _layered_tiles(
     composited through the regions as the renderer does (:func:`render_layers`)."""
     masks = layer_masks(preset, (image.shape[1], image.shape[0]))
     frames = [schedule[index] for schedule in schedules]
+    from ..presets.affine import AFFINE_METHODS
+    from .compare import not_available
+
     return [("input", image)] + [
-        (m, render_layers(image, frames, masks, m, n, preset.method_options(m))) for m in methods
+        (f"{m}: n/a", not_available(image))
+        if preset.is_affine and m not in AFFINE_METHODS
+        else (m, render_layers(image, frames, masks, m, n, preset.method_options(m)))
+        for m in methods
     ]
 
 
@@ -865,7 +906,16 @@ def comparison_still(
     flows = schedule[frame]
     options = {m: preset.method_options(m) for m in methods}
     if preset.is_plain:
-        tiles = method_tiles(image, methods, flows.x, flows.y, flows.index, len(schedule), options)
+        tiles = method_tiles(
+            image,
+            methods,
+            flows.x,
+            flows.y,
+            flows.index,
+            len(schedule),
+            options,
+            affine=flows.affine_flow(),
+        )
     else:
         schedules = preset.layer_schedules(source.size)
         tiles = _layered_tiles(preset, image, schedules, frame, methods, len(schedule))

@@ -164,6 +164,13 @@ def fixed_point_pixel(frame: FrameFlow, size: tuple[int, int]) -> tuple[float | 
     (64.0, 63.0)
     """
     _, height = size
+    affine = frame.affine_flow()
+    if affine is not None:  # a rotation or shear: the point (A·p + b = 0) that does not move
+        A, b = affine
+        if abs(np.linalg.det(A)) < 1e-12:
+            return None, None
+        x, y = np.linalg.solve(A, -b)
+        return float(x), float(height - 1 - y)
     column = frame.x.fixed_point if frame.x is not None else None
     y_v = frame.y.fixed_point if frame.y is not None else None
     return column, None if y_v is None else height - 1 - y_v
@@ -190,13 +197,20 @@ def flow_arrows(
     """
     width, height = size
     left, top, box_w, box_h = box or (0, 0, width, height)
+    affine = frame.affine_flow()  # a rotation or shear: the whole flow of eq. (16)
     arrows = []
     for j in range(grid):
         row = top + (j + 0.5) * box_h / grid - 0.5
         for i in range(grid):
             column = left + (i + 0.5) * box_w / grid - 0.5
-            d_col = frame.x(column) if frame.x is not None else 0.0
-            d_row = -frame.y(height - 1 - row) if frame.y is not None else 0.0
+            if affine is not None:
+                A, b = affine
+                y = height - 1 - row
+                d_col = float(b[0] + A[0, 0] * column + A[0, 1] * y)
+                d_row = -float(b[1] + A[1, 0] * column + A[1, 1] * y)
+            else:
+                d_col = frame.x(column) if frame.x is not None else 0.0
+                d_row = -frame.y(height - 1 - row) if frame.y is not None else 0.0
             arrows.append((column, row, d_col + 0.0, d_row + 0.0))
     return arrows
 

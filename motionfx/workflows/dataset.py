@@ -351,6 +351,12 @@ def make_dataset(
     loaded = [as_preset(p) for p in presets]
     if not loaded:
         raise MotionfxError("no presets given: name at least one")
+    for preset in loaded:
+        if preset.is_affine:  # flow_field and frame_parameters follow x and y only
+            raise MotionfxError(
+                f"{preset.name}: rotates or shears (rotate, shear, u2, v1); a dataset's "
+                "ground-truth flow is written for separable flows (x, y) only, for now"
+            )
     names = [p.name for p in loaded]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
