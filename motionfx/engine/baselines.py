@@ -374,7 +374,7 @@ def freeman_phases(n: int) -> np.ndarray:
 # Method by name, for a schedule frame
 
 _OPTION_KEYS = {
-    "green": (),
+    "green": ("oversample",),
     "exact": (),
     "acha-peleg": ("sigma",),
     "martinsen": ("length", "step", "center", "inward"),
@@ -396,7 +396,9 @@ def apply_method(
     A missing or identity flow on an axis means no motion there; with no motion at all, every
     method returns a copy of the input (so that the comparison's "still" frames agree).
 
-    - ``green``: ``motionfx.engine.green.green_filter(image, x, y)`` (eq. 22).
+    - ``green``: ``motionfx.engine.green.green_filter(image, x, y)`` (eq. 22); option
+      ``oversample`` (1): with k > 1,
+      ``motionfx.engine.oversample.green_filter_oversampled(image, x, y, k)``.
     - ``exact``: ``motionfx.engine.warp.exact_warp(image, x, y)`` (eq. 8).
     - ``acha-peleg``: ``acha_peleg(image, x, y, sigma)``; options: ``sigma`` (5).
     - ``martinsen``: ``martinsen_zoom(image, center, length, step, inward)``; options:
@@ -447,6 +449,11 @@ def apply_method(
     if x is None and y is None:
         return image.copy()
     if name == "green":
+        factor = options.get("oversample", 1)
+        if factor > 1:
+            from .oversample import green_filter_oversampled  # late, as green_filter below
+
+            return green_filter_oversampled(image, x, y, factor)
         from .green import green_filter  # imported late: it loads the compiled kernel
 
         return green_filter(image, x, y)

@@ -52,7 +52,18 @@ MARTINSEN_STEP = 0.02
 #: Options each method accepts under ``options: {method: {...}}``, with their ranges.
 METHOD_OPTIONS: Mapping[str, Mapping[str, OptionRange]] = MappingProxyType(
     {
-        "green": MappingProxyType({}),
+        "green": MappingProxyType(
+            {  # 1: the paper's filter, f1 linear between samples (docs/operator.md, section 5)
+                "oversample": OptionRange(
+                    True,
+                    1,
+                    8,
+                    False,
+                    "samples per pixel each pass runs on, the input read as a quintic "
+                    "spline; 1 (default) reads it as linear, the paper's filter",
+                ),
+            }
+        ),
         "exact": MappingProxyType({}),
         "acha-peleg": MappingProxyType(
             {  # Gaussian std, px (Fig. 8a: 5)
