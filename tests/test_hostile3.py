@@ -240,6 +240,70 @@ def test_class15_the_cli_says_one_line_for_an_http_service(tmp_path):
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
+def _children(pid: int) -> list[int]:
+    """The child processes of ``pid``, forked by any of its threads (Dask's event loop
+    thread starts the workers)."""
+    found = []
+    for children in Path(f"/proc/{pid}/task").glob("*/children"):
+        try:
+            found += [int(p) for p in children.read_text().split()]
+        except OSError:
+            continue
+    return found
+
+
+def _interrupted_batch(tmp_path: Path, when) -> subprocess.CompletedProcess:
+    """``batch --workers 2`` sent SIGINT once ``when(proc)`` is true (polled every 20 ms)."""
+    import signal
+
+    from motionfx.presets import resolve_preset
+
+    sample = resolve_preset("zoom-in").sample
+    args = [sys.executable, "-m", "motionfx", "batch", "zoom-in", str(sample)]
+    args += ["-o", str(tmp_path / "out"), "--format", "gif", "--workers", "2"]
+    proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 120
+        while proc.poll() is None and not when(proc) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return subprocess.CompletedProcess(args, proc.returncode, out, err)
+
+
+def _one_line_either_way(proc, tmp_path: Path) -> None:
+    err = proc.stderr.decode()
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+    assert "never retrieved" not in err, err
+    assert len(err.splitlines()) == 1, err
+    if proc.returncode == 0:  # it finished before the signal came
+        assert " 1 rendered" in err and (tmp_path / "out" / "zoom.gif").exists()
+    else:
+        assert (proc.returncode, err) == (130, "motionfx: interrupted\n")
+        assert not list(tmp_path.rglob("*.gif"))
+
+
+def test_class15_ctrl_c_while_local_workers_start_is_one_line(tmp_path):
+    # the signal as soon as the first worker process exists: the cluster is half started
+    started = time.monotonic()
+    proc = _interrupted_batch(tmp_path, lambda p: bool(_children(p.pid)))
+    assert time.monotonic() - started < 60
+    _one_line_either_way(proc, tmp_path)
+    assert proc.returncode == 130
+
+
+@pytest.mark.parametrize("delay", [0.6, 1.2, 1.8])
+def test_class15_ctrl_c_in_the_first_seconds_is_one_line(tmp_path, delay):
+    # while the command's modules import (before main holds signals), or just after
+    started = time.monotonic()
+    proc = _interrupted_batch(tmp_path, lambda p: time.monotonic() - started > delay)
+    _one_line_either_way(proc, tmp_path)
+
+
 # ------------------------------------------------- classes 11 and 16: frame rates and time
 
 

@@ -16,6 +16,7 @@ work to Dask's distributed scheduler (``dask.distributed``), either
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import warnings
@@ -202,6 +203,21 @@ def _quiet_dask() -> Iterator[None]:
         yield
 
 
+def _abandon(clusters) -> None:
+    """Close clusters whose start was cut short, quietly, and take them off Dask's list of
+    clusters to close at exit; their tasks' errors are not reported either."""
+    import logging
+
+    from distributed.deploy.spec import SpecCluster
+
+    # "Task exception was never retrieved" for the start's own tasks, logged when collected
+    logging.getLogger("asyncio").setLevel(logging.CRITICAL)
+    for cluster in clusters:
+        SpecCluster._instances.discard(cluster)
+        with contextlib.suppress(BaseException):
+            cluster.close(timeout=5)
+
+
 @contextmanager
 def open_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[Client]:
     """A Dask client for the duration of the ``with`` block; a local cluster is stopped after.
@@ -267,7 +283,9 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     n = local_workers(workers)
     security = _security()
     import dask
+    from distributed.deploy.spec import SpecCluster
 
+    before = set(SpecCluster._instances)
     try:
         # No HTTP routes at all on the scheduler and the workers: their HTTP servers (which
         # Dask starts whatever the dashboard) are plain HTTP without access control, so they
@@ -294,9 +312,13 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                 env={"MOTIONFX_THREADS": "1"},
                 timeout=CONNECT_TIMEOUT,
             )
-    except MotionfxError:
-        raise
-    except Exception as exc:  # OSError, TimeoutError, RuntimeError('Nanny failed to start')
+    except BaseException as exc:
+        # Ctrl-C or SIGTERM while the workers start (or a failure): the half-started cluster
+        # is closed here and forgotten, or Dask's atexit hook closes it again and prints 29
+        # lines ("Exception ignored in atexit callback ... AssertionError: Status.init")
+        _abandon(set(SpecCluster._instances) - before)
+        if isinstance(exc, MotionfxError) or not isinstance(exc, Exception):
+            raise
         root = _root_cause(exc)
         raise MotionfxError(
             f"could not start {n} local Dask workers within {CONNECT_TIMEOUT:g} s ({_why(exc)}"
