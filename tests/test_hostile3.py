@@ -304,6 +304,61 @@ def test_class15_ctrl_c_in_the_first_seconds_is_one_line(tmp_path, delay):
     _one_line_either_way(proc, tmp_path)
 
 
+# ------------------------------- class 6: a signal a library swallows still stops the commit
+
+# The render of FORMAT, in which the encoder's last step receives SIGINT and swallows the
+# KeyboardInterrupt, as a library did during a 900x900 GIF: the run went on, replaced the
+# GIF, printed its summary, then "interrupted", exit 130.
+SWALLOW = r"""
+import os, signal, sys
+from motionfx.io import animations, frames, video
+cls = {"gif": animations.GifWriter, "png": frames.PngFramesWriter, "mp4": video.VideoWriter}[
+    sys.argv[1]
+]
+real = cls.close
+
+def close(self):
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(10000):
+            pass  # the handler runs between two bytecodes
+    except KeyboardInterrupt:
+        pass  # what the library did with it
+    real(self)
+
+cls.close = close
+from motionfx.cli import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+@pytest.mark.parametrize("fmt", ["gif", "png", "mp4"])
+def test_class6_an_interrupt_a_library_swallowed_replaces_nothing(tmp_path, fmt):
+    from motionfx.presets import resolve_preset
+
+    from .test_hostile2 import listing
+
+    sample = resolve_preset("zoom-in").sample
+    target = tmp_path / ("frames" if fmt == "png" else f"a.{fmt}")
+    render = ["render", "zoom-in", "-i", str(sample), "-o", str(target), "--size", "24x16"]
+    first = subprocess.run(
+        [sys.executable, "-m", "motionfx", *render, "--method", "exact", "-q"],
+        cwd=tmp_path,
+        capture_output=True,
+        timeout=120,
+    )
+    assert first.returncode == 0, first.stderr
+    before = listing(tmp_path)
+    proc = subprocess.run(
+        [sys.executable, "-c", SWALLOW, fmt, *render],
+        cwd=tmp_path,
+        capture_output=True,
+        timeout=120,
+    )
+    assert (proc.returncode, proc.stderr.decode()) == (130, "motionfx: interrupted\n")
+    assert listing(tmp_path) == before  # the old output, and no temporary left
+
+
 # ------------------------------------------------- classes 11 and 16: frame rates and time
 
 

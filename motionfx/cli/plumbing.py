@@ -241,6 +241,7 @@ class _Signals:
     def __init__(self):
         self.pending: int | None = None
         self.raised = 0  # signals turned into exceptions
+        self.last: int | None = None  # the last signal turned into an exception
         self._previous: dict = {}
 
     def __enter__(self):
@@ -265,12 +266,18 @@ class _Signals:
     def _audit(event: str, args) -> None:
         self = _Signals._active
         if (
-            event == "os.rename"
-            and self is not None
-            and self.pending is not None
-            and threading.current_thread() is threading.main_thread()
+            event != "os.rename"
+            or self is None
+            or threading.current_thread() is not threading.main_thread()
         ):
+            return
+        if self.pending is not None:
             self._deliver(sys._getframe(1))
+        elif self.last is not None and sys.exc_info()[1] is None:
+            # The signal's exception was raised, and a library swallowed it (a 900x900 GIF
+            # encoding on after Ctrl-C, then committed, then "interrupted"): an interrupted
+            # run commits nothing, so the rename that would is where it surfaces again.
+            raise KeyboardInterrupt if self.last == signal.SIGINT else _Terminated(self.last)
 
     def _handle(self, signum, frame):
         if signum != signal.SIGALRM and self.pending is None:
@@ -285,6 +292,7 @@ class _Signals:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signum, self.pending = self.pending, None
         self.raised += 1
+        self.last = signum or signal.SIGTERM
         raise KeyboardInterrupt if signum == signal.SIGINT else _Terminated(signum or 15)
 
 

@@ -390,12 +390,14 @@ def swap_directory(
             os.replace(target, old)
             try:
                 os.replace(folder, target)
-            except OSError:
+            except BaseException:
                 os.replace(old, target)
                 raise
-        except OSError as err:
+        except BaseException as err:  # an OSError, or a signal surfacing at a rename
             with contextlib.suppress(OSError):
                 os.rmdir(old)  # the empty placeholder, if the old frames are back in place
+            if not isinstance(err, OSError):
+                raise
             raise OutputError(
                 f"{shown}: cannot replace the frame directory: {reason(err)}"
             ) from None
