@@ -430,3 +430,79 @@ def test_class13_the_preset_keeps_its_text_and_a_dict_has_none(preset):
         check_sample=False,
     )
     assert made.text is None
+
+
+# ------------------------------ class 8: pixel limits from the header, then on every frame
+
+
+def _bomb_gif(path: Path, side: int = 16000) -> Path:
+    import struct
+
+    data = b"GIF89a" + struct.pack("<HH", side, side) + bytes([0x80, 0, 0, 0, 0, 0, 255, 255, 255])
+    data += b"\x2c" + struct.pack("<HHHH", 0, 0, side, side) + b"\x00"
+    data += b"\x02\x02\x4c\x01\x00\x3b"  # two LZW bytes for a whole 16000x16000 frame
+    path.write_bytes(data)
+    return path
+
+
+def test_class8_a_tiny_gif_declaring_16000_squared_is_refused_before_decoding(tmp_path):
+    import subprocess
+    import sys
+
+    bomb = _bomb_gif(tmp_path / "bomb.gif")
+    assert bomb.stat().st_size < 100
+    code = (
+        "import resource, sys\n"
+        "from motionfx.errors import InputError\n"
+        "from motionfx.io import open_video\n"
+        "try:\n"
+        "    list(open_video(sys.argv[1]).timed())\n"
+        "except InputError as exc:\n"
+        "    print(exc)\n"
+        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(bomb)], capture_output=True, text=True, timeout=120
+    )
+    message, maxrss_kb = proc.stdout.splitlines()
+    assert "16000×16000" in message and "max_pixels" in message, proc.stdout
+    # decoded first, the frame took 1.8 GB here; refused from the header, the process
+    # stays at its imports (about 80 MB measured)
+    assert int(maxrss_kb) < 500_000, maxrss_kb
+
+
+def _growing_mkv(path: Path) -> Path:
+    """An MJPEG MKV whose third frame is 400x400 after two 40x30 frames (each JPEG packet
+    carries its own size)."""
+    from fractions import Fraction
+
+    import av
+
+    with av.open(str(path), "w") as out:
+        stream = out.add_stream("mjpeg", rate=10)
+        stream.width, stream.height, stream.pix_fmt = 40, 30, "yuvj420p"
+        for k in range(2):
+            frame = av.VideoFrame.from_ndarray(np.full((30, 40, 3), 60 * k, np.uint8), "rgb24")
+            frame.pts, frame.time_base = k, Fraction(1, 10)
+            for packet in stream.encode(frame):
+                out.mux(packet)
+        for packet in stream.encode(None):
+            out.mux(packet)
+        ok, jpeg = cv2.imencode(".jpg", np.full((400, 400, 3), 200, np.uint8))
+        packet = av.Packet(jpeg.tobytes())
+        packet.stream, packet.pts, packet.dts = stream, 2, 2
+        packet.time_base = Fraction(1, 10)
+        out.mux(packet)
+    return path
+
+
+def test_class8_max_pixels_holds_for_every_frame_of_a_video(tmp_path):
+    from motionfx.errors import InputError
+    from motionfx.io import open_video
+
+    video = _growing_mkv(tmp_path / "grow.mkv")
+    sizes = [frame.shape[:2] for frame, _ in open_video(video, max_pixels=None).timed()]
+    assert sizes == [(30, 40), (30, 40), (400, 400)]  # the neighbour: no limit, all three
+    assert len(list(open_video(video, max_pixels=160_000).timed())) == 3  # at the limit
+    with pytest.raises(InputError, match="400×400 = 160000 pixels is over the limit of 5000"):
+        list(open_video(video, max_pixels=5000).timed())

@@ -168,6 +168,11 @@ class VideoReader:
                 raise InputError(f"{self.path}: has no video stream")
             stream = container.streams.video[0]
             stream.thread_type = "AUTO"
+            declared = stream.codec_context
+            if declared.width and declared.height:  # the header's size, before any decoding
+                check_pixels(
+                    self.path, declared.width, declared.height, self._max_pixels, "a frame"
+                )
             frames = self._decode(container, stream)
             first = next(frames, None)
             if first is None:
@@ -228,6 +233,8 @@ class VideoReader:
         try:
             for packet in container.demux(stream):
                 for frame in packet.decode():
+                    # every frame, before it is converted: a stream's size can change
+                    check_pixels(self.path, frame.width, frame.height, self._max_pixels, "a frame")
                     t = _seconds(frame.pts, frame.time_base)
                     if t is None:
                         t = Fraction(index) / Fraction(rate)
