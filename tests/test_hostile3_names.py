@@ -506,3 +506,41 @@ def test_class8_max_pixels_holds_for_every_frame_of_a_video(tmp_path):
     assert len(list(open_video(video, max_pixels=160_000).timed())) == 3  # at the limit
     with pytest.raises(InputError, match="400×400 = 160000 pixels is over the limit of 5000"):
         list(open_video(video, max_pixels=5000).timed())
+
+
+def _declaring(data: bytes, fmt: str, side: int) -> bytes:
+    """``data`` (a 40x30 image) with its header's size changed to side x side."""
+    import struct
+
+    if fmt == "hdr":
+        return data.replace(b"-Y 30 +X 40", f"-Y {side} +X {side}".encode())
+    order = "<" if data[:2] == b"II" else ">"
+    offset = struct.unpack_from(order + "I", data, 4)[0]
+    out = bytearray(data)
+    for k in range(struct.unpack_from(order + "H", data, offset)[0]):
+        at = offset + 2 + 12 * k
+        tag, kind = struct.unpack_from(order + "HH", data, at)
+        if tag in (256, 257):
+            struct.pack_into(order + "HHI", out, at, tag, 4, 1)
+            struct.pack_into(order + "I", out, at + 8, side)
+    return bytes(out)
+
+
+@pytest.mark.parametrize("fmt", ["tif", "hdr"])
+def test_class8_tiff_and_hdr_sizes_are_read_from_the_header(tmp_path, fmt):
+    from motionfx.errors import InputError
+    from motionfx.io import read_image
+
+    image = np.ones((30, 40, 3), np.float32 if fmt == "hdr" else np.uint8)
+    ok, buf = cv2.imencode(f".{fmt}", image)
+    small = tmp_path / f"small.{fmt}"
+    small.write_bytes(buf.tobytes())
+    assert read_image(small).shape[:2] == (30, 40)  # the neighbour
+    bomb = tmp_path / f"bomb.{fmt}"
+    bomb.write_bytes(_declaring(buf.tobytes(), fmt, 20000))
+    # refused by its declared size, before OpenCV decodes (was 838 MB for a TIFF; an HDR was
+    # "corrupt or truncated")
+    with pytest.raises(InputError, match="20000×20000 = 400000000 pixels is over the limit"):
+        read_image(bomb)
+    with pytest.raises(InputError, match="40×30 = 1200 pixels is over the limit of 1000"):
+        read_image(small, max_pixels=1000)

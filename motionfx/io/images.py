@@ -26,6 +26,8 @@ _MAGIC = (
     (b"BM", "BMP"),
     (b"II*\x00", "TIFF"),
     (b"MM\x00*", "TIFF"),
+    (b"#?RADIANCE", "HDR"),
+    (b"#?RGBE", "HDR"),
 )
 # Start-of-frame markers: every SOFn except DHT (C4), JPG (C8) and DAC (CC).
 _JPEG_SOF = frozenset(range(0xC0, 0xD0)) - {0xC4, 0xC8, 0xCC}
@@ -40,14 +42,45 @@ def _sniff_format(data: bytes) -> str | None:
     return None
 
 
+def _tiff_size(data: bytes) -> tuple[int, int] | None:
+    """ImageWidth (256) and ImageLength (257) of a TIFF's first IFD (SHORT or LONG)."""
+    order = "<" if data[:2] == b"II" else ">"
+    offset = struct.unpack_from(order + "I", data, 4)[0]
+    count = struct.unpack_from(order + "H", data, offset)[0]
+    found: dict[int, int] = {}
+    for k in range(count):
+        tag, kind, _, value = struct.unpack_from(order + "HHI4s", data, offset + 2 + 12 * k)
+        if tag in (256, 257) and kind in (3, 4):
+            found[tag] = struct.unpack_from(order + ("H" if kind == 3 else "I"), value)[0]
+    return (found[256], found[257]) if len(found) == 2 else None
+
+
+def _hdr_size(data: bytes) -> tuple[int, int] | None:
+    """The resolution line of a Radiance HDR (``-Y H +X W`` and its variants), after the
+    header's blank line."""
+    end = data.find(b"\n\n", 0, 1 << 16)
+    if end < 0:
+        return None
+    line = data[end + 2 : data.find(b"\n", end + 2, end + 2 + 64)].split()
+    if len(line) != 4 or not (line[1].isdigit() and line[3].isdigit()):
+        return None
+    first, second = int(line[1]), int(line[3])
+    return (second, first) if line[0][1:2] == b"Y" else (first, second)
+
+
 def _header_size(data: bytes, fmt: str | None) -> tuple[int, int] | None:
-    """(width, height) read from the header of a PNG, JPEG, GIF, BMP or WebP; else None.
+    """(width, height) read from the header of a PNG, JPEG, GIF, BMP, WebP, TIFF (its first
+    image, the one OpenCV decodes) or Radiance HDR; else None.
 
     OpenCV has no header-only size query, and the point is to refuse a huge image before
     decoding it, so the few common layouts are read here; other formats are checked after
     decoding (OpenCV itself refuses anything over 2**30 pixels).
     """
     try:
+        if fmt == "TIFF":
+            return _tiff_size(data)
+        if fmt == "HDR":
+            return _hdr_size(data)
         if fmt == "PNG" and data[12:16] == b"IHDR":
             return struct.unpack_from(">II", data, 16)
         if fmt == "GIF":
