@@ -30,6 +30,7 @@ from av.video.stream import VideoStream
 from ..errors import OutputError
 from .atomic import temp_prefix
 from .formats import WEBP_QUALITY
+from .images import bgr8_frame
 from .native import FFmpegError, av, reason
 from .writer import FrameWriter
 
@@ -77,7 +78,8 @@ class _Encoder:
 
     def add(self, frame, pts: int, duration: int) -> None:
         if isinstance(frame, np.ndarray):
-            frame = av.VideoFrame.from_ndarray(frame, format="bgr24")
+            alpha = frame.ndim == 3 and frame.shape[2] == 4
+            frame = av.VideoFrame.from_ndarray(frame, format="bgra" if alpha else "bgr24")
         frame.pts = pts
         frame.time_base = Fraction(1, self.unit)
         frame.duration = duration
@@ -181,10 +183,23 @@ class GifWriter(_AnimationWriter):
             prefix=temp_prefix(self._target), suffix="tmp", dir=self._target.parent
         )
 
+    #: BGRA frames become transparent where their alpha is under half (one palette entry is
+    #: kept for it); partial coverage is lost, as GIF has no other.
+    keeps_alpha = True
+    _alpha = False
+
     def _frame_path(self, i: int) -> Path:
         return Path(self._temp_folder) / f"{i:06d}.png"
 
     def _encode(self, frame: np.ndarray, t: Fraction) -> None:
+        if self.frames_written == 0:
+            self._alpha = frame.ndim == 3 and frame.shape[2] == 4
+        elif self._alpha != (frame.ndim == 3 and frame.shape[2] == 4):
+            # frames as the first one was: an opaque one gains alpha, a BGRA one after an
+            # opaque start is composited over black as the formats without alpha do
+            frame = bgr8_frame(frame)
+            if self._alpha:
+                frame = cv2.cvtColor(frame, cv2.COLOR_BGR2BGRA)
         ok, buf = cv2.imencode(".png", frame, [cv2.IMWRITE_PNG_COMPRESSION, 1])
         if not ok:
             raise ValueError(f"cannot encode a {frame.dtype} frame of shape {frame.shape} as PNG")
@@ -199,7 +214,9 @@ class GifWriter(_AnimationWriter):
     def _spooled(self):
         for i in range(self.frames_written):
             data = np.fromfile(self._frame_path(i), np.uint8)
-            frame = cv2.imdecode(data, cv2.IMREAD_COLOR_BGR)
+            frame = cv2.imdecode(
+                data, cv2.IMREAD_UNCHANGED if self._alpha else cv2.IMREAD_COLOR_BGR
+            )
             if frame is None:
                 raise OutputError(f"{self.path}: lost the spooled frame {i}")
             yield frame
@@ -209,16 +226,22 @@ class GifWriter(_AnimationWriter):
             raise RuntimeError(f"{self.path}: no frame has set the size")
         w, h = self.size
         graph = av.filter.Graph()
-        src = graph.add_buffer(width=w, height=h, format="bgr24", time_base=Fraction(1, 100))
+        fmt = "bgra" if self._alpha else "bgr24"
+        src = graph.add_buffer(width=w, height=h, format=fmt, time_base=Fraction(1, 100))
         sink = graph.add("buffersink")
         if not with_palette:
-            node = graph.add("palettegen", "stats_mode=full:reserve_transparent=0")
+            node = graph.add(
+                "palettegen", f"stats_mode=full:reserve_transparent={int(self._alpha)}"
+            )
             src.link_to(node)
             node.link_to(sink)
             graph.configure()
             return graph, src, None, sink
         pal = graph.add_buffer(width=16, height=16, format="bgra", time_base=Fraction(1, 100))
-        node = graph.add("paletteuse", "dither=none:diff_mode=rectangle")
+        node = graph.add(
+            "paletteuse",
+            "dither=none:diff_mode=rectangle" + (":alpha_threshold=128" if self._alpha else ""),
+        )
         src.link_to(node, 0, 0)
         pal.link_to(node, 0, 1)
         node.link_to(sink)
@@ -229,7 +252,7 @@ class GifWriter(_AnimationWriter):
         graph, src, _, sink = self._graph(False)
         palettes = []
         for i, image in enumerate(self._spooled()):
-            frame = av.VideoFrame.from_ndarray(image, format="bgr24")
+            frame = av.VideoFrame.from_ndarray(image, format="bgra" if self._alpha else "bgr24")
             frame.pts = i
             src.push(frame)
             # A pull runs the graph: palettegen takes the frame in (it only answers at the
@@ -247,7 +270,7 @@ class GifWriter(_AnimationWriter):
         pal.push(palette)
         pal.push(None)
         for i, image in enumerate(self._spooled()):
-            frame = av.VideoFrame.from_ndarray(image, format="bgr24")
+            frame = av.VideoFrame.from_ndarray(image, format="bgra" if self._alpha else "bgr24")
             frame.pts = i
             src.push(frame)
             yield from _graph_frames(sink)
@@ -280,6 +303,8 @@ class _StreamingAnimation(_AnimationWriter):
 
     codec = ""
     pix_fmt = ""
+    alpha_pix_fmt = ""  # the pixel format of BGRA frames: their alpha kept
+    keeps_alpha = True
 
     def _create_temp(self) -> None:
         super()._create_temp()
@@ -313,8 +338,13 @@ class _StreamingAnimation(_AnimationWriter):
     def _encode(self, frame: np.ndarray, t: Fraction) -> None:
         if self._encoder is None:
             self.size = (frame.shape[1], frame.shape[0])
+            alpha = frame.ndim == 3 and frame.shape[2] == 4
             self._encoder = self._open_encoder(
-                self.codec, self.pix_fmt, 1000, self._container_options(), self._options()
+                self.codec,
+                self.alpha_pix_fmt if alpha else self.pix_fmt,
+                1000,
+                self._container_options(),
+                self._options(),
             )
         tick = self._tick(t)
         self._flush_pending(tick)
@@ -346,7 +376,7 @@ class _StreamingAnimation(_AnimationWriter):
 
 
 class WebPWriter(_StreamingAnimation):
-    codec, pix_fmt = "libwebp_anim", "yuv420p"
+    codec, pix_fmt, alpha_pix_fmt = "libwebp_anim", "yuv420p", "yuva420p"
 
     def _container_options(self) -> dict:
         return {"loop": "0" if self.loop else "1"}
@@ -389,7 +419,7 @@ def _webp_frames(data: bytes) -> int:
 
 
 class ApngWriter(_StreamingAnimation):
-    codec, pix_fmt = "apng", "rgb24"
+    codec, pix_fmt, alpha_pix_fmt = "apng", "rgb24", "rgba"
 
     def _container_options(self) -> dict:
         return {"plays": "0" if self.loop else "1"}

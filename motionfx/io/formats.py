@@ -136,6 +136,7 @@ AUDIO_ENCODERS = {"aac": "aac", "opus": "libopus"}
 PIX_FMTS = {
     "yuv420p": ("h264", "hevc", "vp9", "av1", "mp4v"),
     "yuv420p10le": ("hevc", "vp9", "av1"),
+    "yuva420p": ("vp9",),  # with alpha: chosen by itself for BGRA frames in VP9
 }
 
 

@@ -223,18 +223,19 @@ class VideoReader:
         stream, as a truncated file ends (the frames before it are kept)."""
         index = 0
         rate = stream.average_rate or stream.guessed_rate or 25
+        decode, fmt = _decoder(stream)
         # FFmpeg's decoders log through PyAV's (switched off) hook: no stderr guard is needed,
         # and none may be held here, as the consumer runs between two frames.
         try:
             for packet in container.demux(stream):
-                for frame in packet.decode():
+                for frame in decode(packet):
                     t = _seconds(frame.pts, frame.time_base)
                     if t is None:
                         t = Fraction(index) / Fraction(rate)
                     # swscale takes the frame's matrix; its range only when told (full-range
                     # "pc" video would otherwise be read as limited)
                     image = frame.reformat(
-                        format="bgr24", src_color_range=frame.color_range or None
+                        format=fmt, src_color_range=frame.color_range or None
                     ).to_ndarray()
                     turn = _ROTATE.get(int(round(frame.rotation or 0)))
                     if turn is not None:
@@ -316,6 +317,20 @@ class VideoReader:
             f"VideoReader({str(self.path)!r}, size={self.size}, fps={self.fps}, "
             f"frame_count={self.frame_count})"
         )
+
+
+def _decoder(stream):
+    """How to decode ``stream``'s packets, and into what: a VP9 stream with an alpha channel
+    (WebM's ``alpha_mode`` 1) through libvpx, which decodes the alpha that FFmpeg's own VP9
+    decoder drops, into BGRA; any other into BGR."""
+    if stream.codec_context.name == "vp9" and str(stream.metadata.get("alpha_mode")) == "1":
+        try:
+            ctx = av.CodecContext.create("libvpx-vp9", "r")
+        except (FFmpegError, ValueError):
+            pass
+        else:
+            return ctx.decode, "bgra"
+    return (lambda packet: packet.decode()), "bgr24"
 
 
 def _until(frames, stop: Fraction | None) -> Iterator[tuple[np.ndarray, Fraction]]:

@@ -164,10 +164,11 @@ def _converted(image: np.ndarray, pix_fmt: str, colour: Colour | None) -> av.Vid
     goes through OpenCV (:func:`_yuv420`), as before."""
     matrix = colour.matrix if colour is not None and colour.matrix != 2 else _SMPTE170M
     range_ = colour.range if colour is not None and colour.range else _TV_RANGE
-    if pix_fmt == "yuv420p" and matrix in (_SMPTE170M, 5) and range_ == _TV_RANGE:
+    alpha = image.ndim == 3 and image.shape[2] == 4
+    if pix_fmt == "yuv420p" and matrix in (_SMPTE170M, 5) and range_ == _TV_RANGE and not alpha:
         frame = _yuv420(image)  # BT.601's matrix: bt470bg (5) and smpte170m (6) are one
     else:
-        source = "bgr48le" if image.dtype == np.uint16 else "bgr24"
+        source = "bgr48le" if image.dtype == np.uint16 else ("bgra" if alpha else "bgr24")
         frame = av.VideoFrame.from_ndarray(image, format=source).reformat(
             format=pix_fmt,
             dst_colorspace=matrix,
@@ -209,6 +210,9 @@ class VideoWriter(FrameWriter):
     ) -> None:
         self.codec = codec
         self.pix_fmt = check_pix_fmt(pix_fmt, codec, path)
+        # VP9 holds alpha (yuva420p, WebM's alpha channel): BGRA frames keep it unless another
+        # pixel format was asked for
+        self.keeps_alpha = codec.name == "vp9" and pix_fmt in (None, "yuva420p")
         if self.pix_fmt != "yuv420p":
             try:
                 formats = [f.name for f in av.codec.Codec(codec.encoder, "w").video_formats or ()]
@@ -220,7 +224,7 @@ class VideoWriter(FrameWriter):
                     f"(it takes {', '.join(formats) or 'none'})"
                 )
         self.colour = colour
-        self.keeps_depth = self.pix_fmt != "yuv420p"
+        self.keeps_depth = self.pix_fmt == "yuv420p10le"
         self.quality = codec.quality if quality is None else quality
         self.audio_track = audio
         self._time_base = Fraction(time_base) if time_base else None
@@ -324,6 +328,8 @@ class VideoWriter(FrameWriter):
         if self.codec.even and (h % 2 or w % 2):  # pad by replicating the last row/column
             frame = cv2.copyMakeBorder(frame, 0, h % 2, 0, w % 2, cv2.BORDER_REPLICATE)
         if self._stream is None:
+            if self.keeps_alpha and frame.ndim == 3 and frame.shape[2] == 4:
+                self.pix_fmt = "yuva420p"
             self._open_stream(frame.shape[1], frame.shape[0])
         pts = round(t / self._time_base_of())
         if self._pending is not None and pts <= self._pending[1]:

@@ -32,7 +32,7 @@ from .atomic import (
     temp_prefix,
 )
 from .formats import GIF_MAX_FPS, GIF_MIN_FPS
-from .images import bgr8_frame, png_frame
+from .images import bgr8_frame, png_frame, to_uint8
 from .native import reason
 
 
@@ -68,6 +68,10 @@ class FrameWriter:
 
     #: Whether the format keeps 16-bit and alpha (PNG frames) or takes 8-bit BGR.
     keeps_depth = False
+    #: Whether the format keeps an 8-bit BGRA frame's alpha (VP9, WebP, APNG).
+    keeps_alpha = False
+    #: Set when a BGRA frame was composited over black because the format has no alpha.
+    alpha_dropped = False
     #: Whether the target is a directory.
     directory = False
 
@@ -173,7 +177,13 @@ class FrameWriter:
         """
         if self._done:
             raise ValueError(f"{self.path}: the writer is already closed")
-        frame = png_frame(frame) if self.keeps_depth else bgr8_frame(frame)
+        if self.keeps_depth:
+            frame = png_frame(frame)
+        elif self.keeps_alpha and frame.ndim == 3 and frame.shape[2] == 4:
+            frame = np.ascontiguousarray(to_uint8(png_frame(frame)))
+        else:
+            self.alpha_dropped |= frame.ndim == 3 and frame.shape[2] == 4
+            frame = bgr8_frame(frame)
         size = (frame.shape[1], frame.shape[0])
         if self.size is None:
             self.size = size

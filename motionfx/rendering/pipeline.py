@@ -557,6 +557,7 @@ def write_frames(
     time_base: Fraction | None = None,
     duration: Fraction | None = None,
     colour: media.Colour | None = None,
+    notes: list[str] | None = None,
 ) -> tuple[int, tuple[int, int] | None]:
     """Write one frame stream to every path of ``outputs`` at once.
 
@@ -610,6 +611,11 @@ def write_frames(
             for writer in writers:
                 if duration is not None:
                     writer.end_time = duration
+                if writer.alpha_dropped and notes is not None:
+                    notes.append(
+                        f"{writer.path}: its format has no alpha: the frames were composited "
+                        "over black (alpha is kept in .webm VP9, .webp, .apng and PNG frames)"
+                    )
             return writers[0].frames_written, writers[0].size
     finally:
         if progress is not None:
@@ -820,6 +826,7 @@ def _render_stream(
             time_base=source.time_base if keep_times else None,
             duration=source.duration,
             colour=source.colour,
+            notes=notes,
         )
     finally:
         source.close()
