@@ -82,6 +82,7 @@ test-integrations: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_green.py
 	$(PY) benchmarks/bench_affine.py
+	$(PY) benchmarks/bench_oversample.py
 	$(PY) benchmarks/bench_render.py
 	$(PY) benchmarks/bench_formats.py
 	$(PY) benchmarks/bench_batch.py
@@ -112,6 +113,7 @@ gallery: $(STAMP)
 figures: $(STAMP)
 	$(PY) -c "import matplotlib" 2>/dev/null || $(PY) -m pip install --quiet -e '.[docs]'
 	$(PY) docs/make_figures.py
+	$(PY) docs/make_aliasing_figure.py
 
 # docs/capture.png: the README's picture of motion capture (needs the docs extra).
 .PHONY: capture-figure

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from motionfx import Flow1D, green_filter, green_filter_1d
+from motionfx import Flow1D, exact_warp, green_filter, green_filter_1d
 from motionfx.engine.baselines import apply_method
 from motionfx.engine.oversample import MAX_FACTOR, green_filter_oversampled, spline_upsample
 
@@ -68,6 +68,39 @@ def test_fine_texture_near_a_zoom_outs_fixed_point(flow):
     assert abs(plain_warp - plain_cont) < 0.003  # not the transfer function: the reading
     assert over_warp < plain_warp / 4.5  # measured 5.2-6.9 times smaller
     assert over_cont < 0.016
+    # the exact warp (linear interpolation) has the same error to 4 digits: the reading's
+    xu = flow.fixed_point
+    near = np.abs(X - xu) <= 3
+    warp = [
+        np.mean(
+            (
+                exact_warp(_sine(X, 0.3, p)[None, :], x=flow)[0]
+                - _sine(xu + (X - xu) / (1.0 + flow.u1), 0.3, p)
+            )[near]
+            ** 2
+        )
+        for p in PHASES
+    ]
+    assert abs(np.sqrt(np.mean(warp)) - plain_warp) < 0.001
+
+
+def test_more_samples_per_pixel_do_better():
+    """u1 = -3/64 off a sample, 0.3 c/px within 3 px: measured 0.086 (plain), 0.041 (2),
+    0.0137 (4), 0.0044 (8); and a zoom-in and a sub-pixel uniform flow show the same error."""
+    flow = ZOOM_OUTS[2]
+    errors = [_rms_near(flow, 0.3, k)[0] for k in (1, 2, 4, 8)]
+    assert errors[1] < errors[0] / 1.8 and errors[2] < errors[1] / 2.5
+    assert errors[3] < errors[2] / 2.5
+    zoom_in = Flow1D(-0.0625 * 128.37, 0.0625)
+    plain, over = _rms_near(zoom_in, 0.3, 1)[1], _rms_near(zoom_in, 0.3, 4)[1]
+    assert plain > 0.09 and over < plain / 5  # measured 0.101 and 0.0142
+    inner = (X > 20) & (X < N - 20)
+    row = _sine(X, 0.3, 0.4)[None, :]
+    cont = _continuous(Flow1D(0.4), 0.3, 0.4)
+    plain_u = np.sqrt(np.mean((green_filter(row, x=Flow1D(0.4))[0] - cont)[inner] ** 2))
+    over_u = green_filter_oversampled(row, x=Flow1D(0.4), factor=4)[0]
+    over_u = np.sqrt(np.mean((over_u - cont)[inner] ** 2))
+    assert plain_u > 0.2 and over_u < plain_u / 8  # measured 0.229 and 0.019 (8 phases)
 
 
 @pytest.mark.parametrize(
@@ -91,6 +124,26 @@ def test_band_limited_input_is_unchanged(flow):
             if f == 0.05:
                 cont = _continuous(flow, f, phase)
                 assert np.sqrt(np.mean((over - cont)[inner] ** 2)) < 5e-4
+
+
+def test_the_spline_is_scipys():
+    """The compiled prefilter gives scipy.ndimage's quintic coefficients (mode="mirror"), the
+    lines short and long, and the fine samples are scipy's spline evaluated at j/4."""
+    from scipy import ndimage
+
+    from motionfx.engine import oversample
+
+    rng = np.random.default_rng(7)
+    for n in (2, 3, 5, 40, 300):
+        a = rng.random((n, 5))
+        coef = a.copy()
+        oversample._prefilter(coef, oversample._POLES)
+        ref = ndimage.spline_filter1d(a, order=5, axis=0, mode="mirror")
+        assert np.abs(coef - ref).max() < 1e-12
+    line = rng.random(50)
+    fine = spline_upsample(line, 4)
+    ref = ndimage.map_coordinates(line, [np.arange(197) / 4], order=5, mode="mirror")
+    assert np.abs(fine - ref).max() < 1e-12
 
 
 def test_what_the_operator_keeps():

@@ -590,7 +590,7 @@ ERRORS = [
         BASE + "options:\n  green: {sigma: 1}\n",
         11,
         "options.green.sigma",
-        ("allowed: none",),
+        ("allowed: oversample",),
     ),
     (
         "name not a string",

@@ -14,9 +14,10 @@ the pass, plus the spline.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
-from scipy import ndimage
 
+from . import jit
 from .flow import Flow1D
 from .green import green_filter, green_filter_1d
 from .imaging import check_image, restore_dtype, row_flow
@@ -66,33 +67,114 @@ def spline_upsample(a: np.ndarray, factor: int, axis: int = -1) -> np.ndarray:
     """
     a = np.asarray(a)
     dt = np.float64 if a.dtype == np.float64 else np.float32
-    a = np.moveaxis(a.astype(dt, copy=False), axis, 0)
-    n = a.shape[0]
-    if factor == 1 or n < 2:
-        return np.moveaxis(a.copy(), 0, axis)
-    coef = ndimage.spline_filter1d(a, order=5, axis=0, mode="mirror", output=np.float64)
-    # two coefficients before the first sample, three after the last (np.pad repeats the
-    # reflection for lines shorter than the pad)
-    coef = np.pad(coef, [(2, 3)] + [(0, 0)] * (a.ndim - 1), mode="reflect")
-    fine = np.empty((factor * (n - 1) + 1,) + a.shape[1:], dt)
-    for j in range(factor):
-        t = j / factor
-        count = n if j == 0 else n - 1
-        weights = _bspline5(t - np.arange(-2, 4))  # for coefficients k − 2 … k + 3
-        acc = np.zeros((count,) + a.shape[1:], np.float64)
-        for i, w in enumerate(weights):
-            if w != 0.0:
-                acc += w * coef[i : i + count]
-        fine[j::factor] = acc
+    axis = axis % max(a.ndim, 1)
+    fine = _upsample_first(
+        np.ascontiguousarray(np.moveaxis(a.astype(dt, copy=False), axis, 0)), factor
+    )
     return np.moveaxis(fine, 0, axis)
 
 
+def _upsample_first(a: np.ndarray, factor: int) -> np.ndarray:
+    """:func:`spline_upsample` along axis 0 of a C-contiguous float array (each sample along
+    it a contiguous block, so every tap is one pass over memory)."""
+    n = a.shape[0]
+    if factor == 1 or n < 2:
+        return a.copy()
+    coef = np.array(a, order="C")
+    lanes = int(np.prod(a.shape[1:], dtype=np.int64))
+    _prefilter(coef.reshape(n, lanes), _POLES)
+    # two coefficients before the first sample, three after the last (np.pad repeats the
+    # reflection for lines shorter than the pad)
+    coef = np.pad(coef, [(2, 3)] + [(0, 0)] * (a.ndim - 1), mode="reflect")
+    fine = np.empty((factor * (n - 1) + 1,) + a.shape[1:], a.dtype)
+    # for fine sample k·factor + j: the weights of coefficients k − 2 … k + 3
+    weights = np.stack([_bspline5(j / factor - np.arange(-2, 4)) for j in range(factor)])
+    _polyphase(coef.reshape(n + 5, lanes), weights.astype(a.dtype), fine.reshape(-1, lanes))
+    return fine
+
+
+#: The poles of the quintic B-spline's interpolation filter (Unser, Aldroubi & Eden 1993).
+_POLES = np.array(
+    [
+        np.sqrt(135 / 2 - np.sqrt(17745 / 4)) + np.sqrt(105 / 4) - 13 / 2,
+        np.sqrt(135 / 2 + np.sqrt(17745 / 4)) - np.sqrt(105 / 4) - 13 / 2,
+    ]
+)
+
+jit.claim_cache_dir()
+
+
+@numba.njit(cache=True, nogil=True)
+def _prefilter(c, poles):  # pragma: no cover - compiled
+    """Samples → B-spline coefficients along axis 0 of the (n, lanes) array ``c``, in place:
+    a causal and an anticausal first-order recursion per pole, with the mirror-symmetric
+    extension about the end samples (c[−k] = c[k]), as ``scipy.ndimage.spline_filter1d``'s
+    ``mode="mirror"`` (a test compares them)."""
+    n, lanes = c.shape
+    gain = 1.0
+    for z in poles:
+        gain *= (1.0 - z) * (1.0 - 1.0 / z)
+    for k in range(n):
+        for q in range(lanes):
+            c[k, q] *= gain
+    first = np.empty(lanes, np.float64)
+    for z in poles:
+        # c+[0] = Σ_k z^k s_ext[k] / (1 − z^(2n−2)), s_ext the mirror-periodic extension
+        # (period 2n − 2); |z| ≤ 0.431, so 64 terms reach below 1e-23
+        first[:] = 0.0
+        zk = 1.0
+        for k in range(min(2 * n - 2, 64)):
+            src = k if k < n else 2 * n - 2 - k
+            for q in range(lanes):
+                first[q] += zk * c[src, q]
+            zk *= z
+        scale = 1.0 / (1.0 - z ** (2 * n - 2)) if 2 * n - 2 <= 64 else 1.0
+        for q in range(lanes):
+            c[0, q] = first[q] * scale
+        for k in range(1, n):
+            for q in range(lanes):
+                c[k, q] += z * c[k - 1, q]
+        last = z / (z * z - 1.0)
+        for q in range(lanes):
+            c[n - 1, q] = last * (c[n - 1, q] + z * c[n - 2, q])
+        for k in range(n - 2, -1, -1):
+            for q in range(lanes):
+                c[k, q] = z * (c[k + 1, q] - c[k, q])
+
+
+@numba.njit(cache=True, nogil=True)
+def _polyphase(coef, weights, out):  # pragma: no cover - compiled
+    """out[k·K + j] = Σ_i weights[j, i]·coef[k + i] over the lanes (rows of the 2D arrays)."""
+    factor = weights.shape[0]
+    n = coef.shape[0] - 5
+    lanes = coef.shape[1]
+    for k in range(n):
+        for j in range(factor if k < n - 1 else 1):
+            w0, w1, w2 = weights[j, 0], weights[j, 1], weights[j, 2]
+            w3, w4, w5 = weights[j, 3], weights[j, 4], weights[j, 5]
+            row = k * factor + j
+            for q in range(lanes):
+                out[row, q] = (
+                    w0 * coef[k, q]
+                    + w1 * coef[k + 1, q]
+                    + w2 * coef[k + 2, q]
+                    + w3 * coef[k + 3, q]
+                    + w4 * coef[k + 4, q]
+                    + w5 * coef[k + 5, q]
+                )
+
+
+jit.release_cache_dir()
+jit.announce(_prefilter, _polyphase)
+
+
 def _pass(a: np.ndarray, flow: Flow1D, axis: int, factor: int) -> np.ndarray:
-    fine = spline_upsample(a, factor, axis)
-    out = green_filter_1d(fine, Flow1D(factor * flow.u0, flow.u1), axis=axis)
-    index = [slice(None)] * a.ndim
-    index[axis] = slice(None, None, factor)
-    return np.ascontiguousarray(out[tuple(index)])
+    """One pass along ``axis`` on the fine grid, the axis moved first so that the lines'
+    samples are contiguous blocks (the kernels' fast layout, lanes innermost)."""
+    first = np.ascontiguousarray(np.moveaxis(a, axis, 0))
+    fine = _upsample_first(first, factor)
+    out = green_filter_1d(fine, Flow1D(factor * flow.u0, flow.u1), axis=0)
+    return np.moveaxis(out[::factor], 0, axis)
 
 
 def green_filter_oversampled(
@@ -154,4 +236,4 @@ def green_filter_oversampled(
     work = image.astype(np.float64 if image.dtype == np.float64 else np.float32)
     for flow, axis in moves:
         work = _pass(work, row_flow(flow, image.shape[0]) if axis == 0 else flow, axis, factor)
-    return restore_dtype(work, image.dtype, overwrite=True)
+    return restore_dtype(np.ascontiguousarray(work), image.dtype, overwrite=True)
