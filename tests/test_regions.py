@@ -96,6 +96,43 @@ def test_a_region_scales_with_the_input_in_the_y_up_frame(tmp_path):
     assert twice.sum() == 20 * 10 and twice[118:, :20].all()
 
 
+@pytest.mark.parametrize(
+    "shape",
+    [
+        "ellipse: [20, 30, 6, 6]",
+        "rect: [14, 24, 13, 13]",
+        "polygon: [[14, 24], [26, 24], [26, 36], [14, 36]]",
+    ],
+    ids=["ellipse", "rect", "polygon"],
+)
+@pytest.mark.parametrize("size", [(256, 256), (37, 53)], ids=["4x", "shrunk"])
+def test_a_region_stays_on_the_fixed_point_at_any_size(tmp_path, shape, size):
+    """Regions scale as the flows' fixed points do, as pixel centres ((p + 1/2)·s - 1/2,
+    issue 26): a shape centred on (x_U, y_V) = (20, 30) at 64x64 stays centred on the
+    scheduled fixed point at 4x (81.5, 121.5), where scaling by x·s put it 1.5 px off, and when
+    shrunk. Each shape is symmetric about (20, 30), so its mask's centroid is its centre. (The
+    rect's old rule was already right where its scaled edges are whole numbers, as at 4x.)"""
+    path = write_preset(
+        tmp_path,
+        f"region: {{{shape}}}\nframes: [{{x: {{u0: 2, x_U: 20}}, y: {{v0: 2, y_V: 30}}}}]\n",
+        size=(64, 64),
+    )
+    preset = load_preset(path)
+    frame = preset.schedule(size)[0]
+    mask = region_mask(preset.layers[0].region, size, (64, 64)).astype(np.float64)
+    w, h = size
+    x = np.arange(w)[None, :]
+    y = (h - 1 - np.arange(h))[:, None]
+    centroid = ((mask * x).sum() / mask.sum(), (mask * y).sum() / mask.sum())
+    # half a pixel of asymmetry where scaled edges fall between pixel centres, and for
+    # cv2.fillPoly, which takes in both pixels of an edge on a tie (measured 82.0 at 4x)
+    tol = 0.02 if size == (256, 256) and "polygon" not in shape else 0.5
+    assert centroid[0] == pytest.approx(frame.x.fixed_point, abs=tol)
+    assert centroid[1] == pytest.approx(frame.y.fixed_point, abs=tol)
+    if size == (256, 256):
+        assert frame.x.fixed_point == 81.5 and frame.y.fixed_point == 121.5
+
+
 def test_the_feather_is_a_smoothstep_over_its_width():
     from motionfx.presets import Region
 

@@ -8,10 +8,12 @@ x..x+w−1, y..y+h−1: (x, y) is the bottom-left pixel, w and h pixel counts), 
 [[x, y], ...]`` (simple, at least 3 points) or ``mask: file.png`` (white = effect, a grey level
 a partial effect, black none), with an optional ``feather`` in reference pixels.
 
-On an image of another size every coordinate is scaled as the flows' fixed points are
-(x by W/W_ref, y by H/H_ref, no offset), the feather by the geometric mean of the two scales,
-and a mask image (which must be ``reference_size`` exactly: another size is refused when the
-preset loads) is resized with area averaging (shrinking) or bilinear interpolation (enlarging).
+On an image of another size every position is scaled as the flows' fixed points are, as a
+pixel centre: p' = (p + ½)·s − ½ with s = W/W_ref along x and H/H_ref along y (a rect's edges,
+half a pixel outside its first and last pixel centres, the same way), lengths (radii) by s, the
+feather by the geometric mean of the two scales, and a mask image (which must be
+``reference_size`` exactly: another size is refused when the preset loads) is resized with area
+averaging (shrinking) or bilinear interpolation (enlarging), which align pixel centres alike.
 
 :func:`region_mask` rasterises a region at a size: float32 in [0, 1], exactly 1 inside the
 shape (or the mask's white), exactly 0 farther than the feather from it.
@@ -129,20 +131,24 @@ def region_mask(
     mask: np.ndarray
     if region.shape == "ellipse":
         cx, cy, rx, ry = region.values
+        cx, cy = (cx + 0.5) * sx - 0.5, (cy + 0.5) * sy - 0.5  # pixel centres, as x_U
         # a radius far below a pixel overflows the quotient to inf: outside, as it should be
         with np.errstate(over="ignore"):
-            inside = ((x - cx * sx) / (rx * sx)) ** 2 + ((y - cy * sy) / (ry * sy)) ** 2 <= 1.0
+            inside = ((x - cx) / (rx * sx)) ** 2 + ((y - cy) / (ry * sy)) ** 2 <= 1.0
         mask = inside.astype(np.float32)
     elif region.shape == "rect":
         rx0, ry0, rw, rh = region.values
-        # the pixel centres x..x+w (excluded), y..y+h: integers give w x h pixels
-        inside_x = (x >= rx0 * sx) & (x < (rx0 + rw) * sx)
-        inside_y = (y >= ry0 * sy) & (y < (ry0 + rh) * sy)
+        # the pixels x..x+w-1, y..y+h-1 span [x - 1/2, x + w - 1/2) (and along y), edges
+        # scaled as e' = (e + 1/2)·s - 1/2: a pixel centre c is inside when c + 1/2 is in
+        # [x·s, (x + w)·s); integers give w x h pixels at s = 1
+        inside_x = (x + 0.5 >= rx0 * sx) & (x + 0.5 < (rx0 + rw) * sx)
+        inside_y = (y + 0.5 >= ry0 * sy) & (y + 0.5 < (ry0 + rh) * sy)
         mask = (inside_x & inside_y).astype(np.float32)
     elif region.shape == "polygon":
         shift = 8  # sub-pixel corners: 1/256 px
         corners = np.array(
-            [[px * sx, height - 1 - py * sy] for px, py in region.points], dtype=np.float64
+            [[(px + 0.5) * sx - 0.5, height - 0.5 - (py + 0.5) * sy] for px, py in region.points],
+            dtype=np.float64,
         )
         canvas = np.zeros((height, width), np.uint8)
         cv2.fillPoly(canvas, [np.round(corners * (1 << shift)).astype(np.int32)], 1, shift=shift)
