@@ -114,6 +114,7 @@ figures: $(STAMP)
 	$(PY) -c "import matplotlib" 2>/dev/null || $(PY) -m pip install --quiet -e '.[docs]'
 	$(PY) docs/make_figures.py
 	$(PY) docs/make_aliasing_figure.py
+	$(PY) docs/make_border_figure.py
 
 # docs/capture.png: the README's picture of motion capture (needs the docs extra).
 .PHONY: capture-figure
