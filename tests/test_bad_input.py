@@ -963,3 +963,91 @@ def test_bad_region_layer_ease_or_time(files, tmp_path, case):
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*before, "folder.png"])
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
     assert list((tmp_path / "folder.png").iterdir()) == []
+
+
+# ------------------------------------------- rotation, shear, u2, v1: the 2D affine flow (22)
+
+AFFINE_BAD = {
+    # id: (preset text after the head, needles); line 6 is the one after the head
+    "singular": (
+        "frames:\n  - {{}}\n  - {{u2: 1, v1: 1}}\n",
+        [":8:", "field 'frames[1].u2'", "singular or mirrors", "det(I + A) = 0"],
+    ),
+    "mirroring": (
+        "frames:\n  - {{u2: 1.5, v1: 1}}\n",
+        [":7:", "field 'frames[0].u2'", "mirrors the image", "det(I + A) = -0.5"],
+    ),
+    "rotation-past-a-quarter-turn": (
+        "frames:\n  - {{}}\n  - rotate: 120\n",
+        [":8:", "field 'frames[1].rotate'", "120 is outside -90 to 90", "quarter turn"],
+    ),
+    "rotation-past-90-with-the-keyframes-shear": (
+        "frames:\n  - {{}}\n  - {{rotate: 80, u2: -0.5}}\n",
+        [":8:", "field 'frames[1].rotate'", "whole motion", "rotates by 106.565°", "at most ±90°"],
+    ),
+    "rotation-nan": (
+        "frames:\n  - {{}}\n  - rotate: .nan\n",
+        [":8:", "field 'frames[1].rotate'", "finite"],
+    ),
+    "shear-scale-out-of-range": (
+        "frames:\n  - {{}}\n  - shear: 80\n",
+        [":8:", "field 'frames[1].shear'", "scale along", "outside (2 - 2*sqrt(2), 2)"],
+    ),
+    "cross-term-out-of-range": (
+        "frames:\n  - {{v1: -2.5}}\n",
+        [":7:", "field 'frames[0].v1'", "-2.5 is outside -2 to 2"],
+    ),
+    "center-without-rotate": (
+        "frames:\n  - {{center: [4, 4], u2: 0.1}}\n",
+        [":7:", "field 'frames[0].center'", "centre of rotate and shear"],
+    ),
+    "center-not-a-point": (
+        "frames:\n  - {{rotate: 3, center: [4]}}\n",
+        [":7:", "field 'frames[0].center'", "must be [x, y]"],
+    ),
+    "tween-through-a-singular-map": (
+        "frames:\n  - {{u2: 2, v1: 0.2, tween: 3}}\n  - {{u2: 0.2, v1: 2}}\n",
+        [":7:", "field 'frames[0].tween'", "in-between 1 of 3", "singular or mirrors"],
+    ),
+    "method-that-cannot-rotate": (
+        "method: acha-peleg\nframes:\n  - {{}}\n  - rotate: 5\n",
+        [":6:", "field 'method'", "separable flows (x, y) only", "line 9 rotates"],
+    ),
+    "shutter-blur-with-a-rotation": (
+        "blur: shutter\nframes:\n  - {{}}\n  - rotate: 5\n",
+        [":6:", "field 'blur'", "does not follow yet"],
+    ),
+    "camera-and-rotate": (
+        "frames:\n  - {{camera: {{zoom: 1}}, rotate: 5}}\n",
+        [":7:", "field 'frames[0].rotate'", "camera: or flows", "not both"],
+    ),
+}
+# through the command line too (exit 2, nothing written); the rest loads in-process
+AFFINE_BAD_CLI = {"singular", "rotation-past-a-quarter-turn", "tween-through-a-singular-map"}
+
+
+@pytest.mark.parametrize("case", sorted(AFFINE_BAD))
+def test_bad_rotation_shear_or_cross_term(files, tmp_path, case):
+    from motionfx.errors import PresetError
+    from motionfx.presets import load_preset
+
+    text, needles = AFFINE_BAD[case]
+    preset = tmp_path / "bad.yaml"
+    preset.write_text((_HEAD + text).format(s=files.tiny))
+    with pytest.raises(PresetError) as caught:
+        load_preset(preset)
+    message = str(caught.value)
+    assert "\n" not in message and message.startswith(f"{preset}:"), message
+    for needle in needles:
+        assert needle in message, (needle, message)
+    if case in AFFINE_BAD_CLI:
+        before = {"bad.yaml": preset.read_bytes()}
+        user_error(run("render", preset, "-o", "out.mp4", cwd=tmp_path), str(preset), *needles)
+        assert_untouched(tmp_path, before)
+
+
+def test_a_method_that_cannot_rotate_is_refused_before_any_frame(tmp_path):
+    # --method overrides a preset that rotates: one line, exit 2, no output, no frame computed
+    proc = run("render", "spin", "--method", "martinsen", "-o", "spin.gif", cwd=tmp_path)
+    user_error(proc, "spin: method 'martinsen' renders separable flows (x, y) only", "green")
+    assert list(tmp_path.iterdir()) == []

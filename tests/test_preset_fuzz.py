@@ -23,6 +23,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from motionfx.engine.affine import affine_problem
 from motionfx.engine.flow import U1_MAX, U1_MIN
 from motionfx.errors import PresetError
 from motionfx.presets import MAX_FILE_BYTES, Preset, load_preset, region_mask, resolve_preset
@@ -160,6 +161,11 @@ TOP_KEYS = [
     "feather",
     "at",
     "ease",
+    "rotate",
+    "shear",
+    "center",
+    "u2",
+    "v1",
 ]
 
 keys = st.one_of(st.sampled_from(TOP_KEYS), st.text(max_size=8))
@@ -288,6 +294,17 @@ plausible = {
 _ROLE = dict(zip(("u0", "u1", "x_U", "v0", "v2", "y_V"), ("offset", "slope", "fixed") * 2))
 
 
+#: The affine keys with plausible values: rotate and shear in degrees (past their bounds too),
+#: u2 and v1 near the range the decomposition takes.
+AFFINE = {
+    "rotate": st.floats(-100, 100),
+    "shear": st.floats(-80, 80),
+    "u2": st.floats(-2.2, 2.2),
+    "v1": st.floats(-2.2, 2.2),
+    "center": None,
+}
+
+
 @st.composite
 def flow_presets(draw) -> str:
     """Well-formed presets whose flows take random, often extreme, values and key subsets."""
@@ -302,6 +319,14 @@ def flow_presets(draw) -> str:
             if draw(st.booleans()):
                 chosen = draw(st.lists(st.sampled_from(names), min_size=1, max_size=3, unique=True))
                 frame[axis] = {k: value(k) for k in chosen}
+        if draw(st.integers(0, 2)) == 2:  # the general 2D affine flow of eq. (16) (issue 22)
+            for key in draw(
+                st.lists(st.sampled_from(sorted(AFFINE)), min_size=1, max_size=4, unique=True)
+            ):
+                if key == "center":
+                    frame[key] = [draw(st.one_of(st.floats(-50, 250), extreme)) for _ in "xy"]
+                else:
+                    frame[key] = draw(st.one_of(AFFINE[key], AFFINE[key], extreme))
         if draw(st.booleans()):
             frame["tween"] = draw(st.one_of(st.integers(0, 4), st.integers(-2, 1002)))
         frames.append(frame)
@@ -496,6 +521,12 @@ def _check(path: Path, data: bytes) -> None:
             for flow in (frame.x, frame.y):
                 if flow is not None:
                     assert math.isfinite(flow.u0) and U1_MIN < flow.u1 < U1_MAX
+            affine = frame.affine_flow()
+            if affine is not None:  # a rotation or shear: a finite map
+                assert np.isfinite(affine[0]).all() and np.isfinite(affine[1]).all()
+        for frame in preset.layer_schedules()[0] if frames <= 5000 else ():
+            affine = frame.affine_flow()  # at the reference size, what the loader checked
+            assert affine is None or affine_problem(affine[0]) is None, frame
     for layer in preset.layers:
         assert layer.keyframes
         if layer.region is not None:

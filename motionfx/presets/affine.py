@@ -107,8 +107,7 @@ def parse_affine(
         raise doc.error(
             keys[first][1],
             f"{name}.{first}",
-            f"{problem}, with the keyframe's x and y (the Green's filter's decomposition "
-            "refuses it)",
+            f"the keyframe's whole motion (x, y, rotate, shear, u2, v1 together): {problem}",
         )
     return affine
 
