@@ -232,6 +232,7 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
         options=options,
         keyframes=keyframes,
         layers=layers,
+        text=doc.text,
         **camera,
     )
 

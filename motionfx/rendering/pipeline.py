@@ -155,18 +155,20 @@ class _Source:
     time_base: Fraction | None = None  # of a video's timestamps (kept in the output)
     duration: Fraction | None = None
     view_size: tuple[int, int] | None = None  # a viewport preset's requested size (--size)
+    colour: media.Colour | None = None  # a video's colour properties (kept in the output)
 
 
 def _open_source(
-    input, size, max_pixels, fps: float | None = None, viewport: bool = False
+    input, size, max_pixels, fps: float | None = None, viewport: bool = False, trim=None
 ) -> _Source:
     """The input as a frame source. ``fps`` resamples a video to that rate, keeping its
     duration (FFmpeg's ``-r``); for stills and sequences it is only the output's rate. With
-    ``viewport`` the frames keep their full resolution and ``size`` is the view's."""
+    ``viewport`` the frames keep their full resolution and ``size`` is the view's. ``trim``
+    (start, end) in seconds keeps that window of a video (:func:`motionfx.io.open_video`)."""
     if viewport:
         if size is not None:
             _open_source(np.zeros((1, 1), np.uint8), size, max_pixels)  # the pixel limit
-        source = _open_source(input, None, max_pixels, fps)
+        source = _open_source(input, None, max_pixels, fps, trim=trim)
         source.view_size = size
         return source
     # The pixel limit bounds the frames filtered, so it holds for a requested size too.
@@ -176,7 +178,12 @@ def _open_source(
             f"limit of {max_pixels} pixels (max_pixels)"
         )
     if hasattr(input, "read"):  # a stream (-i -): copied to a file first, removed at close
-        return _spooled(input, size, max_pixels, fps)
+        return _spooled(input, size, max_pixels, fps, trim)
+    if trim is not None and not _is_video_file(input):
+        raise InputError(
+            f"{_shown(input)}: trimming (-ss, -t, --to) is for a video input, not an image, "
+            "a sequence or frames in memory"
+        )
     if _is_container(input):
         return _container_source(input, size, max_pixels)
     if (isinstance(input, np.ndarray) and input.ndim == 4) or (
@@ -196,7 +203,7 @@ def _open_source(
         files = tuple(seq.files)
         return _Source(frames, (w, h), False, seq.frame_count, None, frames.close, (path, *files))
     if media.is_video(path):
-        video = media.open_video(path, max_pixels=max_pixels)
+        video = media.open_video(path, max_pixels=max_pixels, trim=trim)
         w, h = size or video.size
         timed = video.timed()
         count = video.frame_count
@@ -228,6 +235,7 @@ def _open_source(
             video.audio,
             None if fps is not None else video.time_base,
             video.duration,
+            colour=video.colour,
         )
     image = _resize(media.read_image(path, max_pixels=max_pixels), size)
     return _Source(
@@ -304,12 +312,16 @@ def _container_source(container, size, max_pixels) -> _Source:
     )
 
 
-def _spooled(stream, size, max_pixels, fps) -> _Source:
+def _shown(input) -> str:
+    return os.fsdecode(input) if isinstance(input, (str, bytes, Path)) else "the input"
+
+
+def _spooled(stream, size, max_pixels, fps, trim=None) -> _Source:
     from ..io.pipe import Spool
 
     spool = Spool(stream)
     try:
-        source = _open_source(spool.path, size, max_pixels, fps)
+        source = _open_source(spool.path, size, max_pixels, fps, trim=trim)
     except BaseException:
         spool.close()
         raise
@@ -335,6 +347,7 @@ def render_frames(
     max_pixels: int = DEFAULT_MAX_PIXELS,
     fps: float | None = None,
     timestamps: bool = False,
+    trim: tuple[float, float | None] | None = None,
 ) -> Iterator:
     """Generate the rendered frames of ``preset`` one at a time.
 
@@ -354,6 +367,13 @@ def render_frames(
     size : (W, H), optional
         Resize the input to this size first. The schedule is always scaled from the preset's
         ``reference_size`` to the size actually rendered.
+    fps : float, optional
+        The rate of frames without times (default the input's, else the preset's).
+    timestamps : bool, optional
+        Yield (frame, seconds) pairs.
+    trim : (float, float or None), optional
+        A video input's window [start, end) in seconds (FFmpeg's ``-ss``/``-to``), frame
+        accurate; times count from its first frame (:func:`motionfx.io.open_video`).
 
     Yields
     ------
@@ -379,6 +399,7 @@ def render_frames(
         max_pixels,
         fps,
         viewport=preset.uses_viewport,
+        trim=trim,
     )
     step = 1 / Fraction(fps or source.fps or preset.fps).limit_denominator(1_000_000)
     try:
@@ -536,13 +557,15 @@ class Encoding:
     """How outputs are encoded (see :func:`motionfx.io.open_writer`): ``codec`` and
     ``quality`` for .mp4/.webm (quality also for .webp), ``compression_level`` for PNG
     frames, ``audio`` False to drop an input video's audio, ``format`` the container of a
-    stream output (``-o -``: matroska, mp4, nut, yuv4mpegpipe)."""
+    stream output (``-o -``: matroska, mp4, nut, yuv4mpegpipe), ``pix_fmt`` a video's pixel
+    format (yuv420p, yuv420p10le)."""
 
     codec: str | None = None
     quality: float | None = None
     compression_level: int | None = None
     audio: bool = True
     format: str | None = None
+    pix_fmt: str | None = None
 
 
 def write_frames(
@@ -559,6 +582,7 @@ def write_frames(
     audio: media.AudioTrack | None = None,
     time_base: Fraction | None = None,
     duration: Fraction | None = None,
+    colour: media.Colour | None = None,
 ) -> tuple[int, tuple[int, int] | None]:
     """Write one frame stream to every path of ``outputs`` at once.
 
@@ -596,6 +620,8 @@ def write_frames(
                             audio=audio if video and encoding.audio else None,
                             time_base=time_base if video else None,
                             format=encoding.format if kind == media.PIPE else None,
+                            pix_fmt=encoding.pix_fmt,
+                            **(dict(colour=colour) if kind in media.VIDEO_KINDS else {}),
                         )
                     )
                 )
@@ -676,7 +702,7 @@ def _is_video_file(input) -> bool:
     return isinstance(input, (str, Path)) and not media.is_sequence(input) and media.is_video(input)
 
 
-def _render_still(preset, input, output, frame, method, size, overwrite, max_pixels):
+def _render_still(preset, input, output, frame, method, size, overwrite, max_pixels, trim=None):
     if output is None:
         output = Path("out") / f"{preset.name}-frame{frame}.png"
     if not isinstance(output, (str, Path)):
@@ -684,7 +710,11 @@ def _render_still(preset, input, output, frame, method, size, overwrite, max_pix
     media.check_image_output(output, overwrite=overwrite)  # before computing
     t0 = time.perf_counter()
     source = _open_source(
-        preset.sample if input is None else input, size, max_pixels, viewport=preset.uses_viewport
+        preset.sample if input is None else input,
+        size,
+        max_pixels,
+        viewport=preset.uses_viewport,
+        trim=trim,
     )
     try:
         media.check_not_input(output, list(source.paths))
@@ -718,6 +748,7 @@ def render_comparison(
     overwrite: bool = True,
     max_pixels: int = DEFAULT_MAX_PIXELS,
     encoding: Encoding = Encoding(),
+    trim: tuple[float, float | None] | None = None,
 ) -> RenderSummary:
     """Render a comparison video: every frame a labelled grid of the input and ``methods``
     on the same schedule frame (:func:`motionfx.rendering.compare.compare_grid`). Default output:
@@ -739,6 +770,7 @@ def render_comparison(
         max_pixels,
         lambda source: comparison_frames(preset, source, methods),
         encoding,
+        trim=trim,
     )
 
 
@@ -754,6 +786,7 @@ def _render_stream(
     make_frames,
     encoding=Encoding(),
     viewport=False,
+    trim=None,
 ):
     if fps is not None and not (MIN_FPS <= fps <= MAX_FPS):
         raise MotionfxError(f"fps must be from {MIN_FPS:g} to {MAX_FPS:g}, got {fps}")
@@ -770,7 +803,12 @@ def _render_stream(
         media.output_kind(path)  # an unsupported extension fails before the input is read
     t0 = time.perf_counter()
     source = _open_source(
-        preset.sample if input is None else input, size, max_pixels, fps, viewport=viewport
+        preset.sample if input is None else input,
+        size,
+        max_pixels,
+        fps,
+        viewport=viewport,
+        trim=trim,
     )
     notes = []
     try:
@@ -807,6 +845,7 @@ def _render_stream(
             audio=source.audio if encoding.codec not in ("mp4v", "mpeg4") else None,
             time_base=source.time_base if keep_times else None,
             duration=source.duration,
+            colour=source.colour,
         )
     finally:
         source.close()
