@@ -819,3 +819,43 @@ def test_scaled_flow_commutes_with_resizing():
     # (0.0625 reference px, the ramp's value) off
     old = np.abs(exact_warp(big, x=Flow1D(4 * flow.u0, flow.u1)) - expected)[:, inner].max()
     assert old == pytest.approx(0.0625, rel=1e-6)
+
+
+def test_text_given_to_the_loader_is_checked_as_the_file(tmp_path):
+    """``load_preset(path, text=...)`` (the studio's path: no temporary file) gives the same
+    preset, and the same one-line errors with the same lines, as the file holding the text;
+    a dict with ``path`` finds its relative sample where that file would."""
+    from motionfx.presets.build import load_preset as load_file
+    from motionfx.presets.build import preset_from_dict
+
+    good = (PRESETS_DIR / "both-eyes.yaml").read_text()
+    broken = [
+        good.replace("fps: ", "fps: -", 1),  # a field, on its own line
+        good + "\nframes: [\n",  # malformed YAML
+        "",  # empty
+        "a: " + "[" * 40 + "]" * 40 + "\n",  # too deep
+        "name: x\n" + "# padding\n" * 7000,  # larger than the bound
+        good.replace("u1: ", "u1: !!python/object/apply:os.system ", 1),  # a tag
+    ]
+    path = tmp_path / "mine" / "p.yaml"
+    path.parent.mkdir()
+    for text in [good, *broken]:
+        path.write_text(text)
+        try:
+            expected = load_file(path, check_sample=False)
+        except PresetError as exc:
+            expected = str(exc)
+        try:
+            got = load_file(path, check_sample=False, text=text)
+        except PresetError as exc:
+            got = str(exc)
+        if isinstance(expected, str):
+            assert got == expected and f"{path}:" in got
+        else:
+            assert repr(got.layers) == repr(expected.layers) and got.sample == expected.sample
+    path.unlink()  # the path itself is never read
+    with pytest.raises(PresetError, match=r"p\.yaml:\d+: field 'fps'"):
+        load_file(path, text=broken[0], check_sample=False)
+    data = {"name": "d", "sample": "../img.png", "reference_size": [8, 8], "fps": 12}
+    preset = preset_from_dict({**data, "frames": [{}]}, path=path, check_sample=False)
+    assert preset.sample == (tmp_path / "img.png").resolve()

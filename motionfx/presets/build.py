@@ -48,13 +48,13 @@ from .fields import (
     _string,
 )
 from .keyframes import Keyframe
-from .loading import _check_tree, _compose, _Doc, compose_mapping
+from .loading import _check_tree, _compose, _Doc, compose_mapping, compose_text
 from .model import Layer, Preset
 from .regions import optional_region
 from .schedule import EASES, parse_at, place_keyframes
 
 
-def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
+def load_preset(path: str | Path, *, check_sample: bool = True, text: str | None = None) -> Preset:
     """Load and validate a preset file.
 
     Parameters
@@ -64,6 +64,10 @@ def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
     check_sample : bool, optional
         Require the ``sample`` image to exist (default). A caller that renders another input
         may pass False.
+    text : str, optional
+        The file's YAML, given instead of read: checked as if ``path`` held it (errors name
+        ``path`` and the line of ``text``; a relative ``sample`` or ``mask`` is relative to
+        ``path``'s folder). ``path`` itself is not read.
 
     Returns
     -------
@@ -91,18 +95,27 @@ def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
     >>> preset = load_preset(PRESETS_DIR / "zoom-in.yaml")
     >>> preset.name, len(preset.schedule())
     ('zoom-in', 16)
+    >>> from motionfx.presets.build import load_preset as load_file   # this function
+    >>> text = (PRESETS_DIR / "zoom-in.yaml").read_text().replace("fps: 12", "fps: -1")
+    >>> load_file(PRESETS_DIR / "zoom-in.yaml", text=text)           # the text, not the file
+    Traceback (most recent call last):
+        ...
+    motionfx.errors.PresetError: .../zoom-in.yaml:...: field 'fps': must be from ...
     """
     path = Path(path).absolute()
     doc = _Doc(path)
-    root = _compose(doc, path, _TOP_KEYS)
+    root = _compose(doc, path, _TOP_KEYS) if text is None else compose_text(doc, text, _TOP_KEYS)
     _check_tree(doc, root)
     return _build(doc, root, path, check_sample)
 
 
-def preset_from_dict(data: dict, *, check_sample: bool = True) -> Preset:
+def preset_from_dict(
+    data: dict, *, check_sample: bool = True, path: str | Path | None = None
+) -> Preset:
     """Build a preset from a plain dict, validated exactly as a file (the same keys, bounds and
     messages, naming the key: ``preset (a dict): field 'frames[0].x.u1': ...``). A relative
-    ``sample`` is relative to the current folder.
+    ``sample`` or ``mask`` is relative to the folder of ``path`` (the file the dict stands
+    for; not read), or to the current folder.
 
     Examples
     --------
@@ -113,7 +126,8 @@ def preset_from_dict(data: dict, *, check_sample: bool = True) -> Preset:
     ('mine', 2)
     """
     doc, root = compose_mapping(data)
-    return _build(doc, root, Path.cwd() / "<dict>", check_sample)
+    where = Path.cwd() / "<dict>" if path is None else Path(path).absolute()
+    return _build(doc, root, where, check_sample)
 
 
 def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:

@@ -88,12 +88,19 @@ def compose_mapping(data: dict) -> tuple[_Doc, Node]:
     """A preset given as a dict, turned into the node tree a file would compose to, within the
     same bounds; its errors name the key."""
     doc = _MappingDoc(Path("<dict>"))
-    text = yaml.safe_dump(_plain(dict(data)), sort_keys=False, allow_unicode=True)
+    # libyaml's emitter and composer when PyYAML has them (ten times faster than the Python
+    # ones: the studio loads a preset per edit). Safe here as it would not be for a file: the
+    # text is PyYAML's own dump of plain data, nested at most MAX_DEPTH deep (_plain), so it
+    # composes, and libyaml's recursive composer stays shallow; tags are resolved in Python
+    # either way, so the tree is the one the Python composer gives.
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    loader = getattr(yaml, "CSafeLoader", _BoundedLoader)
+    text = yaml.dump(_plain(dict(data)), Dumper=dumper, sort_keys=False, allow_unicode=True)
     if len(text.encode()) > MAX_FILE_BYTES:
         raise PresetError(
             f"preset (a dict): larger than {MAX_FILE_BYTES} bytes as YAML; a preset is small"
         )
-    root = yaml.compose(text, Loader=_BoundedLoader)
+    root = yaml.compose(text, Loader=loader)
     _check_tree(doc, root)
     return doc, root
 
@@ -124,6 +131,19 @@ def _compose(doc: _Doc, path: Path, top_keys: tuple[str, ...]) -> Node:
         raise PresetError(f"{path}: cannot read the preset ({exc.strerror})") from None
     except ValueError as exc:  # a NUL byte in the path (from the API; argv cannot hold one)
         raise PresetError(f"{str(path)!r}: not a usable path ({exc})") from None
+    return compose_text(doc, text, top_keys)
+
+
+def compose_text(doc: _Doc, text: str, top_keys: tuple[str, ...]) -> Node:
+    """The node tree of ``text``, a preset's YAML, composed as if read from the file
+    ``doc.path`` (errors name it and the line of ``text``), within the same bounds."""
+    path = doc.path
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_FILE_BYTES:
+        raise doc.error(
+            None,
+            None,
+            f"the file is larger than {MAX_FILE_BYTES} bytes; a preset is a small text file",
+        )
     try:
         root = yaml.compose(text, Loader=_BoundedLoader)
     except _TooDeep as exc:
