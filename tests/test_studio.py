@@ -1,8 +1,11 @@
 """motionfx studio: its refusals over raw HTTP, saving (bytes, comments, overwrite), the
-preview against the engine's render of the saved file, stale previews, Ctrl-C, the extra.
+preview against the engine's render of the saved file, mask regions, stale previews, Ctrl-C
+and --open, the extra.
 
-The server runs in a thread of the test (uvicorn on a port the OS picks, 127.0.0.1) and is
-stopped by the test; every socket has a timeout.
+The server runs in a thread of the test process (uvicorn on a port the OS picks, 127.0.0.1) and
+is stopped at the end; one zoom-in server is shared by the tests that only send it requests
+(its document and stale-request state put back before each), the others start their own. Every
+socket has a timeout.
 """
 
 from __future__ import annotations
@@ -47,7 +50,9 @@ class Running:
             path.write_text(text)
         self.path = path
         self.original = path.read_bytes()
-        self.studio = Studio(StudioDocument.read(path), found.sample, out, bundled=copy_to is None)
+        bundled = copy_to is None and not isinstance(preset, Path)
+        self.studio = Studio(StudioDocument.read(path), found.sample, out, bundled=bundled)
+        self.clean = self.studio.document.plain()
         self.sock = bind(0)
         self.port = self.studio.port = self.sock.getsockname()[1]
         config = uvicorn.Config(build_app(self.studio), log_level="warning", lifespan="off")
@@ -116,11 +121,23 @@ class Running:
         assert status == 200
         return json.loads(body)["doc"]
 
+    def reset(self) -> Running:
+        """The document as read, no stale-request state, no preset cached."""
+        self.studio.document.update(self.clean)
+        self.studio._latest.clear()
+        self.studio._loaded = None
+        return self
+
+
+@pytest.fixture(scope="module")
+def _shared(tmp_path_factory):
+    with Running("zoom-in", tmp_path_factory.mktemp("shared") / "out") as running:
+        yield running
+
 
 @pytest.fixture
-def studio(tmp_path):
-    with Running("zoom-in", tmp_path / "out") as running:
-        yield running
+def studio(_shared):
+    return _shared.reset()
 
 
 def test_the_page_and_the_api_want_the_token(studio):
@@ -177,8 +194,8 @@ def test_paths_out_of_the_folders_are_refused(studio, tmp_path):
     assert status == 403
     for target in ("/static/../server.py", "/static/..%2Fserver.py", "/static/document.py"):
         assert studio.request("GET", target)[0] in (403, 404), target
-    assert not list(tmp_path.rglob("evil*"))
-    assert not (tmp_path / "out").exists()
+    out = studio.studio.out_dir
+    assert not list(out.parent.rglob("evil*")) and not list(out.parent.rglob("*.yaml"))
 
 
 def test_oversized_bodies_are_refused(studio):
@@ -269,14 +286,14 @@ def test_the_preview_is_the_render_of_the_saved_file_bit_for_bit(tmp_path):
     assert not np.array_equal(preview, s.studio.small(200))  # the frame moved
 
 
-def test_the_render_button_writes_the_output_with_its_progress(studio, tmp_path):
+def test_the_render_button_writes_the_output_with_its_progress(studio):
     import av
 
     doc = studio.doc()
     status, _, body = studio.post("/api/render", {"doc": doc, "format": "gif"})
     assert status == 202, body
     target = Path(json.loads(body)["output"])
-    assert target == tmp_path / "out" / "zoom-in.gif"
+    assert target == studio.studio.out_dir / "zoom-in.gif"
     deadline = time.monotonic() + 60
     while True:
         job = json.loads(studio.request("GET", "/api/render")[2])
@@ -312,10 +329,19 @@ def test_without_the_extra_it_says_how_to_install_it(monkeypatch, capsys):
     ]
 
 
-def test_ctrl_c_stops_it_in_one_line(tmp_path):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+def test_open_shows_the_url_with_its_token_and_ctrl_c_stops_it_in_one_line(tmp_path):
+    # --open: the web browser is $BROWSER (Python's webbrowser), here a script that records
+    # what it was asked to open
+    record = tmp_path / "opened.txt"
+    browser = tmp_path / "browser.py"
+    browser.write_text(
+        f"#!{sys.executable}\nimport sys\n"
+        f"with open({str(record)!r}, 'a') as f:\n    f.write(repr(sys.argv[1:]) + '\\n')\n"
+    )
+    browser.chmod(0o755)
+    env = dict(os.environ, PYTHONPATH=str(ROOT), BROWSER=str(browser))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "motionfx", "studio", "zoom-in", "-o", str(tmp_path)],
+        [sys.executable, "-m", "motionfx", "studio", "zoom-in", "-o", str(tmp_path), "--open"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -325,18 +351,93 @@ def test_ctrl_c_stops_it_in_one_line(tmp_path):
     try:
         line = proc.stdout.readline()  # the URL, once it listens
         assert line.startswith("motionfx studio: http://127.0.0.1:"), line
-        assert "token=" in line
+        url = line.split(": ", 1)[1].strip()
+        assert "?token=" in url and len(url.split("?token=")[1]) >= 40
+        deadline = time.monotonic() + 60
+        while not (record.exists() and record.read_text().endswith("\n")):
+            assert time.monotonic() < deadline, "the browser was not started within 60 s"
+            time.sleep(0.05)
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+    assert record.read_text().splitlines() == [repr([url])]  # that URL, once, nothing else
     assert proc.returncode == 130
     assert err.strip().splitlines()[-1:] == ["motionfx: interrupted"]
     assert [e for e in err.strip().splitlines() if "compiling" not in e] == [
         "motionfx: interrupted"
     ]
+
+
+def _mask_preset(folder: Path) -> Path:
+    """both-eyes in a user's folder, its left eye's region a mask image in masks/ beside it."""
+    found = resolve_preset("both-eyes")
+    (folder / "masks").mkdir(parents=True)
+    mask = np.zeros((240, 240), np.uint8)
+    cv2.ellipse(mask, (84, 239 - 141), (17, 10), 0, 0, 360, 255, -1)  # row 98: y up
+    cv2.imwrite(str(folder / "masks" / "left.png"), mask)
+    text = found.path.read_text().replace("../samples/", f"{found.sample.parent.as_posix()}/")
+    old = "region: {ellipse: [84, 141, 17, 10], feather: 5}"
+    assert old in text
+    path = folder / "both-eyes.yaml"
+    path.write_text(text.replace(old, "region: {mask: masks/left.png, feather: 3}"))
+    return path
+
+
+def test_a_mask_region_is_previewed_and_its_path_kept_right_on_save(tmp_path):
+    path = _mask_preset(tmp_path / "mine")
+    out = tmp_path / "out"
+    with Running(path, out) as s:
+        doc = s.doc()
+        assert doc["layers"][0]["region"]["mask"] == "masks/left.png"
+        doc["layers"][0]["frames"][1]["x"]["x_U"] = 90
+        status, headers, png = s.post("/api/preview", {"doc": doc, "frame": 4, "longest": 200})
+        assert status == 200, png
+        preview = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_UNCHANGED)
+        for folder, name in (("out", "m.yaml"), ("preset", "m.yaml")):
+            status, _, body = s.post("/api/save", {"doc": doc, "folder": folder, "name": name})
+            assert status == 200, body
+        # without its mask the layer covers the whole frame: another picture
+        unmasked = json.loads(json.dumps(doc))
+        del unmasked["layers"][0]["region"]
+        status, _, other = s.post("/api/preview", {"doc": unmasked, "frame": 4, "longest": 200})
+        assert status == 200 and other != png
+    h, w = preview.shape[:2]
+    moved = os.path.relpath(tmp_path / "mine" / "masks" / "left.png", out)
+    assert f"mask: {moved}" in (out / "m.yaml").read_text()  # rebased beside the copy
+    assert "mask: masks/left.png" in (tmp_path / "mine" / "m.yaml").read_text()
+    for saved in (out / "m.yaml", tmp_path / "mine" / "m.yaml"):
+        assert load_preset(saved).layers[0].region.path == tmp_path / "mine/masks/left.png"
+        render(saved, output=tmp_path / "f4.png", frame=4, size=(w, h))
+        assert np.array_equal(preview, cv2.imread(str(tmp_path / "f4.png"), cv2.IMREAD_UNCHANGED))
+
+
+def test_a_mask_outside_the_studios_folders_is_refused_before_it_is_read(tmp_path):
+    path = _mask_preset(tmp_path / "mine")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "m.png").write_bytes((tmp_path / "mine/masks/left.png").read_bytes())
+    (tmp_path / "mine" / "link.png").symlink_to(elsewhere / "m.png")
+    with Running(path, tmp_path / "out") as s:
+        doc = s.doc()
+        for value in ("../elsewhere/m.png", str(elsewhere / "m.png"), "link.png"):
+            doc["layers"][1]["region"] = {"mask": value}
+            status, _, body = s.post("/api/preview", {"doc": doc, "frame": 4, "longest": 64})
+            assert status == 422, (value, body)
+            error = json.loads(body)["error"]
+            assert "outside the folders the studio reads" in error and "\n" not in error
+            assert f"{path}:" in error and "field 'layers[1].region.mask'" in error
+            line = int(error.split(f"{path}:")[1].split(":")[0])
+            assert "mask:" in s.studio.document.text().splitlines()[line - 1]
+            for route, extra in (
+                ("/api/save", {"folder": "out", "name": "x.yaml"}),
+                ("/api/render", {"format": "gif"}),
+            ):
+                status, _, body = s.post(route, {"doc": doc, **extra})
+                assert status == 422 and b"outside the folders" in body, (route, body)
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_camera_presets_preview_is_its_render_at_that_size(tmp_path):

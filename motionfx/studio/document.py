@@ -7,19 +7,21 @@ keeps its comments, its key order, its flow or block style and the spelling of i
 exactly (ruamel.yaml re-wraps a long flow sequence: the bytes are kept rather than a dump
 that means the same). It is checked by the loader itself, :func:`motionfx.load_preset`, so
 the page shows the loader's one-line errors and a preview is what ``motionfx render`` makes.
+No temporary file: the loader takes the text, or the data, as if it were the file.
 """
 
 from __future__ import annotations
 
 import io
 import math
-import tempfile
+import re
 import threading
 from pathlib import Path
 from typing import Any
 
 from ..errors import PresetError
-from ..presets import MAX_FILE_BYTES, Preset, load_preset
+from ..presets import MAX_FILE_BYTES, Preset
+from ..presets.build import load_preset, preset_from_dict
 
 #: Nesting of the JSON a page may send (a preset is at most 12 deep: ``presets.MAX_DEPTH``).
 MAX_JSON_DEPTH = 16
@@ -203,31 +205,73 @@ class StudioDocument:
             self._yaml.dump(tree, out)
             return out.getvalue()
 
-    def quick_text(self) -> str:
-        """The document's data in YAML by PyYAML's C emitter: the same values as
-        :meth:`text` (what the loader builds from it is equal), without the comments and
-        layout, in a fraction of the time of a round-trip dump (the preview's path; an error
-        is worded from :meth:`text`, whose lines are the file's)."""
-        import yaml
-
-        dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
-        with self._lock:
-            data = plain(self.tree)
-        return yaml.dump(data, Dumper=dumper, sort_keys=False, allow_unicode=True, width=4096)
-
-    def load(self, text: str | None = None) -> Preset:
-        """The document (or ``text``) loaded by :func:`motionfx.load_preset`, through a private
-        temporary file; errors name the document's own path. The sample is not opened (the
-        studio renders the image it was started with)."""
-        text = self.text() if text is None else text
-        shown = str(self.path) if self.path is not None else "untitled.yaml"
-        with tempfile.TemporaryDirectory(prefix="motionfx-studio-") as folder:
-            temp = Path(folder) / "studio-check.yaml"
-            temp.write_text(text, encoding="utf-8")
+    def line_of(self, field: str) -> int | None:
+        """The line (1-based) of ``field`` (``layers[1].region.mask``) in :meth:`text`."""
+        tree = _yaml().load(self.text())
+        parts = [int(p) if p.isdigit() else p for p in re.findall(r"[^.[\]]+", field)]
+        node = tree
+        for part in parts[:-1]:
             try:
-                return load_preset(temp, check_sample=False)
-            except PresetError as exc:
-                raise PresetError(str(exc).replace(str(temp), shown)) from None
+                node = node[part]
+            except (KeyError, IndexError, TypeError):
+                return None
+        try:
+            if isinstance(parts[-1], int):
+                return node.lc.item(parts[-1])[0] + 1
+            return node.lc.value(parts[-1])[0] + 1
+        except (AttributeError, KeyError, IndexError, TypeError):
+            return None
+
+    def where(self, folder: Path | None = None) -> Path:
+        """The file the document is checked as: its own path, or ``untitled.yaml`` in
+        ``folder`` (relative ``sample`` and ``mask`` paths are relative to its folder)."""
+        if self.path is not None:
+            return self.path
+        return (folder if folder is not None else Path.cwd()) / "untitled.yaml"
+
+    def load(self, text: str | None = None, where: Path | None = None) -> Preset:
+        """The document (or ``text``) loaded by the loader as if it were the file ``where``
+        (default :meth:`where`), which is not read: errors name it, with the lines of the
+        text. The sample is not opened (the studio renders the image it was started with);
+        a mask is."""
+        text = self.text() if text is None else text
+        return load_preset(where or self.where(), text=text, check_sample=False)
+
+    def load_data(self, data: Any = None, where: Path | None = None) -> Preset:
+        """The document's data (:meth:`plain`, or ``data``) loaded by the loader
+        (:func:`~motionfx.presets.build.preset_from_dict`, as if it were the file ``where``):
+        the same preset as :meth:`load` without a YAML dump of the comments and layout, in a
+        fraction of the time (the preview's path). Its errors name fields, not lines: the
+        caller words them again from :meth:`load`."""
+        data = self.plain() if data is None else data
+        return preset_from_dict(data, path=where or self.where(), check_sample=False)
+
+
+def mask_fields(data: Any) -> list[tuple[str, str]]:
+    """The ``mask:`` paths of a document's regions (the preset's, each layer's), with their
+    fields.
+
+    Examples
+    --------
+    >>> from motionfx.studio.document import mask_fields
+    >>> mask_fields({"layers": [{"region": {"ellipse": [1, 2, 3, 4]}},
+    ...                         {"region": {"mask": "eye.png", "feather": 2}}]})
+    [('layers[1].region.mask', 'eye.png')]
+    """
+    found: list[tuple[str, str]] = []
+    if not isinstance(data, dict):
+        return found
+    places = [("region", data.get("region"))]
+    if isinstance(data.get("layers"), list):
+        places += [
+            (f"layers[{i}].region", layer.get("region"))
+            for i, layer in enumerate(data["layers"])
+            if isinstance(layer, dict)
+        ]
+    for field, region in places:
+        if isinstance(region, dict) and isinstance(region.get("mask"), str):
+            found.append((f"{field}.mask", region["mask"]))
+    return found
 
 
 def _first(exc: BaseException) -> str:

@@ -5,8 +5,10 @@ header or the cookie the first page load sets), name this server in its ``Host``
 (``127.0.0.1:PORT`` or ``localhost:PORT``: no DNS rebinding) and, when it has an ``Origin``,
 come from this server's own origin (no cross-site requests); bodies are at most
 :data:`MAX_BODY` bytes. The studio reads only the preset file it was started on, the input
-image and its own static files, and writes only into the preset's folder (for a preset that
-is not bundled) and the output folder, under plain file names. Previews run one at a time;
+image, its own static files and the ``mask:`` images of the document inside the preset's folder
+or the output folder (any other is refused before it is read), and writes only into the
+preset's folder (for a preset that is not bundled) and the output folder, under plain file
+names. Previews run one at a time;
 a request overtaken by a newer one of the same channel is dropped (204), not queued; one
 full render at a time.
 """
@@ -40,7 +42,7 @@ from ..rendering.pipeline import (
     render_layers,
     write_frames,
 )
-from .document import StudioDocument
+from .document import StudioDocument, mask_fields
 
 #: Largest request body, bytes: a preset is at most 64 KiB of YAML; its JSON a few times that.
 MAX_BODY = 256 * 1024
@@ -131,25 +133,39 @@ def render_preview(
     return out, entries
 
 
-def _region_key(region, size, reference_size) -> tuple | None:
-    """What a region's mask depends on (None for a mask image: not cached)."""
+def _region_key(region, size, reference_size) -> tuple:
+    """What a region's mask depends on (a mask image: its pixels, as the loader read them)."""
     if region is None:
         return ("none",)
     if region.shape == "mask":
-        return None
+        pixels = region.mask
+        return ("mask", hash(pixels.tobytes()), pixels.shape, region.feather, tuple(size))
     return (region.shape, region.values, region.feather, tuple(size), tuple(reference_size))
 
 
-def rgba(image: np.ndarray) -> bytes | None:
+def rgba(image: np.ndarray) -> memoryview | None:
     """The bytes of an 8-bit frame as the page's canvas takes them (RGBA, row by row), or
-    None for another depth (sent as PNG)."""
+    None for another depth (sent as PNG). A view of the converted array, not a copy of it
+    (the HTTP layer copies it once into the response; a copy more took 2 to 7 ms at 640x360
+    on this machine, an allocation of fresh pages each time).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from motionfx.studio.server import rgba
+    >>> bytes(rgba(np.array([[[1, 2, 3]]], np.uint8)))   # BGR in, RGBA out
+    b'\\x03\\x02\\x01\\xff'
+    """
     if image.dtype != np.uint8:
         return None
     if image.ndim == 2:
-        return cv2.cvtColor(image, cv2.COLOR_GRAY2RGBA).tobytes()
-    if image.shape[2] == 4:
-        return cv2.cvtColor(image, cv2.COLOR_BGRA2RGBA).tobytes()
-    return cv2.cvtColor(image, cv2.COLOR_BGR2RGBA).tobytes()
+        code = cv2.COLOR_GRAY2RGBA
+    elif image.shape[2] == 4:
+        code = cv2.COLOR_BGRA2RGBA
+    else:
+        code = cv2.COLOR_BGR2RGBA
+    converted: Any = np.ascontiguousarray(cv2.cvtColor(image, code))
+    return memoryview(converted).cast("B")
 
 
 def _flow(flow) -> dict | None:
@@ -213,7 +229,7 @@ class Studio:
         self._lock = threading.Lock()  # the renderer: one preview at a time
         self._waiting = threading.BoundedSemaphore(MAX_WAITING)
         self._job_lock = threading.Lock()
-        self._loaded: tuple[str, Preset] | None = None  # the last text loaded, and its preset
+        self._loaded: tuple[str, Preset] | None = None  # the last data loaded, and its preset
         self._masks: dict[tuple, np.ndarray | None] = {}
 
     @property
@@ -226,6 +242,34 @@ class Studio:
         if size not in self._small:
             self._small[size] = resized(self.image, size)
         return self._small[size]
+
+    @property
+    def where(self) -> Path:
+        """The file the document is checked as (relative paths are relative to its folder):
+        its own, or untitled.yaml in the output folder, where it is saved."""
+        return self.document.where(self.out_dir)
+
+    def readable(self) -> list[Path]:
+        """The folders a mask may be read from: the preset's (or, untitled, the output
+        folder, where it is saved) and the output folder."""
+        return list(dict.fromkeys(p.resolve() for p in (self.where.parent, self.out_dir)))
+
+    def check_reads(self, data: Any, where: Path) -> None:
+        """Refuse, before the loader reads it, a ``mask:`` outside :meth:`readable`: the
+        studio reads only the preset's folder, the output folder and the input image."""
+        folders = self.readable()
+        for name, value in mask_fields(data):
+            try:
+                path = (where.parent / value).resolve()
+            except (OSError, ValueError):
+                continue  # the loader says why it is not a usable path
+            if not any(path == f or f in path.parents for f in folders):
+                line = self.document.line_of(name) or 1
+                raise PresetError(
+                    f"{where}:{line}: field '{name}': {path} is outside the folders the studio "
+                    f"reads ({', '.join(map(str, folders))}): put the mask in the preset's "
+                    "folder"
+                )
 
     def folders(self) -> dict[str, Path]:
         """The folders the studio may write into, by the names the page uses."""
@@ -259,13 +303,16 @@ class Studio:
                     return None
                 started = time.perf_counter()
                 self.document.update(data)
-                text = self.document.quick_text()
-                if self._loaded is None or self._loaded[0] != text:  # scrubbing: no reload
+                current = self.document.plain()
+                key = json.dumps(current)  # tells true from 1, and 64 from 64.0
+                if self._loaded is None or self._loaded[0] != key:  # scrubbing: no reload
+                    where = self.where
+                    self.check_reads(current, where)
                     try:
-                        loaded = self.document.load(text)
+                        loaded = self.document.load_data(current, where)
                     except PresetError:  # worded again with the lines of the file's own text
-                        loaded = self.document.load(self.document.text())
-                    self._loaded = (text, loaded)
+                        loaded = self.document.load(where=where)
+                    self._loaded = (key, loaded)
                 preset = self._loaded[1]
                 small = self.small(longest)
                 t0 = time.perf_counter()
@@ -273,7 +320,7 @@ class Studio:
                     preset, small, frame, method, self.masks(preset, small.shape[1::-1]), self.image
                 )
                 t1 = time.perf_counter()
-                pixels = rgba(out) if raw else None
+                pixels: bytes | memoryview | None = rgba(out) if raw else None
                 if pixels is None:
                     ok, encoded = cv2.imencode(".png", out, [cv2.IMWRITE_PNG_COMPRESSION, 1])
                     pixels = encoded.tobytes()
@@ -295,15 +342,12 @@ class Studio:
         found = []
         for layer in preset.layers:
             key = _region_key(layer.region, size, preset.reference_size)
-            if key is None or key not in self._masks:
+            if key not in self._masks:
                 mask = (
                     None
                     if layer.region is None
                     else region_mask(layer.region, size, preset.reference_size)
                 )
-                if key is None:
-                    found.append(mask)
-                    continue
                 if len(self._masks) > 64:
                     self._masks.clear()
                 self._masks[key] = mask
@@ -328,9 +372,10 @@ class Studio:
         target = base / name
         if target.is_symlink() or target.resolve().parent != base:
             raise PermissionError(f"{name}: a link out of {base}")
-        data = _rebased(data, self.document.path, base)
+        data = _rebased(data, self.where, base)
+        self.check_reads(data, target)
         text = self.document.text(data)
-        preset = self.document.load(text)  # refuse to save what does not load
+        preset = self.document.load(text, target)  # refuse to save what does not load
         del preset
         if target.exists() and not overwrite:
             raise FileExistsError(str(target))
@@ -342,6 +387,7 @@ class Studio:
     def start_render(self, data: Any, fmt: str, overwrite: bool) -> Path:
         if fmt not in RENDER_FORMATS:
             raise PermissionError(f"format {fmt[:20]!r}: one of {', '.join(RENDER_FORMATS)}")
+        self.check_reads(data, self.where)
         preset = self.document.load(self.document.text(data))
         target = self.out_dir / f"{preset.name}.{fmt}"
         if target.exists() and not overwrite:
@@ -379,16 +425,28 @@ class _Busy(Exception):
     pass
 
 
-def _rebased(data: Any, source: Path | None, folder: Path) -> Any:
-    """``data`` with a relative ``sample`` made relative to ``folder`` instead of the source
-    file's folder, so that a copy saved elsewhere still finds its image."""
-    if source is None or not isinstance(data, dict) or not isinstance(data.get("sample"), str):
-        return data
+def _rebased(data: Any, source: Path, folder: Path) -> Any:
+    """``data`` with its relative ``sample`` and ``mask:`` paths made relative to ``folder``
+    instead of the folder of ``source`` (the file the document was checked as), so that a
+    copy saved elsewhere still finds its images."""
     old = source.parent.resolve()
-    if old == folder or os.path.isabs(data["sample"]):
+    if old == folder or not isinstance(data, dict):
         return data
-    data = dict(data)
-    data["sample"] = Path(os.path.relpath(old / data["sample"], folder)).as_posix()
+
+    def moved(value: str) -> str:
+        if os.path.isabs(value):
+            return value
+        return Path(os.path.relpath(old / value, folder)).as_posix()
+
+    data = json.loads(json.dumps(data))  # a copy: the page's document is not changed
+    if isinstance(data.get("sample"), str):
+        data["sample"] = moved(data["sample"])
+    for name, value in mask_fields(data):
+        parts = [int(p) if p.isdigit() else p for p in re.findall(r"[^.[\]]+", name)]
+        node = data
+        for part in parts[:-1]:
+            node = node[part]
+        node[parts[-1]] = moved(value)
     return data
 
 
