@@ -4,9 +4,12 @@
 Starts ``motionfx studio both-eyes`` as a user would, opens its printed URL and, with the mouse:
 selects the left eye's second keyframe and drags its fixed point, draws an ellipse region on the
 right eye's layer, scrubs to frame 3, adds a keyframe there and sets its easing to ``in-out``,
-puts the exact warp beside the preview; then checks that the preview changed, saves the YAML,
-loads it with the loader, and compares the page's preview, bit for bit, with the engine's render
-of the saved file at the preview's size (``motionfx.render(..., frame=k, size=...)``).
+puts the exact warp beside the preview; then checks that the preview changed; undoes the four
+edits with Ctrl-Z (the document is the file's again, the preview the engine's render of the
+bundled preset, a fifth Ctrl-Z does nothing) and redoes them with Ctrl-Shift-Z (the preview is
+the edited one again, bit for bit); saves the YAML, loads it with the loader, and compares the
+page's preview, bit for bit, with the engine's render of the saved file at the preview's size
+(``motionfx.render(..., frame=k, size=...)``).
 ``--screenshot FILE`` keeps a picture of the page (the README's).
 
 Usage: ``studio_check.py [--screenshot FILE] [--browser PATH] [--timeout S]``.
@@ -148,6 +151,7 @@ def main(argv: list[str] | None = None) -> int:
                 # the first preview waits for the kernels (compiled once per machine, minutes)
                 page.wait_for_function(_SETTLED, timeout=600_000)
                 first = canvas(page.evaluate(_BLOB, "main"))
+                original = page.evaluate("() => JSON.stringify(window.studio.doc)")
 
                 # 1. the left eye's second keyframe; drag its fixed point 30 px right, 12 up
                 page.click('.marker[data-layer="0"][data-key="1"]')
@@ -202,7 +206,26 @@ def main(argv: list[str] | None = None) -> int:
                 held = page.evaluate("() => window.studio.doc.layers[1].frames[1]")
                 assert "x" in held and "y" in held, held  # the motion of frame 3, held
 
-                # 4. save, confirm the overwrite on a second save, and load it with the loader
+                # 4. undo the four edits (a drag is one), then redo them
+                edited = page.evaluate("() => JSON.stringify(window.studio.doc)")
+                page.click("#layername")  # the focus out of the panel's fields
+                for _ in range(4):
+                    assert page.is_enabled("#undo")
+                    page.keyboard.press("Control+z")
+                page.wait_for_function(_SETTLED)
+                assert page.evaluate("() => JSON.stringify(window.studio.doc)") == original
+                assert not page.is_enabled("#undo") and page.is_enabled("#redo")
+                undone = canvas(page.evaluate(_BLOB, "main"))
+                page.keyboard.press("Control+z")  # nothing left to undo
+                for _ in range(4):
+                    page.keyboard.press("Control+Shift+z")
+                page.wait_for_function(_SETTLED)
+                assert page.evaluate("() => JSON.stringify(window.studio.doc)") == edited
+                assert not page.is_enabled("#redo")
+                redone = canvas(page.evaluate(_BLOB, "main"))
+                assert np.array_equal(redone, shown), "the redone preview is not the edited one"
+
+                # 5. save, confirm the overwrite on a second save, and load it with the loader
                 page.fill("#savename", "studio-check.yaml")
                 page.select_option("#savefolder", "out")
                 page.click("#save")
@@ -224,20 +247,23 @@ def main(argv: list[str] | None = None) -> int:
         assert [k.ease for k in layer.keyframes][1] == "in-out", layer.keyframes
         assert abs(preset.layers[0].keyframes[1].x.fixed_point - after) < 1e-9
         h, w = shown.shape[:2]
-        still = Path(tmp) / "frame.png"
-        render(saved, output=still, frame=doc_frame, size=(w, h))
-        engine = cv2.imread(str(still), cv2.IMREAD_UNCHANGED)
-        if not np.array_equal(engine, shown):
-            print(
-                f"studio-check: FAILED: the preview of frame {doc_frame} differs from the "
-                f"render of {saved.name} in {int((engine != shown).any(axis=-1).sum())} pixels",
-                file=sys.stderr,
-            )
-            return 1
+        for source, picture in (("both-eyes", undone), (saved, shown)):
+            still = Path(tmp) / "frame.png"
+            render(source, output=still, frame=doc_frame, size=(w, h))
+            engine = cv2.imread(str(still), cv2.IMREAD_UNCHANGED)
+            if not np.array_equal(engine, picture):
+                print(
+                    f"studio-check: FAILED: the preview of frame {doc_frame} differs from the "
+                    f"render of {source} in {int((engine != picture).any(axis=-1).sum())} "
+                    "pixels",
+                    file=sys.stderr,
+                )
+                return 1
     print(
         f"studio-check: ok: fixed point dragged {before} -> {after}, ellipse drawn, keyframe "
-        f"added with ease in-out; preview of frame {doc_frame} ({w}x{h}) changed in {changed} "
-        "pixels and equals the engine's render of the saved YAML bit for bit"
+        f"added with ease in-out, the four undone and redone; preview of frame {doc_frame} "
+        f"({w}x{h}) changed in {changed} pixels and equals the engine's render of the saved "
+        "YAML bit for bit (undone: of the bundled preset)"
     )
     return 0
 

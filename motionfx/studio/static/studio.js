@@ -10,7 +10,12 @@ const S = {
   gen: 0, inflight: false, dirty: false, pending: [],   // pending: times of edits not yet shown
   besideGen: 0, besideBusy: false, besideDirty: false,
   latencies: [], previews: 0, polygon: null,
+  // undo: the document as JSON text after each finished edit (a drag, a field's change, a
+  // keyframe added ...): `committed` is the current one, `history` those before, `future`
+  // those undone
+  committed: "", history: [], future: [], gestures: new Set(),
 };
+const MAX_UNDO = 200;
 window.studio = S;  // for the tests and the benchmark
 
 const $ = (id) => document.getElementById(id);
@@ -86,6 +91,7 @@ function view() {
 
 // ---- edits -> previews: one request in flight, the latest state sent next, stale dropped ----
 function edited() {
+  if (!S.gestures.size) record();
   S.pending.push(performance.now());
   S.dirty = true;
   S.besideDirty = true;
@@ -178,6 +184,63 @@ function showErrors(message) {
     field = field.replace(/(\.[^.[\]]+|\[\d+\])$/, "");
     if (!/[.[]/.test(field) && !document.querySelector(`[data-path="${CSS.escape(field)}"]`)) break;
   }
+}
+
+// ---- undo / redo (Ctrl-Z, Ctrl-Shift-Z or Ctrl-Y) -------------------------------------------
+// One step per finished edit: a drag is one (from pointer down to up), typing in a number
+// field is one (until the field's change), every other edit is one.
+function record() {
+  const now = JSON.stringify(S.doc);
+  if (now === S.committed) return;
+  S.history.push(S.committed);
+  if (S.history.length > MAX_UNDO) S.history.shift();
+  S.committed = now;
+  S.future = [];
+  undoButtons();
+}
+// a gesture ("drag", "typing") under way: its edits are one step, recorded when all end
+function beginGesture(kind) { S.gestures.add(kind); }
+function endGesture(kind) {
+  S.gestures.delete(kind);
+  if (!S.gestures.size) record();
+}
+function undo() {
+  if (S.gestures.has("drag")) return;
+  endGesture("typing");
+  record();
+  if (!S.history.length) return;
+  S.future.push(S.committed);
+  restore(S.history.pop());
+}
+function redo() {
+  if (S.gestures.has("drag")) return;
+  endGesture("typing");
+  if (!S.future.length) return;
+  S.history.push(S.committed);
+  restore(S.future.pop());
+}
+function restore(text) {
+  S.committed = text;
+  S.doc = JSON.parse(text);
+  S.polygon = null;
+  const li = Math.min(S.sel.layer, layerCount() - 1);
+  S.sel = { layer: li, key: Math.max(0, Math.min(S.sel.key, frames(li).length - 1)) };
+  buildPanel(); drawTimeline(); drawMarks(); undoButtons();
+  edited();
+}
+function undoButtons() {
+  $("undo").disabled = !S.history.length;
+  $("redo").disabled = !S.future.length;
+}
+function undoKeys(ev) {
+  if (!(ev.ctrlKey || ev.metaKey) || ev.altKey) return;
+  const key = ev.key.toLowerCase();
+  if (key !== "z" && key !== "y") return;
+  const t = ev.target;
+  // typing in a text or number field: the field's own undo of its text
+  if (t && t.tagName === "INPUT" && (t.type === "text" || t.type === "number")) return;
+  ev.preventDefault();
+  if (key === "y" || ev.shiftKey) redo(); else undo();
 }
 
 // ---- play ------------------------------------------------------------------------------------
@@ -413,6 +476,7 @@ function dragFixedPoint(ev) {
   ev.preventDefault(); ev.stopPropagation();
   const { layer: li, key: ki } = S.sel;
   const key = keyframe(li, ki, true);
+  beginGesture("drag");
   const move = (e) => {
     const v = view();
     const [X, Y] = svgPoint(e);
@@ -426,7 +490,10 @@ function dragFixedPoint(ev) {
     }
     drawMarks(); refreshPanel(); edited();
   };
-  const up = () => { window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up); };
+  const up = () => {
+    window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up);
+    endGesture("drag");
+  };
   window.addEventListener("pointermove", move);
   window.addEventListener("pointerup", up);
 }
@@ -436,6 +503,7 @@ function dragRegion(ev, region) {
   const v = view();
   const [X0, Y0] = svgPoint(ev);
   const start = clone(region);
+  beginGesture("drag");
   const move = (e) => {
     const [X, Y] = svgPoint(e);
     const dx = round((X - X0) / v.sx, 1), dy = round(-(Y - Y0) / v.sy, 1);
@@ -444,7 +512,10 @@ function dragRegion(ev, region) {
     if (start.polygon) region.polygon = start.polygon.map(([x, y]) => [round(x + dx, 1), round(y + dy, 1)]);
     drawMarks(); refreshPanel(); edited();
   };
-  const up = () => { window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up); };
+  const up = () => {
+    window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up);
+    endGesture("drag");
+  };
   window.addEventListener("pointermove", move);
   window.addEventListener("pointerup", up);
 }
@@ -544,9 +615,11 @@ function field(container, key, node, path) {
     if (hi !== undefined) input.max = String(hi);
     input.value = typeof value === "number" ? String(value) : "";
     input.addEventListener("input", () => {
+      beginGesture("typing");  // until the field's change: one undo step
       if (input.value === "") commit(undefined);
       else if (Number.isFinite(Number(input.value))) commit(Number(input.value));
     });
+    input.addEventListener("change", () => endGesture("typing"));
     row.append(input, el("span", { class: "hint", text: bounds(node) }));
     container.append(row);
     return;
@@ -642,6 +715,7 @@ async function render(overwrite = false) {
 async function start() {
   const state = await (await api("api/state")).json();
   S.state = state; S.doc = state.doc; S.schema = state.schema;
+  S.committed = JSON.stringify(S.doc);
   $("docname").textContent = state.name;
   $("docname").title = state.preset || "not saved yet";
   for (const m of state.methods) $("beside").append(el("option", { value: m, text: m }));
@@ -674,6 +748,10 @@ async function start() {
   $("addkey").addEventListener("click", addKeyframe);
   $("delkey").addEventListener("click", deleteKeyframe);
   $("save").addEventListener("click", () => save());
+  $("undo").addEventListener("click", undo);
+  $("redo").addEventListener("click", redo);
+  document.addEventListener("keydown", undoKeys);
+  undoButtons();
   $("render").addEventListener("click", () => render());
   buildPanel();
   drawMarks();
