@@ -396,90 +396,153 @@ def _sweep_outer(f, out, t0, t1, chunk, order, coef, start, ends, sweep, copy): 
 
 
 @numba.njit(cache=True, nogil=True, fastmath={"contract"})
+def _lines_gathered(f, out, run, coef, buf, zr, zi, prev, lc):  # pragma: no cover
+    """One run of ``_sweep_lines`` over several short lines (an x pass): gather the block into
+    the contiguous lanes of ``buf`` (an in-cache transpose, as in ``_sweep_outer``), sweep it
+    in place with each lane's coefficients, round, scatter back."""
+    n = f.shape[1]
+    per_outer = coef.shape[0] > 1
+    per_lane = coef.shape[2] > 1
+    o0 = np.uint64(run[0])
+    nb = np.uint64(run[1]) - o0
+    lo = np.uint64(run[2])
+    width = np.uint64(run[3]) - lo
+    back = run[4] != 0
+    lanes = nb * width
+    for c in range(6):
+        for b in range(nb):
+            co = o0 + b if per_outer else np.uint64(0)
+            for q in range(width):
+                lc[c, b * width + q] = coef[co, c, lo + q] if per_lane else coef[co, c, 0]
+    for k in range(n):  # position-major: sequential writes, the block's lines read as streams
+        uk = np.uint64(k)
+        for b in range(nb):  # unrolled for 1, 3, 4 lanes a line (see _sweep_outer)
+            ub, d = o0 + b, b * width
+            if width == 3:
+                buf[uk, d] = f[ub, uk, lo]
+                buf[uk, d + 1] = f[ub, uk, lo + 1]
+                buf[uk, d + 2] = f[ub, uk, lo + 2]
+            elif width == 1:
+                buf[uk, d] = f[ub, uk, lo]
+            elif width == 4:
+                buf[uk, d] = f[ub, uk, lo]
+                buf[uk, d + 1] = f[ub, uk, lo + 1]
+                buf[uk, d + 2] = f[ub, uk, lo + 2]
+                buf[uk, d + 3] = f[ub, uk, lo + 3]
+            else:
+                for q in range(width):
+                    buf[uk, d + q] = f[ub, uk, lo + q]
+    pr, pi, c0r, c0i, c1r, c1i = lc[0], lc[1], lc[2], lc[3], lc[4], lc[5]
+    row = buf[np.uint64(n - 1) if back else np.uint64(0)]
+    for q in range(lanes):  # Z_0 = (1 + i)·f_0, f2_0 = f_0: the first row stays as it is
+        zr[q] = row[q]
+        zi[q] = row[q]
+        prev[q] = row[q]
+    for j in range(1, n):
+        row = buf[np.uint64(n - 1 - j) if back else np.uint64(j)]
+        for q in range(lanes):
+            cu = row[q]
+            r = zr[q]
+            i = zi[q]
+            zr[q] = pr[q] * r - pi[q] * i + c0r[q] * prev[q] + c1r[q] * cu
+            ni = pr[q] * i + pi[q] * r + c0i[q] * prev[q] + c1i[q] * cu
+            zi[q] = ni
+            prev[q] = cu
+            row[q] = ni
+    _round_for(buf, lanes, out)  # then the scatter's casts are exact
+    for k in range(n):
+        uk = np.uint64(k)
+        for b in range(nb):
+            ub, d = o0 + b, b * width
+            if width == 3:
+                out[ub, uk, lo] = buf[uk, d]
+                out[ub, uk, lo + 1] = buf[uk, d + 1]
+                out[ub, uk, lo + 2] = buf[uk, d + 2]
+            elif width == 1:
+                out[ub, uk, lo] = buf[uk, d]
+            elif width == 4:
+                out[ub, uk, lo] = buf[uk, d]
+                out[ub, uk, lo + 1] = buf[uk, d + 1]
+                out[ub, uk, lo + 2] = buf[uk, d + 2]
+                out[ub, uk, lo + 3] = buf[uk, d + 3]
+            else:
+                for q in range(width):
+                    out[ub, uk, lo + q] = buf[uk, d + q]
+
+
+@numba.njit(cache=True, nogil=True, fastmath={"contract"})
+def _lines_streamed(f, out, run, coef, zr, zi, prev, cur, lc):  # pragma: no cover
+    """One run of ``_sweep_lines`` over lanes of one line (a y pass, or a long inner axis):
+    row by row as ``_sweep_lanes`` does, each row copied to ``cur`` before its position is
+    written (``out`` may be ``f``), the result stored as it is computed."""
+    n = f.shape[1]
+    per_outer = coef.shape[0] > 1
+    per_lane = coef.shape[2] > 1
+    o = np.uint64(run[0])
+    lo = np.uint64(run[2])
+    lanes = np.uint64(run[3]) - lo
+    back = run[4] != 0
+    co = o if per_outer else np.uint64(0)
+    for c in range(6):
+        for q in range(lanes):
+            lc[c, q] = coef[co, c, lo + q] if per_lane else coef[co, c, 0]
+    pr, pi, c0r, c0i, c1r, c1i = lc[0], lc[1], lc[2], lc[3], lc[4], lc[5]
+    k0 = np.uint64(n - 1) if back else np.uint64(0)
+    for q in range(lanes):
+        v = f[o, k0, lo + q]
+        zr[q] = v
+        zi[q] = v
+        prev[q] = v
+    for q in range(lanes):
+        out[o, k0, lo + q] = _cast(prev[q], out)
+    for j in range(1, n):
+        kk = np.uint64(n - 1 - j) if back else np.uint64(j)
+        for q in range(lanes):
+            cur[q] = f[o, kk, lo + q]
+        for q in range(lanes):
+            r = zr[q]
+            i = zi[q]
+            zr[q] = pr[q] * r - pi[q] * i + c0r[q] * prev[q] + c1r[q] * cur[q]
+            ni = pr[q] * i + pi[q] * r + c0i[q] * prev[q] + c1i[q] * cur[q]
+            zi[q] = ni
+            out[o, kk, lo + q] = _cast(ni, out)
+        prev, cur = cur, prev
+
+
+@numba.njit(cache=True, nogil=True)
 def _sweep_lines(f, out, t0, t1, runs, coef):  # pragma: no cover
     """Per-line uniform flows (eq. 4, u0 varying from line to line): runs t0…t1−1 of ``runs``.
 
     ``f`` and ``out`` are (outer, N, inner); run t is ``runs[t] = (o0, o1, lo, hi, back)``:
-    lanes lo…hi−1 of lines o0…o1−1, gathered into one block of (o1 − o0)·(hi − lo)
-    contiguous lanes (an in-cache transpose when the inner axis is short, as in
-    ``_sweep_outer``), swept over N upstream to downstream (backwards for ``back``, a flow
-    towards lower indices). ``coef`` is (outer or 1, 6, inner or 1): (Re p, Im p, Re c0,
-    Im c0, Re c1, Im c1) per line and lane, broadcast over an axis of length 1. Identity
-    lanes have p = c0 = 0 and c1 = i. Every sweep starts from the steady state of the edge
-    value, Z_0 = (1 + i)·f_0, which does not depend on u. ``out`` may be ``f``.
+    lanes lo…hi−1 of lines o0…o1−1, swept over N upstream to downstream (backwards for
+    ``back``, a flow towards lower indices). A run of several lines or of fewer than 64
+    lanes (a short inner axis) is gathered into one block of (o1 − o0)·(hi − lo) contiguous
+    lanes first (``_lines_gathered``); a long run of one line streams row by row
+    (``_lines_streamed``).
+    ``coef`` is (outer or 1, 6, inner or 1): (Re p, Im p, Re c0, Im c0, Re c1, Im c1) per
+    line and lane, broadcast over an axis of length 1. Identity lanes have p = c0 = 0 and
+    c1 = i. Every sweep starts from the steady state of the edge value, Z_0 = (1 + i)·f_0,
+    which does not depend on u. ``out`` may be ``f``.
     """
     n = f.shape[1]
     dt = coef.dtype
-    per_outer = coef.shape[0] > 1
-    per_lane = coef.shape[2] > 1
+    most, most_gathered = 1, 0
     for t in range(t0, t1):
-        o0 = np.uint64(runs[t, 0])
-        nb = np.uint64(runs[t, 1]) - o0
-        lo = np.uint64(runs[t, 2])
-        width = np.uint64(runs[t, 3]) - lo
-        back = runs[t, 4] != 0
-        lanes = nb * width
-        zr = np.empty(lanes, dt)
-        zi = np.empty(lanes, dt)
-        prev = np.empty(lanes, dt)
-        cur = np.empty(lanes, dt)
-        res = np.empty(lanes, dt)
-        lc = np.empty((6, lanes), dt)
-        for b in range(nb):
-            co = o0 + b if per_outer else np.uint64(0)
-            for c in range(6):
-                for q in range(width):
-                    lc[c, b * width + q] = coef[co, c, lo + q] if per_lane else coef[co, c, 0]
-        pr, pi, c0r, c0i, c1r, c1i = lc[0], lc[1], lc[2], lc[3], lc[4], lc[5]
-        for j in range(n):
-            kk = np.uint64(n - 1 - j) if back else np.uint64(j)
-            for b in range(nb):  # unrolled for 1, 3, 4 lanes a line (see _sweep_outer)
-                d, ob = b * width, o0 + b
-                if width == 3:
-                    cur[d] = f[ob, kk, lo]
-                    cur[d + 1] = f[ob, kk, lo + 1]
-                    cur[d + 2] = f[ob, kk, lo + 2]
-                elif width == 1:
-                    cur[d] = f[ob, kk, lo]
-                elif width == 4:
-                    cur[d] = f[ob, kk, lo]
-                    cur[d + 1] = f[ob, kk, lo + 1]
-                    cur[d + 2] = f[ob, kk, lo + 2]
-                    cur[d + 3] = f[ob, kk, lo + 3]
-                else:
-                    for q in range(width):
-                        cur[d + q] = f[ob, kk, lo + q]
-            if j == 0:
-                for q in range(lanes):
-                    prev[q] = cur[q]
-                    zr[q] = cur[q]
-                    zi[q] = cur[q]
-                    res[q] = cur[q]
-            else:
-                for q in range(lanes):
-                    r = zr[q]
-                    i = zi[q]
-                    zr[q] = pr[q] * r - pi[q] * i + c0r[q] * prev[q] + c1r[q] * cur[q]
-                    ni = pr[q] * i + pi[q] * r + c0i[q] * prev[q] + c1i[q] * cur[q]
-                    zi[q] = ni
-                    res[q] = ni
-                prev, cur = cur, prev
-            for b in range(nb):
-                d, ob = b * width, o0 + b
-                if width == 3:
-                    out[ob, kk, lo] = _cast(res[d], out)
-                    out[ob, kk, lo + 1] = _cast(res[d + 1], out)
-                    out[ob, kk, lo + 2] = _cast(res[d + 2], out)
-                elif width == 1:
-                    out[ob, kk, lo] = _cast(res[d], out)
-                elif width == 4:
-                    out[ob, kk, lo] = _cast(res[d], out)
-                    out[ob, kk, lo + 1] = _cast(res[d + 1], out)
-                    out[ob, kk, lo + 2] = _cast(res[d + 2], out)
-                    out[ob, kk, lo + 3] = _cast(res[d + 3], out)
-                else:
-                    for q in range(width):
-                        out[ob, kk, lo + q] = _cast(res[d + q], out)
+        lanes = (runs[t, 1] - runs[t, 0]) * (runs[t, 3] - runs[t, 2])
+        most = max(most, lanes)
+        if runs[t, 1] - runs[t, 0] > 1 or runs[t, 3] - runs[t, 2] < 64:
+            most_gathered = max(most_gathered, lanes)
+    zr = np.empty(most, dt)
+    zi = np.empty(most, dt)
+    prev = np.empty(most, dt)
+    cur = np.empty(most, dt)
+    lc = np.empty((6, most), dt)
+    buf = np.empty((n if most_gathered else 0, most_gathered), dt)
+    for t in range(t0, t1):
+        if runs[t, 1] - runs[t, 0] > 1 or runs[t, 3] - runs[t, 2] < 64:
+            _lines_gathered(f, out, runs[t], coef, buf, zr, zi, prev, lc)
+        else:
+            _lines_streamed(f, out, runs[t], coef, zr, zi, prev, cur, lc)
 
 
 jit.release_cache_dir()
