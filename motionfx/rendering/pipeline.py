@@ -450,18 +450,37 @@ def render_layers(
         box = None if mask is None else mask_box(mask)
         if box is not None and box[0].stop == 0:
             continue  # a mask of zeros: the result so far, as compositing it would give
-        # an identity frame is the input itself: composited too (it covers the layers below)
-        filtered = (
-            image if frame.is_identity else render_frame(image, frame, method, n_frames, options)
-        )
-        if mask is None or box is None:
-            result, owned = filtered, False
-            continue
+        if mask is not None and box is not None and _boxed(image, frame, method):
+            # the Green's filter inside the box only, on what the box depends on (bit for bit)
+            from ..engine.window import green_filter_box  # late: it loads the compiled kernels
+
+            inside = green_filter_box(image, frame.x, frame.y, box)
+        else:
+            # an identity frame is the input itself: composited too (it covers the layers below)
+            filtered = (
+                image
+                if frame.is_identity
+                else render_frame(image, frame, method, n_frames, options)
+            )
+            if mask is None or box is None:
+                result, owned = filtered, False
+                continue
+            inside = filtered[box]
         if not owned:
             result, owned = result.copy(), True
         # Outside its box the mask is 0 and the composite is the base: only the box is blended.
-        result[box] = composite(result[box], filtered[box], mask[box])
+        result[box] = composite(result[box], inside, mask[box])
     return result
+
+
+def _boxed(image: np.ndarray, frame: FrameFlow, method: str) -> bool:
+    """Whether a layer's frame is filtered in its box only: the Green's filter of a moving
+    frame without alpha (premultiplied alpha filters the whole frame, as render_frame does)."""
+    return (
+        method == "green"
+        and not frame.is_identity
+        and not (image.ndim == 3 and image.shape[2] == 4)
+    )
 
 
 _BOXES: dict[int, tuple[np.ndarray, tuple[slice, slice]]] = {}
