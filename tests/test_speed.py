@@ -95,12 +95,12 @@ def test_the_cheap_read_back_refuses_a_file_cut_short_as_the_full_decode_does(tm
     assert len(refused) >= 3, refused
 
 
-def test_version_imports_neither_opencv_nor_scipy():
-    # (NumPy comes with the presets' camera moves, motionfx.engine.camera, since issue 21)
+def test_version_imports_neither_numpy_nor_opencv_nor_scipy():
+    # (engine.camera, which the presets import, imports NumPy where it is used)
     code = (
         "import sys\nfrom motionfx.cli.main import main\n"
         "try:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
-        "print(sorted(m for m in ('cv2', 'scipy', 'av', 'numba') if m in sys.modules))"
+        "print(sorted(m for m in ('numpy', 'cv2', 'scipy', 'av', 'numba') if m in sys.modules))"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True

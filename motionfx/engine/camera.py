@@ -28,16 +28,19 @@ Examples
 from __future__ import annotations
 
 import math
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from .flow import Flow1D
+
+if TYPE_CHECKING:  # NumPy is imported where it is used: `motionfx --version` needs none of it
+    import numpy as np
 
 FITS = ("cover", "contain", "stretch")
 
 
 def affine(sx: float, sy: float, tx: float, ty: float) -> np.ndarray:
     """The 3×3 map (x, y) -> (sx·x + tx, sy·y + ty)."""
+    import numpy as np
     return np.array([[sx, 0.0, tx], [0.0, sy, ty], [0.0, 0.0, 1.0]])
 
 
@@ -120,6 +123,7 @@ def flows_matrix(x: Flow1D | None, y: Flow1D | None, height: int) -> np.ndarray:
 
 def is_separable(matrix: np.ndarray, tol: float = 1e-12) -> bool:
     """Whether the map has no rotation or shear (a diagonal linear part)."""
+    import numpy as np
     m = np.asarray(matrix, float)
     scale = max(abs(m[0, 0]), abs(m[1, 1]), 1.0)
     return abs(m[0, 1]) <= tol * scale and abs(m[1, 0]) <= tol * scale
@@ -137,6 +141,7 @@ def to_flows(matrix: np.ndarray, height: int) -> tuple[Flow1D, Flow1D]:
         If the map rotates or shears (the separable filter of eq. 22 cannot express it), or a
         slope is outside the range of eq. (9).
     """
+    import numpy as np
     m = np.asarray(matrix, float)
     if not is_separable(m):
         raise ValueError("the map rotates or shears: the separable flows cannot express it")
@@ -148,6 +153,7 @@ def to_flows(matrix: np.ndarray, height: int) -> tuple[Flow1D, Flow1D]:
 def fixed_point(matrix: np.ndarray) -> tuple[float | None, float | None]:
     """The point each axis of a separable map leaves in place (None along an axis that only
     translates or does not move): the fixed point x_U = −u0/u1 of the paper, per axis."""
+    import numpy as np
     m = np.asarray(matrix, float)
     out: list[float | None] = []
     for axis in (0, 1):
@@ -170,6 +176,7 @@ def power(matrix: np.ndarray, s: float) -> np.ndarray:
     >>> np.allclose(power(power(M, 0.5), 2.0), M)
     True
     """
+    import numpy as np
     m = np.asarray(matrix, float)
     if is_separable(m):
         out = np.eye(3)
@@ -192,6 +199,7 @@ def power(matrix: np.ndarray, s: float) -> np.ndarray:
 def step_matrix(previous: np.ndarray, current: np.ndarray) -> np.ndarray:
     """D_k = A_k · A_(k−1)⁻¹: from where content stood at the previous frame to where it
     stands now, in output coordinates."""
+    import numpy as np
     return np.asarray(current, float) @ np.linalg.inv(np.asarray(previous, float))
 
 
@@ -222,6 +230,7 @@ def shutter_maps(
     >>> float(opened[0, 2]), float(move[0, 2])   # opened 2.5 px back, carried 2.5 px
     (7.5, 2.5)
     """
+    import numpy as np
     move = power(step_matrix(previous, current), shutter / 2.0)
     return np.linalg.inv(move) @ np.asarray(current, float), move
 
