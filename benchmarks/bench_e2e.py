@@ -8,7 +8,13 @@ at the same zlib level.
 Every command runs as a child process, timed from its start to its exit (its imports
 included). The candidates are interleaved round-robin, ``ROUNDS`` rounds, and each ratio is
 taken within its round; the median and the range of the per-round ratios are printed, with the
-load average before and after and the CPU.
+load average before and after and the CPU. Each round's times and ratios are printed as soon as
+it ends, with the load average at that moment.
+
+The run is bounded: ``BENCH_E2E_BUDGET`` seconds in all (default 1800) — no round starts once
+it is spent, and the summary covers the rounds that finished — and each command is killed after
+``BENCH_E2E_TIMEOUT`` seconds (default 300; the benchmark then stops with that command named).
+``BENCH_E2E_ONLY`` (comma-separated names, e.g. ``motionfx,zoompan``) times only those commands.
 """
 
 from __future__ import annotations
@@ -27,6 +33,9 @@ import cv2
 import numpy as np
 
 ROUNDS = int(os.environ.get("BENCH_ROUNDS", "5"))
+BUDGET = float(os.environ.get("BENCH_E2E_BUDGET", "1800"))
+TIMEOUT = float(os.environ.get("BENCH_E2E_TIMEOUT", "300"))
+ONLY = [n for n in os.environ.get("BENCH_E2E_ONLY", "").split(",") if n]
 FRAMES = 60
 LAYER_FRAMES = 20
 W, H = 1920, 1080
@@ -92,7 +101,13 @@ def timed(cmd: list[str], cwd: Path) -> float:
         env = {**os.environ, "PYTHONPATH": str(Path(BASELINE or ".").resolve())}
     t0 = time.perf_counter()
     subprocess.run(
-        cmd, cwd=cwd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env
+        cmd,
+        cwd=cwd,
+        check=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=env,
+        timeout=TIMEOUT,
     )
     return time.perf_counter() - t0
 
@@ -163,42 +178,73 @@ def main() -> None:
             commands["before: mp4 render"] = ["baseline", *commands["motionfx"]]
             commands["before: 16 layers 20"] = ["baseline", *commands["16 layers 20"]]
             commands["before: png"] = ["baseline", *commands["motionfx png"]]
+        if ONLY:
+            commands = {k: v for k, v in commands.items() if k in ONLY}
         (d / "fpng").mkdir()
+        start = time.monotonic()
         for cmd in commands.values():  # warm the caches (kernels compiled or loaded) once
-            if cmd[0] == "baseline" or "layers0.yaml" in cmd:
+            if cmd[0] == "baseline" or "layers0.yaml" in cmd or cmd[-3:-1] == ["-o", "m.mp4"]:
                 timed(cmd, d)
         load0 = os.getloadavg()
+        print(
+            f"bench_e2e on {cpu_name()}, {os.cpu_count()} CPUs; load average {load0[0]:.2f}; "
+            f"up to {ROUNDS} interleaved rounds within {BUDGET:.0f} s",
+            flush=True,
+        )
         times: dict[str, list[float]] = {k: [] for k in commands}
-        for _ in range(ROUNDS):
+        for k in range(ROUNDS):
+            if time.monotonic() - start > BUDGET:
+                print(f"time budget of {BUDGET:.0f} s spent: {k} rounds", flush=True)
+                break
             for name, cmd in commands.items():
                 times[name].append(timed(cmd, d))
+            line = ", ".join(f"{n} {t[-1]:.2f}" for n, t in times.items())
+            print(f"round {k + 1} (load {os.getloadavg()[0]:.2f}): {line}", flush=True)
+            for name, (a, b) in RATIOS.items():
+                if a in times and b in times:
+                    print(f"  {name}: {times[a][-1] / times[b][-1]:.2f}", flush=True)
         load1 = os.getloadavg()
-    print(
-        f"bench_e2e on {cpu_name()}, {os.cpu_count()} CPUs; load average "
-        f"{load0[0]:.2f} before, {load1[0]:.2f} after; {ROUNDS} interleaved rounds"
-    )
+    times = {k: t for k, t in times.items() if t}
+    print(f"load average {load0[0]:.2f} before, {load1[0]:.2f} after")
     for name, t in times.items():
         print(f"  {name}: median {statistics.median(t):.3f} s ({min(t):.3f}-{max(t):.3f})")
 
     def ratio(a: str, b: str) -> list[float]:
         return [x / y for x, y in zip(times[a], times[b])]
 
-    report("mp4 render / zoompan", ratio("motionfx", "zoompan"), "<= 1.6")
-    report("mp4 render / zoompan+tmix=5", ratio("motionfx", "zoompan+tmix"), "<= 0.6")
-    report("16 layers of 1 % / whole frame", ratio("16 layers 20", "whole 20"), "<= 1.5")
-    report("1 layer of 1 % / whole frame", ratio("1 layer 20", "whole 20"), "<= 1.1")
-    report("PNG frames / FFmpeg PNG (level 1)", ratio("motionfx png", "ffmpeg png"), "<= 1.2")
-    if BASELINE:
-        report("mp4 render / before", ratio("motionfx", "before: mp4 render"), "< 1")
-        report("16 layers / before", ratio("16 layers 20", "before: 16 layers 20"), "< 1")
-        report("PNG frames / before", ratio("motionfx png", "before: png"), "< 1")
-    v = [t for t in times["version"]]
-    p = [t for t in times["presets"]]
-    print(
-        f"motionfx --version: median {statistics.median(v):.3f} s, presets "
-        f"{statistics.median(p):.3f} s (target <= 0.15 s); bare python "
-        f"{statistics.median(times['python']):.3f} s"
-    )
+    for name, (a, b) in RATIOS.items():
+        if a in times and b in times:
+            report(name, ratio(a, b), TARGETS[name])
+    if "version" in times and "presets" in times and "python" in times:
+        v, p = times["version"], times["presets"]
+        print(
+            f"motionfx --version: median {statistics.median(v):.3f} s, presets "
+            f"{statistics.median(p):.3f} s (target <= 0.15 s); bare python "
+            f"{statistics.median(times['python']):.3f} s"
+        )
+
+
+#: The ratios reported, (numerator, denominator) by name, and their targets.
+RATIOS = {
+    "mp4 render / zoompan": ("motionfx", "zoompan"),
+    "mp4 render / zoompan+tmix=5": ("motionfx", "zoompan+tmix"),
+    "16 layers of 1 % / whole frame": ("16 layers 20", "whole 20"),
+    "1 layer of 1 % / whole frame": ("1 layer 20", "whole 20"),
+    "PNG frames / FFmpeg PNG (level 1)": ("motionfx png", "ffmpeg png"),
+    "mp4 render / before": ("motionfx", "before: mp4 render"),
+    "16 layers / before": ("16 layers 20", "before: 16 layers 20"),
+    "PNG frames / before": ("motionfx png", "before: png"),
+}
+TARGETS = {
+    "mp4 render / zoompan": "<= 1.6",
+    "mp4 render / zoompan+tmix=5": "<= 0.6",
+    "16 layers of 1 % / whole frame": "<= 1.5",
+    "1 layer of 1 % / whole frame": "<= 1.1",
+    "PNG frames / FFmpeg PNG (level 1)": "<= 1.2",
+    "mp4 render / before": "< 1",
+    "16 layers / before": "< 1",
+    "PNG frames / before": "< 1",
+}
 
 
 if __name__ == "__main__":
