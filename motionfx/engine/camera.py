@@ -41,6 +41,7 @@ FITS = ("cover", "contain", "stretch")
 def affine(sx: float, sy: float, tx: float, ty: float) -> np.ndarray:
     """The 3×3 map (x, y) -> (sx·x + tx, sy·y + ty)."""
     import numpy as np
+
     return np.array([[sx, 0.0, tx], [0.0, sy, ty], [0.0, 0.0, 1.0]])
 
 
@@ -124,6 +125,7 @@ def flows_matrix(x: Flow1D | None, y: Flow1D | None, height: int) -> np.ndarray:
 def is_separable(matrix: np.ndarray, tol: float = 1e-12) -> bool:
     """Whether the map has no rotation or shear (a diagonal linear part)."""
     import numpy as np
+
     m = np.asarray(matrix, float)
     scale = max(abs(m[0, 0]), abs(m[1, 1]), 1.0)
     return abs(m[0, 1]) <= tol * scale and abs(m[1, 0]) <= tol * scale
@@ -142,6 +144,7 @@ def to_flows(matrix: np.ndarray, height: int) -> tuple[Flow1D, Flow1D]:
         slope is outside the range of eq. (9).
     """
     import numpy as np
+
     m = np.asarray(matrix, float)
     if not is_separable(m):
         raise ValueError("the map rotates or shears: the separable flows cannot express it")
@@ -154,6 +157,7 @@ def fixed_point(matrix: np.ndarray) -> tuple[float | None, float | None]:
     """The point each axis of a separable map leaves in place (None along an axis that only
     translates or does not move): the fixed point x_U = −u0/u1 of the paper, per axis."""
     import numpy as np
+
     m = np.asarray(matrix, float)
     out: list[float | None] = []
     for axis in (0, 1):
@@ -177,6 +181,7 @@ def power(matrix: np.ndarray, s: float) -> np.ndarray:
     True
     """
     import numpy as np
+
     m = np.asarray(matrix, float)
     if is_separable(m):
         out = np.eye(3)
@@ -200,6 +205,7 @@ def step_matrix(previous: np.ndarray, current: np.ndarray) -> np.ndarray:
     """D_k = A_k · A_(k−1)⁻¹: from where content stood at the previous frame to where it
     stands now, in output coordinates."""
     import numpy as np
+
     return np.asarray(current, float) @ np.linalg.inv(np.asarray(previous, float))
 
 
@@ -231,6 +237,7 @@ def shutter_maps(
     (7.5, 2.5)
     """
     import numpy as np
+
     move = power(step_matrix(previous, current), shutter / 2.0)
     return np.linalg.inv(move) @ np.asarray(current, float), move
 
