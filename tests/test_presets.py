@@ -124,9 +124,13 @@ def expect_error(path: Path, line: int, field: str | None, *fragments: str) -> s
 REGION_PRESETS = {"beating-heart": (256, 256), "both-eyes": (240, 240), "rocket-rises": (320, 213)}
 
 
+# Bundled presets of the general 2D affine flow of eq. (16) (issue 22): rotation and shear
+AFFINE_PRESETS = {"spin": "rotate", "vortex": "rotate", "wheel": "rotate", "tilt": "shear"}
+
+
 def test_bundled_presets_are_the_eight_of_the_paper_and_the_region_ones():
     names = [preset.name for preset in list_presets()]
-    assert names == sorted([*PAPER, *REGION_PRESETS])
+    assert names == sorted([*PAPER, *REGION_PRESETS, *AFFINE_PRESETS])
     # package data, so that a wheel installed anywhere carries them
     assert PRESETS_DIR == PACKAGE / "data" / "presets"
     assert SAMPLES_DIR == PACKAGE / "data" / "samples"
@@ -134,7 +138,20 @@ def test_bundled_presets_are_the_eight_of_the_paper_and_the_region_ones():
         assert preset.path.stem == preset.name
         assert preset.method == "green"
         assert preset.fps > 0
-        assert re.search(r"Fig\. \d+", preset.description), preset.name
+        cites = r"eq\. \(16\)" if preset.name in AFFINE_PRESETS else r"Fig\. \d+"
+        assert re.search(cites, preset.description), preset.name
+        assert preset.is_affine == (preset.name in AFFINE_PRESETS), preset.name
+
+
+@pytest.mark.parametrize("name", sorted(AFFINE_PRESETS))
+def test_bundled_affine_presets_are_small_and_say_what_they_move(name):
+    preset = resolve_preset(name)
+    image = cv2.imread(str(preset.sample), cv2.IMREAD_UNCHANGED)
+    assert (image.shape[1], image.shape[0]) == preset.reference_size
+    assert max(preset.reference_size) <= 192 and len(preset.schedule()) <= 16  # make presets
+    moving = [k.affine for layer in preset.layers for k in layer.keyframes if k.affine]
+    field = AFFINE_PRESETS[name]
+    assert moving and all(getattr(a, field) != 0.0 for a in moving)
 
 
 @pytest.mark.parametrize("name", sorted(REGION_PRESETS))
@@ -590,7 +607,7 @@ ERRORS = [
         BASE + "options:\n  green: {sigma: 1}\n",
         11,
         "options.green.sigma",
-        ("allowed: none",),
+        ("allowed: oversample",),
     ),
     (
         "name not a string",
@@ -819,3 +836,43 @@ def test_scaled_flow_commutes_with_resizing():
     # (0.0625 reference px, the ramp's value) off
     old = np.abs(exact_warp(big, x=Flow1D(4 * flow.u0, flow.u1)) - expected)[:, inner].max()
     assert old == pytest.approx(0.0625, rel=1e-6)
+
+
+def test_text_given_to_the_loader_is_checked_as_the_file(tmp_path):
+    """``load_preset(path, text=...)`` (the studio's path: no temporary file) gives the same
+    preset, and the same one-line errors with the same lines, as the file holding the text;
+    a dict with ``path`` finds its relative sample where that file would."""
+    from motionfx.presets.build import load_preset as load_file
+    from motionfx.presets.build import preset_from_dict
+
+    good = (PRESETS_DIR / "both-eyes.yaml").read_text()
+    broken = [
+        good.replace("fps: ", "fps: -", 1),  # a field, on its own line
+        good + "\nframes: [\n",  # malformed YAML
+        "",  # empty
+        "a: " + "[" * 40 + "]" * 40 + "\n",  # too deep
+        "name: x\n" + "# padding\n" * 7000,  # larger than the bound
+        good.replace("u1: ", "u1: !!python/object/apply:os.system ", 1),  # a tag
+    ]
+    path = tmp_path / "mine" / "p.yaml"
+    path.parent.mkdir()
+    for text in [good, *broken]:
+        path.write_text(text)
+        try:
+            expected = load_file(path, check_sample=False)
+        except PresetError as exc:
+            expected = str(exc)
+        try:
+            got = load_file(path, check_sample=False, text=text)
+        except PresetError as exc:
+            got = str(exc)
+        if isinstance(expected, str):
+            assert got == expected and f"{path}:" in got
+        else:
+            assert repr(got.layers) == repr(expected.layers) and got.sample == expected.sample
+    path.unlink()  # the path itself is never read
+    with pytest.raises(PresetError, match=r"p\.yaml:\d+: field 'fps'"):
+        load_file(path, text=broken[0], check_sample=False)
+    data = {"name": "d", "sample": "../img.png", "reference_size": [8, 8], "fps": 12}
+    preset = preset_from_dict({**data, "frames": [{}]}, path=path, check_sample=False)
+    assert preset.sample == (tmp_path / "img.png").resolve()

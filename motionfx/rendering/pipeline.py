@@ -104,12 +104,24 @@ def render_frame(
 ) -> np.ndarray:
     """One output frame: ``method`` applied to ``image`` with the flows of ``frame``.
 
-    A 4-channel image is filtered with premultiplied alpha (:func:`_premultiplied`).
+    A 4-channel image is filtered with premultiplied alpha (:func:`_premultiplied`). A frame
+    that rotates or shears (:meth:`FrameFlow.affine_flow`) is rendered by its whole flow
+    (A, b) of eq. (16); a method that cannot render it, or a map the decomposition refuses at
+    this size, raises :class:`~motionfx.errors.MotionfxError` (one line).
     """
     from ..engine.baselines import apply_method
 
+    affine = frame.affine_flow()
+
     def op(img: np.ndarray) -> np.ndarray:
-        return apply_method(method, img, frame.x, frame.y, frame.index, n_frames, options)
+        if affine is None:
+            return apply_method(method, img, frame.x, frame.y, frame.index, n_frames, options)
+        try:
+            return apply_method(
+                method, img, None, None, frame.index, n_frames, options, affine=affine
+            )
+        except ValueError as exc:
+            raise MotionfxError(f"frame {frame.index}: {exc}") from None
 
     image = check_image(image)
     if image.ndim == 3 and image.shape[2] == 4 and not frame.is_identity:
@@ -419,6 +431,7 @@ def _scheduled(
 def _frames(
     preset: Preset, source: _Source, method: str, only: int | None = None
 ) -> Iterator[tuple[np.ndarray, Fraction | None]]:
+    check_affine_method(preset, method)
     if preset.uses_viewport:  # camera moves: views of the full-resolution input
         from .camera import camera_frames
 
@@ -440,6 +453,19 @@ def _frames(
             masks[size] = layer_masks(preset, size)
         layers = [schedule[frame.index] for schedule in schedules]
         yield render_layers(image, layers, masks[size], method, n, options), t
+
+
+def check_affine_method(preset: Preset, method: str) -> None:
+    """Refuse, before any frame, a method that cannot render the preset's rotation or shear
+    (``acha-peleg``, ``martinsen``: they blur along one axis or ray)."""
+    from ..presets.affine import AFFINE_METHODS
+
+    if preset.is_affine and method not in AFFINE_METHODS:
+        raise MotionfxError(
+            f"{preset.name}: method {method!r} renders separable flows (x, y) only, and this "
+            f"preset rotates or shears (rotate, shear, u2, v1); allowed: "
+            f"{', '.join(AFFINE_METHODS)}"
+        )
 
 
 def layer_masks(preset: Preset, size: tuple[int, int]) -> list[np.ndarray | None]:
@@ -471,18 +497,37 @@ def render_layers(
         box = None if mask is None else mask_box(mask)
         if box is not None and box[0].stop == 0:
             continue  # a mask of zeros: the result so far, as compositing it would give
-        # an identity frame is the input itself: composited too (it covers the layers below)
-        filtered = (
-            image if frame.is_identity else render_frame(image, frame, method, n_frames, options)
-        )
-        if mask is None or box is None:
-            result, owned = filtered, False
-            continue
+        if mask is not None and box is not None and _boxed(image, frame, method):
+            # the Green's filter inside the box only, on what the box depends on (bit for bit)
+            from ..engine.window import green_filter_box  # late: it loads the compiled kernels
+
+            inside = green_filter_box(image, frame.x, frame.y, box)
+        else:
+            # an identity frame is the input itself: composited too (it covers the layers below)
+            filtered = (
+                image
+                if frame.is_identity
+                else render_frame(image, frame, method, n_frames, options)
+            )
+            if mask is None or box is None:
+                result, owned = filtered, False
+                continue
+            inside = filtered[box]
         if not owned:
             result, owned = result.copy(), True
         # Outside its box the mask is 0 and the composite is the base: only the box is blended.
-        result[box] = composite(result[box], filtered[box], mask[box])
+        result[box] = composite(result[box], inside, mask[box])
     return result
+
+
+def _boxed(image: np.ndarray, frame: FrameFlow, method: str) -> bool:
+    """Whether a layer's frame is filtered in its box only: the Green's filter of a moving
+    frame without alpha (premultiplied alpha filters the whole frame, as render_frame does)."""
+    return (
+        method == "green"
+        and not frame.is_identity
+        and not (image.ndim == 3 and image.shape[2] == 4)
+    )
 
 
 _BOXES: dict[int, tuple[np.ndarray, tuple[slice, slice]]] = {}
@@ -857,7 +902,16 @@ def comparison_frames(
     schedules = preset.layer_schedules(source.size)
     for image, frame, n, t in _scheduled(preset, source):
         if preset.is_plain:
-            tiles = method_tiles(_opaque(image), methods, frame.x, frame.y, frame.index, n, options)
+            tiles = method_tiles(
+                _opaque(image),
+                methods,
+                frame.x,
+                frame.y,
+                frame.index,
+                n,
+                options,
+                affine=frame.affine_flow(),
+            )
         else:
             tiles = _layered_tiles(preset, _opaque(image), schedules, frame.index, methods, n)
         yield compare_grid(tiles), t
@@ -875,8 +929,14 @@ def _layered_tiles(
     composited through the regions as the renderer does (:func:`render_layers`)."""
     masks = layer_masks(preset, (image.shape[1], image.shape[0]))
     frames = [schedule[index] for schedule in schedules]
+    from ..presets.affine import AFFINE_METHODS
+    from .compare import not_available
+
     return [("input", image)] + [
-        (m, render_layers(image, frames, masks, m, n, preset.method_options(m))) for m in methods
+        (f"{m}: n/a", not_available(image))
+        if preset.is_affine and m not in AFFINE_METHODS
+        else (m, render_layers(image, frames, masks, m, n, preset.method_options(m)))
+        for m in methods
     ]
 
 
@@ -911,7 +971,16 @@ def comparison_still(
     flows = schedule[frame]
     options = {m: preset.method_options(m) for m in methods}
     if preset.is_plain:
-        tiles = method_tiles(image, methods, flows.x, flows.y, flows.index, len(schedule), options)
+        tiles = method_tiles(
+            image,
+            methods,
+            flows.x,
+            flows.y,
+            flows.index,
+            len(schedule),
+            options,
+            affine=flows.affine_flow(),
+        )
     else:
         schedules = preset.layer_schedules(source.size)
         tiles = _layered_tiles(preset, image, schedules, frame, methods, len(schedule))
