@@ -142,17 +142,18 @@ def test_sixteen_bit_png_frames_are_kept_and_ten_bit_limits_are_one_line(ramp, t
         render("zoom-in", ramp, tmp_path / "x.gif", encoding=Encoding(pix_fmt="yuv420p10le"))
 
 
-@pytest.fixture(scope="module")
-def chart(tmp_path_factory) -> Path:
+@pytest.fixture(scope="module", params=["tv", "pc"])
+def chart(tmp_path_factory, request) -> Path:
     """FFmpeg's colour chart (24 flat 32×32 patches, in the RGB gamut) converted by FFmpeg with
-    the BT.709 matrix to limited-range 4:2:0, tagged BT.709 throughout, losslessly coded."""
-    path = tmp_path_factory.mktemp("bt709") / "chart.mkv"
+    the BT.709 matrix to limited ("tv") or full ("pc") range 4:2:0, tagged BT.709 throughout,
+    losslessly coded."""
+    path = tmp_path_factory.mktemp("bt709") / f"chart-{request.param}.mkv"
     run(
         FFMPEG, "-v", "error", "-f", "lavfi",
         "-i", "colorchart=patch_size=32x32:preset=reference:duration=0.2:rate=10",
-        "-vf", "scale=out_color_matrix=bt709:out_range=tv,format=yuv420p",
+        "-vf", f"scale=out_color_matrix=bt709:out_range={request.param},format=yuv420p",
         "-c:v", "libx264", "-qp", "0", "-colorspace", "bt709", "-color_primaries", "bt709",
-        "-color_trc", "bt709", "-color_range", "tv", str(path),
+        "-color_trc", "bt709", "-color_range", request.param, str(path),
     )  # fmt: skip
     return path
 
@@ -180,10 +181,10 @@ def test_a_bt709_pattern_round_trips_within_one_level_with_its_tags(chart, tmp_p
         "bt709",
         "bt709",
     )
-    assert video["color_range"] == "tv"
+    assert video["color_range"] == probe(chart)["video"]["color_range"]
     source = decode(chart, "yuv420p", frames=1)
     inside, whole = yuv_gaps(source, decode(out, "yuv420p", frames=1))
-    # Measured: 1 inside the patches, 2 at their edges (the chroma of 4:2:0 upsampled to BGR
+    # Measured (both ranges): 1 inside the patches, 2 at their edges (the chroma of 4:2:0 upsampled to BGR
     # and averaged back blurs across a patch edge).
     assert inside <= 1 and whole <= 2, (inside, whole)
     # The control: the same BGR frames written with BT.601's matrix (what motionfx did before
