@@ -231,3 +231,18 @@ def test_kernel_cache_folder_and_numba_config_left_alone():
     for kernel in (green._sweep_inner, green._sweep_outer, green._sweep_lines):
         assert Path(kernel._cache._cache_path).is_relative_to(jit.cache_dir())
     assert numba.config.CACHE_DIR == os.environ.get("NUMBA_CACHE_DIR", "")
+
+
+def test_the_compile_notice_marker_is_once_per_install(tmp_path, monkeypatch):
+    from motionfx.engine import jit
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    marker = jit.notice_marker()
+    assert marker.parent == tmp_path / "cache" and not marker.exists()
+    assert jit._first_notice() is True  # the first process of this install says it
+    assert marker.exists()
+    assert jit._first_notice() is False  # a later one does not
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(blocked / "cache"))  # a cache that cannot be made
+    assert jit._first_notice() is True and jit._first_notice() is True

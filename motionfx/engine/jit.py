@@ -9,13 +9,15 @@ same version; a ``NUMBA_CACHE_DIR`` of the user's own takes precedence.
 :func:`motionfx.engine.green.warmup` compiles (or loads) all of them; ``make venv`` runs it.
 This module knows nothing of the kernels themselves: :mod:`.green` asks it for the cache
 before defining them. When a kernel must be compiled during a call (a cold cache), one line
-on stderr says so, once per process. A cache that cannot be read (a truncated file) is
+on stderr says so, once per install (a marker file in the cache; later processes compiling
+other specialisations are silent). A cache that cannot be read (a truncated file) is
 discarded and compiled again, with one warning (:func:`recovering`).
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import logging
 import os
 import threading
@@ -61,7 +63,7 @@ def release_cache_dir() -> None:
     _config.CACHE_DIR = _previous_cache_dir
 
 
-#: What a process says once when it starts compiling the kernels (cold cache).
+#: What the first process of an install says when it starts compiling the kernels (cold cache).
 COMPILE_NOTICE = (
     "compiling the filter kernels for this machine (once; 'motionfx warmup' does it ahead)"
 )
@@ -70,15 +72,47 @@ _notice_shown = False
 _ours: set = set()  # the dispatchers whose compiling is announced
 
 
+def notice_marker() -> Path:
+    """The file that says the compile notice was shown for this install: in the kernel cache,
+    named after the kernels' source file and its modification time, which numba's own cache
+    index is keyed on too (a reinstall compiles again, and says so again)."""
+    source = Path(__file__).with_name("green.py")
+    try:
+        stamp = f"{source.resolve()}:{source.stat().st_mtime_ns}"
+    except OSError:
+        stamp = str(source)
+    digest = hashlib.sha256(stamp.encode("utf-8", "surrogateescape")).hexdigest()[:16]
+    return cache_dir() / f"compile-notice-{digest}"
+
+
+def _first_notice() -> bool:
+    """Whether this is the install's first compile notice; marks it shown. A cache folder that
+    cannot be written says the notice every time, as before."""
+    marker = notice_marker()
+    try:
+        marker.parent.mkdir(parents=True, exist_ok=True)
+        with open(marker, "x"):
+            pass
+    except FileExistsError:
+        return False
+    except OSError:
+        return True
+    return True
+
+
 class _CompileNotice(event.Listener):
     def on_start(self, ev):
         global _notice_shown
         if _notice_shown or ev.data.get("dispatcher") not in _ours:
             return
         _notice_shown = True
-        # Through the package's logger: the CLI shows it on stderr (not with -q), as
-        # "motionfx: compiling ...".
-        logging.getLogger("motionfx").info(COMPILE_NOTICE)
+        # Once per install (a marker in the cache, :func:`notice_marker`): a later process
+        # that compiles another kernel specialisation (another dtype) does so without a word,
+        # rather than compiling them all at once (which made every cold render pay the whole
+        # warm-up). Through the package's logger: the CLI shows it on stderr (not with -q),
+        # as "motionfx: compiling ...".
+        if _first_notice():
+            logging.getLogger("motionfx").info(COMPILE_NOTICE)
 
     def on_end(self, ev):
         pass
