@@ -324,6 +324,7 @@ class VideoWriter(FrameWriter):
     def _encode(self, frame: np.ndarray, t: Fraction) -> None:
         h, w = frame.shape[:2]
         if self.keeps_depth:
+            self.alpha_dropped |= frame.ndim == 3 and frame.shape[2] == 4  # no 10-bit alpha
             frame = _bgr16(frame)
         if self.codec.even and (h % 2 or w % 2):  # pad by replicating the last row/column
             frame = cv2.copyMakeBorder(frame, 0, h % 2, 0, w % 2, cv2.BORDER_REPLICATE)
