@@ -1,7 +1,8 @@
 """Build docs/border.png, the README's picture of the replicated border: ``python
 docs/make_border_figure.py`` (``make figures`` runs it).
 
-The bundled launch photograph at half size (240x160), then, side by side: the Green's filter and
+The bundled launch photograph's bottom-left 240x160 (cropped, so that no OpenCV resampling
+makes the bytes CPU-dependent), then, side by side: the Green's filter and
 the exact warp under a uniform flow of 10 px to the right, and the Green's filter under a
 zoom-out (u1 = v2 = -0.08 about the centre). Both operators read the image beyond its edges as
 the edge row or column repeated (f1 replicated, docs/operator.md section 4), so content that
@@ -30,7 +31,7 @@ def labelled(tile: np.ndarray, text: str) -> np.ndarray:
 
 def main() -> None:
     photo = cv2.imread(str(ROOT / "motionfx" / "data" / "samples" / "launch.png"))
-    image = cv2.resize(photo, (240, 160), interpolation=cv2.INTER_AREA)
+    image = np.ascontiguousarray(photo[-160:, :240])  # cropped, not resampled: same bytes anywhere
     h, w = image.shape[:2]
     right = Flow1D(10.0)
     zx = Flow1D.from_fixed_point(0.08 * (w - 1) / 2, (w - 1) / 2)
