@@ -795,6 +795,21 @@ def main() -> int:
         f"more than the exact warp's u while uω < 2.08, less beyond. {note}",
         "",
     ]
+    doc += [
+        "## Eq. (22) and the separable filter (not in the paper)",
+        "",
+        "The separable filter G1·G2 (eq. 22's kernel) is the Green's function of the product "
+        "operator (1 + A_x)(1 + A_y), A_x = (U²/2)∂xx + U∂x, A_y = (V²/2)∂yy + V∂y, not of "
+        "eq. (22) as printed, 1 + A_x + A_y, which lacks the cross term A_x·A_y (of fourth "
+        "order in the flow). Measured by fourth-order finite differences on a Gaussian (σ = "
+        "16 and 20 px) moved by flows of 2–6 px: a residual of 7.6 % and 7.0 % of max|f2 − "
+        "f1| in eq. (22), 0.16 % and 0.12 % in the product operator, the floor of the "
+        "differences and of the piecewise-linear input (tests/test_transfer.py; "
+        "docs/operator.md, section 6). The kernel eq. (22) gives, G1·G2, is what motionfx "
+        "computes, so the figures and tables above and below follow from it; what does not "
+        "hold is the differential equation (22) says that kernel solves.",
+        "",
+    ]
     results = {case.key: case_estimates(case) for case in CASES}
     doc += ["## Tables 1–6", "", TABLE_NOTES, ""] + tables_summary(results)
     for case in CASES:
