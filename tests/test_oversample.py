@@ -183,3 +183,28 @@ def test_the_method_option():
     assert not np.array_equal(over, plain)
     with pytest.raises(ValueError, match=r"\[1, 8\]"):
         apply_method("green", img, fx, fy, options={"oversample": 9})
+
+
+def test_a_preset_asks_for_it(tmp_path):
+    """The bundled zoom-out with ``options: {green: {oversample: 4}}``: its frames are the
+    oversampled filter's of the schedule's flows; without the option they are the bundled
+    preset's own (the default is the plain filter)."""
+    from motionfx import load_preset, render_frames
+    from motionfx.io import read_image
+    from motionfx.presets import PRESETS_DIR
+
+    text = (PRESETS_DIR / "zoom-out.yaml").read_text()
+    sample = (PRESETS_DIR / "../samples/zoom.png").resolve()
+    text = text.replace("sample: ../samples/zoom.png", f"sample: {sample}")
+    path = tmp_path / "zoom-out-fine.yaml"
+    path.write_text(text.replace("loop: pingpong", "loop: none\noptions: {green: {oversample: 4}}"))
+    preset = load_preset(path)
+    image = read_image(sample)
+    frame = preset.schedule((image.shape[1], image.shape[0]))[-1]
+    last = list(render_frames(preset))[-1]
+    assert np.array_equal(last, green_filter_oversampled(image, frame.x, frame.y, 4))
+    plain = list(render_frames(load_preset(PRESETS_DIR / "zoom-out.yaml")))[
+        len(preset.schedule()) - 1
+    ]
+    assert np.array_equal(plain, green_filter(image, frame.x, frame.y))
+    assert not np.array_equal(last, plain)
