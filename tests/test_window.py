@@ -86,3 +86,27 @@ def test_a_margin_short_of_the_dependency_box_is_not_exact():
     local = green_filter(img[:, 150 - margin : 170], x, None)[:, margin:]
     assert not np.array_equal(local, whole)
     assert np.array_equal(green_filter_box(img, x, None, box), whole)
+
+
+@pytest.mark.parametrize("kind", ["rotate", "oversample"])
+def test_a_layer_that_rotates_or_oversamples_is_not_boxed(kind):
+    """The box path filters a separable flow at the plain sampling only: a layer that
+    rotates (or a green ``oversample``) gets render_frame's whole filter, composited in its
+    mask, as it would without boxes (the box path would drop the rotation)."""
+    from motionfx.presets.keyframes import Affine, FrameFlow
+    from motionfx.rendering.composite import composite
+    from motionfx.rendering.pipeline import render_frame, render_layers
+
+    img = np.random.default_rng(3).random((48, 64, 3)).astype(np.float32)
+    x = Flow1D.from_fixed_point(-0.05 * 32, 32.0)
+    affine = Affine(rotate=4.0, center=(32.0, 24.0)) if kind == "rotate" else None
+    frame = FrameFlow(x, x, index=1, affine=affine)
+    options = {"oversample": 2} if kind == "oversample" else None
+    mask = np.zeros(img.shape[:2], np.float32)
+    mask[10:30, 20:40] = 1.0
+    got = render_layers(img, [frame], [mask], "green", 2, options)
+    whole = render_frame(img, frame, "green", 2, options)
+    assert np.array_equal(got, composite(img, whole, mask))
+    # and it differs from the separable, plain-sampled box filter (what was dropped)
+    plain = render_layers(img, [FrameFlow(x, x, index=1)], [mask], "green", 2, None)
+    assert np.abs(got - plain)[10:30, 20:40].max() > 1e-3

@@ -497,7 +497,7 @@ def render_layers(
         box = None if mask is None else mask_box(mask)
         if box is not None and box[0].stop == 0:
             continue  # a mask of zeros: the result so far, as compositing it would give
-        if mask is not None and box is not None and _boxed(image, frame, method):
+        if mask is not None and box is not None and _boxed(image, frame, method, options):
             # the Green's filter inside the box only, on what the box depends on (bit for bit)
             from ..engine.window import green_filter_box  # late: it loads the compiled kernels
 
@@ -520,12 +520,16 @@ def render_layers(
     return result
 
 
-def _boxed(image: np.ndarray, frame: FrameFlow, method: str) -> bool:
+def _boxed(image: np.ndarray, frame: FrameFlow, method: str, options: dict | None) -> bool:
     """Whether a layer's frame is filtered in its box only: the Green's filter of a moving
-    frame without alpha (premultiplied alpha filters the whole frame, as render_frame does)."""
+    separable frame without alpha (premultiplied alpha filters the whole frame, as
+    render_frame does), at the plain sampling (``oversample`` and a rotation or shear take
+    render_frame's whole-frame path)."""
     return (
         method == "green"
         and not frame.is_identity
+        and frame.affine_flow() is None
+        and (options or {}).get("oversample", 1) == 1
         and not (image.ndim == 3 and image.shape[2] == 4)
     )
 
