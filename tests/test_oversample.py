@@ -183,3 +183,14 @@ def test_the_method_option():
     assert not np.array_equal(over, plain)
     with pytest.raises(ValueError, match=r"\[1, 8\]"):
         apply_method("green", img, fx, fy, options={"oversample": 9})
+
+
+def test_oversample_is_refused_for_a_rotation_rather_than_dropped():
+    from motionfx.engine.affine import rotation_flow
+
+    img = np.random.default_rng(0).random((24, 32)).astype(np.float32)
+    A, b = rotation_flow(3.0, (16.0, 12.0))
+    with pytest.raises(ValueError, match="'oversample' applies to separable flows only"):
+        apply_method("green", img, None, None, options={"oversample": 2}, affine=(A, b))
+    plain = apply_method("green", img, None, None, options={"oversample": 1}, affine=(A, b))
+    assert plain.shape == img.shape

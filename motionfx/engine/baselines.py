@@ -523,6 +523,11 @@ def _apply_affine(name, image, affine, index, n_frames, options) -> np.ndarray:
 
     A, b = affine
     if name == "green":
+        if options.get("oversample", 1) > 1:
+            raise ValueError(
+                "green option 'oversample' applies to separable flows only, not to a "
+                "rotation or a shear (rotate, shear, u2, v1); allowed for them: 1"
+            )
         return affine_green_filter(image, A, b)
     if name == "exact":
         return exact_affine_warp(image, A, b)
