@@ -182,7 +182,8 @@ def test_presets_shows_whole_first_sentences(monkeypatch, capsys):
         # a whole sentence: ends with its full stop, starts the description, goes past "Fig."
         # (the old listing cut every one at "Fig"), and is followed by the next sentence
         assert summary.endswith(".") and description.startswith(summary), name
-        assert "Fig. " in summary or name in CAMERA_PRESETS, name  # the paper's, or a camera move
+        # the paper's figure, its eq. (16) (the 2D affine presets), or a camera move
+        assert "Fig. " in summary or "eq. (16)" in summary or name in CAMERA_PRESETS, name
         rest = description[len(summary) :]
         assert rest == "" or rest[0] == " " and rest[1].isupper(), name
 
