@@ -544,3 +544,22 @@ def test_class8_tiff_and_hdr_sizes_are_read_from_the_header(tmp_path, fmt):
         read_image(bomb)
     with pytest.raises(InputError, match="40×30 = 1200 pixels is over the limit of 1000"):
         read_image(small, max_pixels=1000)
+
+
+def test_class4_a_manifest_link_pointing_out_of_the_dataset_is_refused(tmp_path, preset):
+    from motionfx.errors import OutputError
+
+    src = _image(tmp_path / "img.png")
+    out = tmp_path / "ds"
+    out.mkdir()
+    elsewhere = tmp_path / "notes.txt"
+    elsewhere.write_text("mine")
+    (out / "manifest.jsonl").symlink_to(elsewhere)
+    with pytest.raises(OutputError, match="resolves outside the output folder"):
+        make_dataset([preset], [src], out)
+    assert elsewhere.read_text() == "mine" and sorted(os.listdir(out)) == ["manifest.jsonl"]
+    inside = out / "real.jsonl"  # the neighbour: a link that stays inside is followed
+    (out / "manifest.jsonl").unlink()
+    (out / "manifest.jsonl").symlink_to(inside)
+    make_dataset([preset], [src], out)
+    assert len(inside.read_text().splitlines()) == 2

@@ -400,6 +400,9 @@ def make_dataset(
     root = Path(outdir)
     if root.exists() and not root.is_dir():
         raise OutputError(f"{root}: is not a folder; give the folder the dataset goes in")
+    outside = check_derived(root, root / MANIFEST, None)  # a link there pointing elsewhere
+    if outside is not None:
+        raise OutputError(outside)
     expanded = _expand(inputs, exclude=root)
     stems = output_names([path for path, _ in expanded], folders=True)
     options: dict[str, Any] = {
