@@ -69,8 +69,10 @@ def test_zero_fields_are_the_separable_preset_exactly(tmp_path):
     assert all(k.affine is None for k in b.keyframes)
     for size in (None, (48, 40)):
         assert a.schedule(size) == b.schedule(size)
-    for fa, fb in zip(render_frames(a), render_frames(b)):
-        assert fa.tobytes() == fb.tobytes()
+    small = cv2.resize(cv2.imread(str(SAMPLE)), (24, 16), interpolation=cv2.INTER_AREA)
+    for method in ("green", "exact"):
+        pairs = zip(render_frames(a, small, method=method), render_frames(b, small, method=method))
+        assert all(fa.tobytes() == fb.tobytes() for fa, fb in pairs)
 
 
 def test_the_frame_is_flow_then_shear_then_rotation_about_the_centre(tmp_path):
@@ -275,3 +277,20 @@ def test_compare_marks_the_methods_that_cannot_rotate():
     tile = still[:64, 2 * 64 + 2 * 2 :]  # the third tile, after two separators
     assert still.ndim == 3 and tile.size
     assert np.median(tile) == 127  # mid-grey: not rendered, said so in its label
+
+
+def test_what_does_not_follow_a_rotation_yet_says_so(tmp_path):
+    from motionfx import apply_method
+    from motionfx.errors import MotionfxError
+    from motionfx.workflows.dataset import make_dataset
+
+    img = np.zeros((16, 24), np.float32)
+    flow = (np.array([[0.0, -0.1], [0.1, 0.0]]), np.zeros(2))
+    with pytest.raises(ValueError, match="oversample is for separable flows"):
+        apply_method("green", img, None, None, options={"oversample": 2}, affine=flow)
+    for method in ("acha-peleg", "martinsen"):
+        with pytest.raises(ValueError, match="separable flows .x, y. only"):
+            apply_method(method, img, None, None, affine=flow)
+    with pytest.raises(MotionfxError, match="spin: rotates or shears.*ground-truth flow"):
+        make_dataset(["spin"], [SAMPLE], tmp_path / "data")
+    assert not (tmp_path / "data").exists()

@@ -836,3 +836,12 @@ def test_scaled_flow_commutes_with_resizing():
     # (0.0625 reference px, the ramp's value) off
     old = np.abs(exact_warp(big, x=Flow1D(4 * flow.u0, flow.u1)) - expected)[:, inner].max()
     assert old == pytest.approx(0.0625, rel=1e-6)
+
+
+def test_every_bundled_preset_is_in_the_gallery():
+    # make gallery writes docs/gallery/NAME.gif for each; the README shows each in a row
+    readme = (PACKAGE.parent / "README.md").read_text()
+    for preset in list_presets():
+        gif = PACKAGE.parent / "docs" / "gallery" / f"{preset.name}.gif"
+        assert gif.is_file(), preset.name
+        assert f"![](docs/gallery/{preset.name}.gif)" in readme, preset.name

@@ -523,6 +523,11 @@ def _apply_affine(name, image, affine, index, n_frames, options) -> np.ndarray:
 
     A, b = affine
     if name == "green":
+        if options.get("oversample", 1) != 1:
+            raise ValueError(
+                "green's oversample is for separable flows (x, y); this frame rotates or "
+                "shears (rotate, shear, u2, v1): allowed with them: oversample 1"
+            )
         return affine_green_filter(image, A, b)
     if name == "exact":
         return exact_affine_warp(image, A, b)
