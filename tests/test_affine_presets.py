@@ -24,6 +24,7 @@ from motionfx.cli.main import main
 from motionfx.engine.affine import decompose, image_affine
 from motionfx.presets import load_preset
 from motionfx.presets.keyframes import Affine
+from motionfx.rendering.pipeline import render_frame
 
 SAMPLE = resolve_preset("zoom-in").sample
 
@@ -198,7 +199,7 @@ def test_a_bundled_rotation_moves_as_it_says_by_ecc(name):
     scale = math.sqrt(np.linalg.det(mi))
     assert abs(angle) == pytest.approx(abs(preset.keyframes[1].affine.rotate))  # 8°, 10°
     for method, tolerance in (("exact", 0.005), ("green", 0.10)):
-        frame = list(render_frames(preset, method=method))[k]
+        frame = render_frame(image, schedule[k], method, len(schedule))
         warp = _ecc(image, frame, ECC_CASES[name])
         got = math.degrees(math.atan2(warp[1, 0], warp[0, 0]))
         assert got == pytest.approx(angle, rel=tolerance), (method, got, angle)
@@ -227,8 +228,8 @@ def test_a_pure_shear_is_one_pass_and_its_fixed_line_stays_sharp():
     passes = decompose(image.shape, *frame.affine_flow())
     assert [(p.kind, p.axis) for p in passes] == [("shear", 1)]  # rows slide, nothing else
     assert passes[0].origin == pytest.approx(image.shape[0] - 1)  # about the bottom row
-    green = list(render_frames(preset))[frame.index]
-    exact = list(render_frames(preset, method="exact"))[frame.index]
+    green = render_frame(image, frame, "green", len(preset.schedule()))
+    exact = render_frame(image, frame, "exact", len(preset.schedule()))
     assert np.array_equal(green[-1], image[-1])  # the line that does not move: no blur at all
     # bands of 9 rows slide right by (127 - centre row)·tan 6°, found by a 1D least-squares
     # search independent of the filter. Measured when written (top to bottom): exact 11.83,
