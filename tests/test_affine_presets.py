@@ -281,7 +281,7 @@ def test_compare_marks_the_methods_that_cannot_rotate():
 
 
 def test_what_does_not_follow_a_rotation_yet_says_so(tmp_path):
-    from motionfx import apply_method
+    from motionfx import Flow1D, apply_method
     from motionfx.errors import MotionfxError
     from motionfx.workflows.dataset import make_dataset
 
@@ -292,6 +292,17 @@ def test_what_does_not_follow_a_rotation_yet_says_so(tmp_path):
     for method in ("acha-peleg", "martinsen"):
         with pytest.raises(ValueError, match="separable flows .x, y. only"):
             apply_method(method, img, None, None, affine=flow)
+    # freeman takes its direction from the whole flow at the image centre: a rotation about
+    # the origin moves the centre (11.5, 7.5) by A·c = (-0.75, 1.15), up and to the left
+    noise = np.random.default_rng(0).random((16, 24)).astype(np.float32) * 255
+    own = apply_method("freeman", noise, None, None, affine=flow)
+    moving = Flow1D(1.0)  # any motion: with theta given, the direction is theta
+    assert np.array_equal(
+        own, apply_method("freeman", noise, moving, None, options={"theta": 123.11134196037203})
+    )
+    assert not np.array_equal(  # not vacuous: another direction gives another frame
+        own, apply_method("freeman", noise, moving, None, options={"theta": 33.0})
+    )
     with pytest.raises(MotionfxError, match="spin: rotates or shears.*ground-truth flow"):
         make_dataset(["spin"], [SAMPLE], tmp_path / "data")
     assert not (tmp_path / "data").exists()
