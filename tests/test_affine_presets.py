@@ -287,7 +287,7 @@ def test_what_does_not_follow_a_rotation_yet_says_so(tmp_path):
 
     img = np.zeros((16, 24), np.float32)
     flow = (np.array([[0.0, -0.1], [0.1, 0.0]]), np.zeros(2))
-    with pytest.raises(ValueError, match="oversample is for separable flows"):
+    with pytest.raises(ValueError, match="oversample. applies to separable flows only"):
         apply_method("green", img, None, None, options={"oversample": 2}, affine=flow)
     for method in ("acha-peleg", "martinsen"):
         with pytest.raises(ValueError, match="separable flows .x, y. only"):

@@ -523,10 +523,10 @@ def _apply_affine(name, image, affine, index, n_frames, options) -> np.ndarray:
 
     A, b = affine
     if name == "green":
-        if options.get("oversample", 1) != 1:
+        if options.get("oversample", 1) > 1:
             raise ValueError(
-                "green's oversample is for separable flows (x, y); this frame rotates or "
-                "shears (rotate, shear, u2, v1): allowed with them: oversample 1"
+                "green option 'oversample' applies to separable flows only, not to a "
+                "rotation or a shear (rotate, shear, u2, v1); allowed for them: 1"
             )
         return affine_green_filter(image, A, b)
     if name == "exact":
