@@ -105,7 +105,7 @@ validate: $(STAMP)
 gallery: $(STAMP)
 	$(PY) -m motionfx render-all --out docs/gallery --formats gif --quiet
 	$(PY) -m motionfx compare fig8 --still 4 -o docs/fig8.png
-	for p in ken-burns dolly-in pan-across; do \
+	for p in ken-burns dolly-in pan-across dutch-push; do \
 		$(PY) -m motionfx -q render $$p --size 160x90 -o docs/gallery/$$p.gif || exit 1; done
 
 # docs/paper.md and docs/paper/*.png: the paper's figures and tables (needs the docs extra).

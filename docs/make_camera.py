@@ -8,6 +8,12 @@ views across the open shutter, written without motionfx's camera code) at frames
 1.6× and across, as the ``ken-burns`` preset) at 480×270, as from-input, as shutter and as the
 time integral, side by side with a 2× crop below each; the photo is reduced to 520×390 first,
 so that the views only enlarge and the reference (plain bilinear warps) needs no anti-aliasing.
+
+The rolls (issue 22): the four ``ROLL_CASES`` over the 2D texture at twice the tests' size
+(480×360, so the views at 320×240 enlarge), PSNR and SSIM of shutter, of the sharp exact view
+and of from-input against the time integral at frames 10, 150 and 299; and the direction and
+size of the blur of ``roll fast`` at frame 150 on an isotropic texture, in 8 sectors and 4 rings
+around the centre (``tests/camera_physics.structure_orientation``).
 """
 
 from __future__ import annotations
@@ -30,6 +36,8 @@ from tests import camera_physics as phys  # noqa: E402
 
 OUT = (320, 240)
 BEGIN, END = "<!-- table: docs/make_camera.py -->", "<!-- end of table -->"
+ROLLS = "<!-- rolls: docs/make_camera.py -->", "<!-- end of rolls -->"
+BLUR = "<!-- roll blur: docs/make_camera.py -->", "<!-- end of roll blur -->"
 PICTURE = (480, 270)
 KEN_BURNS = (1.1, 1.6, 1900 / 4000, 2400 / 4000, 1600 / 3000, 1250 / 3000)
 FRAMES = (10, 150, 299)
@@ -44,6 +52,86 @@ def frame(folder, sample, image, case, blur, k, out=OUT):
         preset, itertools.repeat((image, None), phys.FRAMES), "green", None, render_frame, k
     )
     return next(views)[0]
+
+
+def _replace(text: str, marks: tuple[str, str], body: str) -> str:
+    start, end = text.index(marks[0]) + len(marks[0]), text.index(marks[1])
+    return text[:start] + "\n" + body + text[end:]
+
+
+def roll_tables(folder: Path) -> tuple[str, str]:
+    """The rolls' table and the blur-direction table (module docstring)."""
+    image = phys.roll_source(480, 360)
+    sample = folder / "roll.png"
+    cv2.imwrite(str(sample), image)
+    size = (image.shape[1], image.shape[0])
+    rows = []
+    for case in phys.ROLL_CASES:
+        cells = [case]
+        for k in FRAMES:
+            ref = phys.reference(image, case, k, OUT)
+            sh = frame(folder, sample, image, case, "shutter", k)
+            sharp = np.round(phys.warp(image, phys.view_map_at(case, k / phys.FPS, size, OUT), OUT))
+            try:
+                fi = frame(folder, sample, image, case, "from-input", k)
+                paper = f"{phys.psnr(fi, ref):.1f}"
+            except Exception:  # turned more than a quarter turn from frame 0
+                paper = "—"
+            cells.append(
+                f"{phys.psnr(sh, ref):.1f} / {phys.psnr(sharp, ref):.1f} / {paper} dB, "
+                f"{phys.ssim(sh, ref):.3f} / {phys.ssim(sharp, ref):.3f}"
+            )
+        rows.append("| " + " | ".join(cells) + " |")
+        print(rows[-1], flush=True)
+    header = (
+        "| roll | frame 10: PSNR shutter / sharp view / from-input, SSIM shutter / sharp view "
+        "| frame 150 | frame 299 |\n|---|---|---|---|\n"
+    )
+    rolls = header + "\n".join(rows) + "\n"
+
+    noise = phys.noise_source(480, 360)
+    sample = folder / "noise.png"
+    cv2.imwrite(str(sample), noise)
+    case, k = "roll fast", 150
+    grey = lambda a: cv2.cvtColor(np.asarray(a, np.float32), cv2.COLOR_BGR2GRAY).astype(float)  # noqa: E731
+    sharp = grey(phys.warp(noise, phys.view_map_at(case, k / phys.FPS, (480, 360), OUT), OUT))
+    ours = grey(frame(folder, sample, noise, case, "shutter", k)) - sharp
+    ref = grey(phys.reference(noise, case, k, OUT)) - sharp
+    w, h = OUT
+    yy, xx = np.mgrid[0:h, 0:w]
+    dx, dy = xx - (w - 1) / 2, (h - 1) / 2 - yy
+    radius, angle = np.hypot(dx, dy), np.degrees(np.arctan2(dy, dx)) % 360
+
+    def off(theta, tangent):
+        return abs((theta - tangent + 90.0) % 180.0 - 90.0)
+
+    lines = [
+        "| sector (degrees, y up) | time integral: off the tangent, coherence "
+        "| shutter: off the tangent, coherence |",
+        "|---|---|---|",
+    ]
+    for a0 in range(0, 360, 45):
+        mask = (radius >= 50) & (radius < 116) & (((angle - a0 + 22.5) % 360) < 45)
+        tangent = (a0 + 90) % 180
+        tr, cr = phys.structure_orientation(ref, mask)
+        to, co = phys.structure_orientation(ours, mask)
+        lines.append(
+            f"| {a0} | {off(tr, tangent):.1f}°, {cr:.2f} | {off(to, tangent):.1f}°, {co:.2f} |"
+        )
+    rings = ((10, 40), (40, 70), (70, 100), (100, 120))
+    cells = []
+    for lo, hi in rings:
+        m = (radius >= lo) & (radius < hi)
+        rms = lambda a, m=m: float(np.sqrt((a[m] ** 2).mean()))  # noqa: E731
+        cells.append(f"{lo}–{hi} px: {rms(ref):.2f} / {rms(ours):.2f} / {rms(ours - ref):.2f}")
+    lines.append("")
+    lines.append(
+        "RMS (grey levels) of integral − sharp / shutter − sharp / shutter − integral by radius: "
+        + "; ".join(cells)
+        + "."
+    )
+    print("\n".join(lines), flush=True)
+    return rolls, "\n".join(lines) + "\n"
 
 
 def main() -> None:
@@ -72,6 +160,7 @@ def main() -> None:
         )  # scale >= 1: no prefilter
         sample = folder / "valley.png"
         cv2.imwrite(str(sample), photo)
+        rolls, blur = roll_tables(folder)
         case, k = "ken-burns", 150
         tiles = [
             frame(folder, sample, photo, case, "from-input", k, PICTURE),
@@ -98,8 +187,9 @@ def main() -> None:
     )
     page = ROOT / "docs" / "camera.md"
     text = page.read_text()
-    start, end = text.index(BEGIN) + len(BEGIN), text.index(END)
-    page.write_text(text[:start] + "\n" + header + "\n".join(rows) + "\n" + text[end:])
+    text = _replace(text, (BEGIN, END), header + "\n".join(rows) + "\n")
+    text = _replace(text, ROLLS, rolls)
+    page.write_text(_replace(text, BLUR, blur))
     print(f"wrote the table into {page}, and docs/camera.png")
 
 

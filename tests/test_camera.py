@@ -249,6 +249,159 @@ def test_blur_width_is_constant_and_proportional_to_speed_times_shutter(tmp_path
     assert np.mean(w16) / np.mean(w8) == pytest.approx(2.0, rel=0.1)
 
 
+# ------------------------------------------------------------------ a camera that turns
+
+
+def test_a_turning_view_maps_as_the_independent_one_does():
+    src, out = (240, 180), (160, 120)
+    for zoom, cx, cy, rotate in (
+        (1.8, 0.5, 0.5, 30.0),
+        (2.2, 0.3, 0.6, -135.0),
+        (1.0, 0.5, 0.5, 0.0),
+    ):
+        ours = view_matrix(zoom, (cx, cy), src, out, rotate=rotate)
+        assert np.allclose(ours[:2], phys.view_map(zoom, cx, cy, src, out, rotate), atol=1e-12)
+    # rotate 0 is the separable view bit for bit, and the paper's flows of a turn round-trip
+    assert np.array_equal(
+        view_matrix(1.3, (0.4, 0.5), src, out), view_matrix(1.3, (0.4, 0.5), src, out, rotate=0.0)
+    )
+    from motionfx.engine.affine import image_affine
+    from motionfx.engine.camera import to_affine
+
+    m = view_matrix(1.2, (0.4, 0.55), src, out, rotate=17.0)
+    mi, bi = image_affine((120, 160), *to_affine(m, 120))
+    assert np.allclose(mi, m[:2, :2]) and np.allclose(bi, m[:2, 2])
+
+
+@pytest.fixture(scope="module")
+def rolls(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("rolls")
+    out = {}
+    for name, image in (("texture", phys.roll_source()), ("noise", phys.noise_source())):
+        path = folder / f"{name}.png"
+        cv2.imwrite(str(path), image)
+        out[name] = (folder, path, image)
+    return out
+
+
+def _roll_frame(roll, case, blur, k, shutter="180"):
+    folder, sample, image = roll
+    src = (image.shape[1], image.shape[0])
+    path = folder / f"{case.replace(' ', '-')}-{blur}-{shutter}.yaml"
+    path.write_text(phys.preset_text(case, sample, OUT, blur, shutter, reference=src))
+    frames = itertools.repeat((image, None), phys.FRAMES)
+    return next(camera_frames(load_preset(path), frames, "green", None, render_frame, only=k))[0]
+
+
+def _sharp(image, case, k):
+    src = (image.shape[1], image.shape[0])
+    return phys.warp(image, phys.view_map_at(case, k / phys.FPS, src, OUT), OUT)
+
+
+def test_a_rolling_camera_against_the_time_integral(rolls):
+    # frame 150, the fastest step: 0.6, 4.8 and 9.6 degrees per frame (the roll-zoom-pan turns
+    # as fast as roll fast). Measured at 160x120 (PSNR dB / SSIM): shutter 44.1/0.998,
+    # 38.9/0.993, 32.2/0.962, 33.6/0.973; the sharp view 57.8/1.000, 34.9/0.985, 27.3/0.905,
+    # 29.1/0.935; from-input 15.6, 32.4, 28.1, 18.4 dB. At 0.6 degrees per frame (0.9 px of
+    # exposure motion at the corners) the sharp view is closer than the model: its warp to
+    # where the shutter opens and the filter cost more than the blur they add (docs/camera.md).
+    roll = rolls["texture"]
+    image = roll[2]
+    for case in phys.ROLL_CASES:
+        reference = phys.reference(image, case, 150, OUT)
+        shutter = _roll_frame(roll, case, "shutter", 150)
+        sharp = np.round(_sharp(image, case, 150))
+        paper = _roll_frame(roll, case, "from-input", 150)
+        ps, pp, p0 = (phys.psnr(f, reference) for f in (shutter, paper, sharp))
+        ss, s0 = phys.ssim(shutter, reference), phys.ssim(sharp, reference)
+        assert ps > pp and ps >= 30.0 and ss >= 0.95, (case, ps, pp, ss)
+        if case == "roll slow":
+            assert ps >= 42.0 and p0 > ps, (ps, p0)
+        else:
+            assert ps >= p0 + 2.0 and ss > s0, (case, ps, p0, ss, s0)
+    exact = _roll_frame(roll, "roll fast", "shutter", 150, shutter="0")
+    assert np.abs(exact.astype(float) - _sharp(image, "roll fast", 150)).max() <= 1.0
+
+
+def test_a_rolling_blur_runs_around_the_centre_and_grows_with_the_radius(rolls):
+    # roll fast at frame 150 (9.6 degrees per frame, 4.8 while the shutter is open) on an
+    # isotropic texture: the direction of (frame - sharp view) in 8 sectors of the ring
+    # 25-58 px around the centre (tests.camera_physics.structure_orientation), and its size in
+    # rings. Measured: the time integral 0.6-11.7 degrees off the tangent (coherence 0.43-0.61)
+    # everywhere; ours 1.4-8.8 degrees off (coherence 0.48-0.52) on the axes, but a cross with
+    # no direction between them (coherence 0.06-0.25): the column and row passes of the three
+    # shears blur along the axes (docs/camera.md, docs/operator.md section 6).
+    roll = rolls["noise"]
+    image = roll[2]
+    grey = lambda a: cv2.cvtColor(np.asarray(a, np.float32), cv2.COLOR_BGR2GRAY).astype(float)  # noqa: E731
+    sharp = grey(_sharp(image, "roll fast", 150))
+    ours = grey(_roll_frame(roll, "roll fast", "shutter", 150)) - sharp
+    ref = grey(phys.reference(image, "roll fast", 150, OUT)) - sharp
+    h, w = OUT[1], OUT[0]
+    yy, xx = np.mgrid[0:h, 0:w]
+    dx, dy = xx - (w - 1) / 2, (h - 1) / 2 - yy
+    radius, angle = np.hypot(dx, dy), np.degrees(np.arctan2(dy, dx)) % 360
+
+    def off(theta, tangent):
+        return abs((theta - tangent + 90.0) % 180.0 - 90.0)
+
+    for a0 in range(0, 360, 45):
+        mask = (radius >= 25) & (radius < 58) & (((angle - a0 + 22.5) % 360) < 45)
+        tangent = (a0 + 90) % 180
+        tr, cr = phys.structure_orientation(ref, mask)
+        to, co = phys.structure_orientation(ours, mask)
+        assert off(tr, tangent) <= 15.0 and cr >= 0.3, (a0, tr, cr)  # the measure works
+        if a0 % 90 == 0:
+            assert off(to, tangent) <= 12.0 and co >= 0.35, (a0, to, co)
+        else:
+            assert co <= 0.3 and co < cr / 2, (a0, co, cr)
+    rings = [(radius >= lo) & (radius < hi) for lo, hi in ((5, 20), (20, 35), (35, 50), (50, 60))]
+    rms = [float(np.sqrt((ours[m] ** 2).mean())) for m in rings]
+    assert all(a < b for a, b in zip(rms, rms[1:])), rms  # measured 1.53, 2.03, 2.75, 3.53
+    outer = rings[-1]
+    # where the blur is large, ours is half as far from the integral as the sharp view (measured
+    # 2.17 against 4.20 grey levels RMS)
+    assert np.sqrt(((ours - ref)[outer] ** 2).mean()) < 0.7 * np.sqrt((ref[outer] ** 2).mean())
+
+
+@pytest.mark.skipif(
+    not os.environ.get("MOTIONFX_LONG_TESTS"),
+    reason="300 frames: run by 'make test-camera' (CI), MOTIONFX_LONG_TESTS=1",
+)
+def test_an_independent_estimator_follows_a_rolling_camera_over_300_frames(rolls):
+    # every frame of the roll-zoom-pan (zoom 1.8 to 2.6, 1440 degrees, up to 9.6 per frame)
+    # against the exact view the schedule asks for, by findTransformECC: MOTION_AFFINE at the
+    # frame corners and MOTION_EUCLIDEAN's angle. Measured: see docs/camera.md.
+    folder, sample, image = rolls["texture"]
+    case = "roll-zoom-pan fast"
+    src = (image.shape[1], image.shape[0])
+    path = folder / "ecc-roll.yaml"
+    path.write_text(phys.preset_text(case, sample, OUT, "shutter", reference=src))
+    frames = camera_frames(
+        load_preset(path), itertools.repeat((image, None), phys.FRAMES), "green", None, render_frame
+    )
+    w, h = OUT
+    corners = np.array([[0, 0, 1], [w - 1, 0, 1], [0, h - 1, 1], [w - 1, h - 1, 1.0]]).T
+    criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 100, 1e-6)
+    worst, worst_angle, count = 0.0, 0.0, 0
+    for k, (frame, _) in enumerate(frames):
+        exact = cv2.cvtColor(_sharp(image, case, k), cv2.COLOR_BGR2GRAY)
+        gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY).astype(np.float32)
+        _, warp = cv2.findTransformECC(
+            gray, exact, np.eye(2, 3, dtype=np.float32), cv2.MOTION_AFFINE, criteria, None, 5
+        )
+        moved = np.vstack([warp, [0, 0, 1]]) @ corners
+        worst = max(worst, float(np.abs(moved - corners)[:2].max()))
+        _, rigid = cv2.findTransformECC(
+            gray, exact, np.eye(2, 3, dtype=np.float32), cv2.MOTION_EUCLIDEAN, criteria, None, 5
+        )
+        worst_angle = max(worst_angle, abs(math.degrees(math.atan2(rigid[1, 0], rigid[0, 0]))))
+        count += 1
+    print(f"roll-zoom-pan fast: worst corner {worst:.3f} px, worst angle {worst_angle:.4f} deg")
+    assert count == phys.FRAMES
+    assert worst <= 1.0 and worst_angle <= 0.5, (worst, worst_angle)
+
+
 # ------------------------------------------------------------------ presets
 
 
@@ -271,7 +424,7 @@ def test_duration_makes_exactly_duration_times_fps_frames(tmp_path):
     )
     schedule = preset.schedule()
     assert len(schedule) == 300 and schedule[-1].keyframe == 1
-    assert schedule[-1].camera == (1.25, (0.65, 110 / 300))
+    assert schedule[-1].camera == (1.25, (0.65, 110 / 300), 0.0)
     assert preset.blur == "from-input" and preset.shutter == 0.5  # the defaults
 
 
@@ -285,7 +438,7 @@ def test_repeat_and_a_held_end(tmp_path):
     )
     schedule = preset.schedule()
     assert len(schedule) == 90
-    assert schedule[9].camera == schedule[29].camera == (2.0, (0.5, 0.5))  # held to the end
+    assert schedule[9].camera == schedule[29].camera == (2.0, (0.5, 0.5), 0.0)  # held
 
 
 @pytest.mark.parametrize(
@@ -297,7 +450,18 @@ def test_repeat_and_a_held_end(tmp_path):
         ("shutter: 1/0\nframes: [{}]\n", "divides by 0"),
         ("fit: fill\nframes: [{}]\n", "not one of cover, contain, stretch"),
         ("output_size: [0, 10]\nframes: [{}]\n", "output_size[0]"),
-        ("frames:\n  - camera: {rotate: 10}\n", "rotation is not available yet"),
+        ("frames:\n  - camera: {rotate: .nan}\n", "must be a finite number"),
+        ("frames:\n  - camera: {rotate: 4000}\n", "more than ten turns"),
+        ("frames:\n  - camera: {rotate: [1]}\n", "camera.rotate"),
+        (
+            "frames:\n  - camera: {rotate: 0}\n    tween: 1\n  - camera: {rotate: 200}\n",
+            "frames[1].camera.rotate': the camera turns 100 degrees in one frame",
+        ),
+        (
+            "loop: none\nframes:\n  - camera: {}\n    tween: 9\n  - camera: {rotate: 600}\n"
+            "    ease: in-out\n",
+            "turns 108 degrees in one frame",  # 1.8 times the mean step of 60, at the middle
+        ),
         ("frames:\n  - camera: {zoom: 0}\n", "is not a zoom factor"),
         ("frames:\n  - camera: {zoom: 2}\n    x: {u0: 1}\n", "camera: or flows"),
         ("frames:\n  - camera: {zoom: 2}\n  - x: {u0: 1}\n", "every keyframe needs camera"),
@@ -315,18 +479,47 @@ def test_bad_camera_fields_are_one_line_errors(tmp_path, body, needle):
     assert "\n" not in message and needle in message and str(path) in message
 
 
-def test_cli_refuses_rotation_in_one_line(tmp_path):
+def test_cli_refuses_a_too_fast_roll_in_one_line(tmp_path):
     from .test_media import one_error_line
 
-    path = _preset(tmp_path, "frames:\n  - camera: {rotate: 10}\n")
+    path = _preset(tmp_path, "frames:\n  - camera: {}\n  - camera: {rotate: 120}\n")
     proc = subprocess.run(
         [sys.executable, "-m", "motionfx", "render", str(path), "-o", str(tmp_path / "o.mp4")],
         capture_output=True,
         text=True,
         timeout=120,
     )
-    one_error_line(proc, "rotate", "rotation is not available yet")
+    one_error_line(proc, "frames[1].camera.rotate", "at most 90 per frame")
+    assert f"{path}:7:" in proc.stderr  # the line of the rotate that asks too much
     assert not (tmp_path / "o.mp4").exists()
+
+
+def test_methods_that_cannot_turn_and_from_input_past_a_quarter_turn_say_so(tmp_path):
+    from motionfx.errors import MotionfxError
+
+    cv2.imwrite(str(tmp_path / "s.png"), phys.noise_source(80, 60))
+    body = (
+        "loop: none\noutput_size: [40, 30]\nframes:\n  - camera: {zoom: 2}\n    tween: 9\n"
+        "  - camera: {zoom: 2, rotate: 120}\n"
+    )
+    path = tmp_path / "p.yaml"
+    path.write_text(f"name: p\nsample: s.png\nreference_size: [80, 60]\nfps: 30\n{body}")
+    image = cv2.imread(str(tmp_path / "s.png"))
+    preset = load_preset(path)
+
+    def frame(method, k, blur):
+        import dataclasses
+
+        p = dataclasses.replace(preset, blur=blur)
+        frames = itertools.repeat((image, None))
+        return next(camera_frames(p, frames, method, None, render_frame, only=k))[0]
+
+    with pytest.raises(MotionfxError, match="method acha-peleg cannot follow a camera that turns"):
+        frame("acha-peleg", 5, "shutter")
+    assert frame("exact", 5, "shutter").shape == (30, 40, 3)
+    assert frame("green", 7, "from-input").shape == (30, 40, 3)  # 84 degrees from frame 0
+    with pytest.raises(MotionfxError, match="turned 96 degrees .* within 90 degrees"):
+        frame("green", 8, "from-input")
 
 
 # ------------------------------------------------------------------ the command and the sheet
@@ -339,14 +532,29 @@ def test_show_prints_each_view_beside_its_flows(capsys):
     out = capsys.readouterr().out.splitlines()
     assert out[1].endswith(", blur shutter 180 deg")
     assert out[2] == "views (fit cover) and the flows of A_k A_0^-1 they convert to"
-    assert out[3].split() == "frame time key zoom cx cy u0 u1 x_U v0 v2 y_V".split()
+    assert out[3].split() == "frame time key zoom cx cy rotate u0 u1 x_U v0 v2 y_V".split()
     rows = [line.split() for line in out[4:]]
-    assert len(rows) == 300 and rows[0][:6] == ["0", "0.000s", "0", "1.1", "1900.0", "1600.0"]
+    assert len(rows) == 300 and rows[0][:7] == ["0", "0.000s", "0", "1.1", "1900.0", "1600.0", "0"]
     last = rows[-1]
-    assert last[:6] == ["299", "9.967s", "1", "1.6", "2400.0", "1250.0"]
+    assert last[:7] == ["299", "9.967s", "1", "1.6", "2400.0", "1250.0", "0"]
     # zoom 1.6 over the first frame's 1.1: u1 = v2 = 1.6/1.1 - 1
-    assert float(last[7]) == pytest.approx(1.6 / 1.1 - 1, rel=1e-3)
-    assert float(last[10]) == pytest.approx(1.6 / 1.1 - 1, rel=1e-3)
+    assert float(last[8]) == pytest.approx(1.6 / 1.1 - 1, rel=1e-3)
+    assert float(last[11]) == pytest.approx(1.6 / 1.1 - 1, rel=1e-3)
+
+
+def test_show_prints_the_roll_of_dutch_push(capsys):
+    import json
+
+    from motionfx.cli import main
+
+    assert main(["show", "dutch-push"]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines()[4:]]
+    assert len(rows) == 120 and rows[0][6:8] == ["0", "0"]  # no turn yet: flows of identity
+    assert rows[-1][3:] == ["1.6", "2400.0", "1000.0", "6", *["-"] * 6]  # turned: no flows
+    assert main(["show", "dutch-push", "--json"]) == 0
+    frames = json.loads(capsys.readouterr().out)["layers"][0]["frames"]
+    assert frames[-1]["camera"] == {"zoom": 1.6, "center": [2400.0, 1000.0], "rotate": 6.0}
+    assert 2.9 < frames[60]["camera"]["rotate"] < 3.1  # eased in-out: half way at the middle
 
 
 def test_render_flags_and_their_errors(tmp_path):

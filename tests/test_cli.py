@@ -62,8 +62,8 @@ def test_render_subprocess_summary_and_default_output(tmp_path):
     assert count_frames(tmp_path / "out" / "zoom-in.mp4") == (16, (128, 128))
 
 
-#: the camera moves (issue 21), bundled in presets/camera/: found by name, not in render-all
-CAMERA_PRESETS = ("dolly-in", "ken-burns", "pan-across")
+#: the camera moves (issues 21, 22), bundled in presets/camera/: found by name, not in render-all
+CAMERA_PRESETS = ("dolly-in", "dutch-push", "ken-burns", "pan-across")
 
 
 def test_presets_and_show(capsys):

@@ -136,11 +136,11 @@ def cmd_show(args) -> int:
         from ..rendering.camera import camera_table
 
         print(f"views (fit {preset.fit}) and the flows of A_k A_0^-1 they convert to")
-        columns = ("frame", "time", "key", "zoom", "cx", "cy", *header[3:])
+        columns = ("frame", "time", "key", "zoom", "cx", "cy", "rotate", *header[3:])
         print("".join(f"{c:>10}" for c in columns))
-        for frame, zoom, cx, cy, x, y in camera_table(preset, args.size):
+        for frame, zoom, cx, cy, rotate, x, y in camera_table(preset, args.size):
             key = "" if frame.keyframe is None else str(frame.keyframe)
-            view = [f"{zoom:.4g}", f"{cx:.1f}", f"{cy:.1f}"]
+            view = [f"{zoom:.4g}", f"{cx:.1f}", f"{cy:.1f}", f"{rotate:.4g}"]
             row = [str(frame.index), f"{frame.time:.3f}s", key, *view, *cells(x), *cells(y)]
             print("".join(f"{c:>10}" for c in row))
         return 0
@@ -164,6 +164,16 @@ def _flow_json(flow, names: tuple[str, str, str]) -> dict | None:
     return {names[0]: flow.u0, names[1]: flow.u1, names[2]: fp}
 
 
+def _camera_json(view, reference_size) -> dict:
+    """A camera frame's view as ``show --json`` gives it (centre in reference pixels, y down);
+    nothing for a frame of flows."""
+    if view is None:
+        return {}
+    zoom, (cx, cy), rotate = view
+    w, h = reference_size
+    return {"camera": {"zoom": zoom, "center": [cx * w, cy * h], "rotate": rotate}}
+
+
 def _show_json(preset, size: tuple[int, int]) -> dict:
     """What ``show`` prints, as data: the preset's settings and each layer's frames (flows
     scaled to ``size``; a fixed point of null for a pure translation)."""
@@ -176,6 +186,7 @@ def _show_json(preset, size: tuple[int, int]) -> dict:
                 "keyframe": frame.keyframe,
                 "x": _flow_json(frame.x, ("u0", "u1", "x_U")),
                 "y": _flow_json(frame.y, ("v0", "v2", "y_V")),
+                **_camera_json(frame.camera, preset.reference_size),
             }
             for frame in schedule
         ]

@@ -4,8 +4,9 @@ shutter interval and the paper's flow parameters of a map.
 Every map here is a 3×3 homogeneous matrix ``M`` taking a point of one image to a point of
 another, in *image* coordinates: x to the right, y **down**, pixel centres on integers (pixel
 (row r, column c) is the point (c, r)). Maps compose by matrix product (``B @ A`` is A then B),
-so a 2D affine map (rotation, shear) slots in where today only separable zoom + pan is
-rendered: nothing below assumes a diagonal linear part except :func:`to_flows`, which says so.
+so a view that rotates (``rotate``) is a general 2D affine map: nothing below assumes a
+diagonal linear part except :func:`to_flows` and :func:`fixed_point`, which say so;
+:func:`to_affine` gives the paper's general flow (eq. 16) of any map.
 
 The camera of a frame is a *view* (:func:`view_matrix`): a zoom factor and the source point
 at the centre of the output, given in editor coordinates (top-left corner of the image at
@@ -75,6 +76,7 @@ def view_matrix(
     source_size: tuple[int, int],
     output_size: tuple[int, int],
     fit: str = "cover",
+    rotate: float = 0.0,
 ) -> np.ndarray:
     """The map from source pixels to output pixels of a camera view.
 
@@ -89,25 +91,43 @@ def view_matrix(
     source_size, output_size : (int, int)
         (W, H) of the source and of the output.
     fit : {'cover', 'contain', 'stretch'}
+    rotate : float
+        How far the picture is turned about the output's centre, in degrees, counter-clockwise
+        on the screen (the paper's positive angle, y up; the camera rolls the other way).
 
     Returns
     -------
     ndarray
         3×3: output pixel centre X = W/2 − 1/2 + s·(x + 1/2 − cx·Ws), s = fit scale × zoom,
-        and the same along y.
+        and the same along y; with ``rotate`` = φ, [X, Y] = c + R(φ)·S·([x, y] + 1/2 − C)
+        with R(φ) = [[cos φ, sin φ], [−sin φ, cos φ]] (y down), S the two scales, c the
+        output's centre and C the source point.
 
     Examples
     --------
     >>> view_matrix(2.0, (0.25, 0.5), (100, 100), (100, 100)) @ [24.5, 49.5, 1]
     array([49.5, 49.5,  1. ])
+    >>> m = view_matrix(1.0, (0.5, 0.5), (100, 100), (100, 100), rotate=90.0)
+    >>> (m @ [59.5, 49.5, 1]).round(9)       # 10 px right of the centre goes 10 px up
+    array([49.5, 39.5,  1. ])
     """
     if not (zoom > 0 and math.isfinite(zoom)):
         raise ValueError(f"zoom must be a positive number, got {zoom}")
+    if not math.isfinite(rotate):
+        raise ValueError(f"rotate must be a finite angle in degrees, got {rotate}")
     bx, by = fit_scales(source_size, output_size, fit)
     (ws, hs), (w, h) = source_size, output_size
     sx, sy = bx * zoom, by * zoom
     cx, cy = center[0] * ws, center[1] * hs
-    return affine(sx, sy, w / 2 - 0.5 + sx * (0.5 - cx), h / 2 - 0.5 + sy * (0.5 - cy))
+    if rotate == 0.0:  # exactly the separable view (bit for bit what it was before rotation)
+        return affine(sx, sy, w / 2 - 0.5 + sx * (0.5 - cx), h / 2 - 0.5 + sy * (0.5 - cy))
+    t = math.radians(rotate)
+    c, s = math.cos(t), math.sin(t)
+    lin = np.array([[c, s], [-s, c]]) @ np.diag([sx, sy])
+    out = np.eye(3)
+    out[:2, :2] = lin
+    out[:2, 2] = np.array([w / 2 - 0.5, h / 2 - 0.5]) - lin @ np.array([cx - 0.5, cy - 0.5])
+    return out
 
 
 def flows_matrix(x: Flow1D | None, y: Flow1D | None, height: int) -> np.ndarray:
@@ -143,6 +163,34 @@ def to_flows(matrix: np.ndarray, height: int) -> tuple[Flow1D, Flow1D]:
     x = Flow1D(m[0, 2] + 0.0, m[0, 0] - 1.0 + 0.0)
     rows = Flow1D(m[1, 2] + 0.0, m[1, 1] - 1.0 + 0.0)
     return x, rows.reversed(height)
+
+
+def to_affine(matrix: np.ndarray, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's general flow (A, b) of eq. (16) (x right, y up from the bottom row of an
+    H-row image) of a map in image coordinates: the inverse of
+    :func:`motionfx.engine.affine.image_affine`, what
+    :func:`motionfx.engine.affine.affine_green_filter` takes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A, b = to_affine(view_matrix(1.0, (0.5, 0.5), (101, 101), (101, 101), rotate=10.0), 101)
+    >>> bool(np.allclose(A + np.eye(2), [[np.cos(np.radians(10)), -np.sin(np.radians(10))],
+    ...                                  [np.sin(np.radians(10)), np.cos(np.radians(10))]]))
+    True
+    """
+    m = np.asarray(matrix, float)
+    top = height - 1.0
+    lin = np.array([[m[0, 0], -m[0, 1]], [-m[1, 0], m[1, 1]]])  # the y-up linear part
+    b = np.array([m[0, 2] - lin[0, 1] * top, top * (1.0 - lin[1, 1]) - m[1, 2]])
+    return lin - np.eye(2), b
+
+
+def rotation_of(matrix: np.ndarray) -> float:
+    """The angle (degrees, counter-clockwise on the screen) a map turns the picture by: that of
+    the rotation in its polar decomposition (exact for a rotation times a scale)."""
+    lin = np.asarray(matrix, float)[:2, :2]
+    return math.degrees(math.atan2(lin[0, 1] - lin[1, 0], lin[0, 0] + lin[1, 1]))
 
 
 def fixed_point(matrix: np.ndarray) -> tuple[float | None, float | None]:
@@ -227,17 +275,20 @@ def shutter_maps(
 
 
 def interpolate_view(
-    a: tuple[float, tuple[float, float]], b: tuple[float, tuple[float, float]], t: float
-) -> tuple[float, tuple[float, float]]:
-    """The view a fraction ``t`` (already eased) of the way from a to b: the zoom
-    geometrically (equal ratios in equal times, a steady dolly), the centre linearly.
+    a: tuple[float, tuple[float, float], float],
+    b: tuple[float, tuple[float, float], float],
+    t: float,
+) -> tuple[float, tuple[float, float], float]:
+    """The view (zoom, centre, rotate) a fraction ``t`` (already eased) of the way from a to
+    b: the zoom geometrically (equal ratios in equal times, a steady dolly), the centre and
+    the angle linearly.
 
     Examples
     --------
-    >>> interpolate_view((1.0, (0.5, 0.5)), (4.0, (0.75, 0.5)), 0.5)
-    (2.0, (0.625, 0.5))
+    >>> interpolate_view((1.0, (0.5, 0.5), 0.0), (4.0, (0.75, 0.5), 6.0), 0.5)
+    (2.0, (0.625, 0.5), 3.0)
     """
-    za, ca = a
-    zb, cb = b
+    za, ca, ra = a
+    zb, cb, rb = b
     zoom = za * (zb / za) ** t
-    return zoom, (ca[0] + t * (cb[0] - ca[0]), ca[1] + t * (cb[1] - ca[1]))
+    return zoom, (ca[0] + t * (cb[0] - ca[0]), ca[1] + t * (cb[1] - ca[1])), ra + t * (rb - ra)

@@ -11,6 +11,7 @@ from yaml.nodes import Node, SequenceNode
 from ..engine.camera import FITS
 from .camera import (
     BLURS,
+    check_roll_speed,
     duration_frames,
     parse_camera,
     parse_output_size,
@@ -340,6 +341,8 @@ def _frames(
         Keyframe(flows["x"], flows["y"], tween, line, ease or "linear", at, flows["camera"])
         for (flows, line, ease, _), tween, at in zip(entries, resolved, ats)
     )
+    if keyframes[0].camera is not None:
+        check_roll_speed(doc, node.value, field, keyframes, loop)
     total = sum(1 + k.tween for k in keyframes)
     if end is not None and total > end + 1:
         raise doc.error(

@@ -7,7 +7,10 @@ errors naming file, line and field (``motionfx/data/presets/README.md`` document
 output, in pixels of the ``reference_size`` image (x right, y down, (0, 0) the top-left corner
 of the image, as image editors show it) or, when both values lie within [0, 1], as fractions
 of its width and height. Both are stored as fractions, so the same preset frames any input of
-the same aspect. ``rotate`` is refused until the 2D affine filter exists.
+the same aspect. ``rotate`` is how far the picture is turned about the output's centre, in
+degrees counter-clockwise on the screen (the camera rolls clockwise), tweened linearly on the
+eased time like the centre; a frame's step may turn it by at most :data:`MAX_ROLL_STEP` degrees
+(:func:`check_roll_speed`).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import re
 
 from yaml.nodes import Node, ScalarNode, SequenceNode
 
+from ..engine.affine import MAX_ROTATION
 from .fields import _TAG, MAX_REFERENCE_SIDE, _describe, _integer, _keys, _number, _shown
 from .keyframes import View
 from .loading import _Doc
@@ -28,6 +32,12 @@ MAX_ZOOM = 1000.0
 #: Largest ``repeat``.
 MAX_REPEAT = 1000
 CAMERA_KEYS = ("zoom", "center", "rotate")
+#: Largest ``rotate`` of a camera keyframe, degrees either way (ten turns): bounds a typo.
+MAX_ROLL = 3600.0
+#: Largest turn of the picture from one frame to the next, degrees: the 2D affine filter's
+#: bound (a quarter turn per frame, :data:`motionfx.engine.affine.MAX_ROTATION`); beyond it a
+#: turn's direction is no longer what the frames show.
+MAX_ROLL_STEP = MAX_ROTATION
 _FRACTION_RE = re.compile(r"\s*(\d+(\.\d*)?)\s*(/\s*(\d+(\.\d*)?)|%)\s*$")
 _DEGREES_RE = re.compile(r"\s*(\d+(\.\d*)?)\s*(deg|°)\s*$")
 _NUMBER = re.compile(r"\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*")
@@ -122,14 +132,19 @@ def parse_repeat(doc: _Doc, node: Node, field: str = "repeat") -> int:
 
 
 def parse_camera(doc: _Doc, node: Node, field: str, reference_size: tuple[int, int]) -> View:
-    """A keyframe's ``camera: {zoom, center}`` as a :data:`View` (centre in fractions)."""
+    """A keyframe's ``camera: {zoom, center, rotate}`` as a :data:`View` (centre in
+    fractions, rotate in degrees)."""
     keys = _keys(doc, node, field, CAMERA_KEYS, what="a camera: a mapping")
+    rotate = 0.0
     if "rotate" in keys:
-        raise doc.error(
-            keys["rotate"][0],
-            f"{field}.rotate",
-            "rotation is not available yet: it needs the 2D affine filter (allowed: zoom, center)",
-        )
+        rotate = _number(doc, keys["rotate"][1], f"{field}.rotate")
+        if not abs(rotate) <= MAX_ROLL:
+            raise doc.error(
+                keys["rotate"][1],
+                f"{field}.rotate",
+                f"{rotate:g} degrees is more than ten turns (allowed: -{MAX_ROLL:g} to "
+                f"{MAX_ROLL:g}; positive turns the picture counter-clockwise)",
+            )
     zoom = 1.0
     if "zoom" in keys:
         zoom = _number(doc, keys["zoom"][1], f"{field}.zoom")
@@ -163,7 +178,49 @@ def parse_camera(doc: _Doc, node: Node, field: str, reference_size: tuple[int, i
                         f"(allowed: -{side} to {2 * side}, or fractions 0 to 1)",
                     )
             center = (values[0] / width, values[1] / height)
-    return zoom + 0.0, (center[0] + 0.0, center[1] + 0.0)
+    return zoom + 0.0, (center[0] + 0.0, center[1] + 0.0), rotate + 0.0
+
+
+def check_roll_speed(doc: _Doc, nodes, field: str, keyframes, loop: str) -> None:
+    """Refuse a camera that turns by more than :data:`MAX_ROLL_STEP` degrees from one frame to
+    the next (after easing), naming the ``rotate`` of the keyframe the too-fast tween leads
+    to. ``nodes`` are the ``frames`` list's nodes, ``keyframes`` the keyframes built of them."""
+    from .schedule import EASES
+
+    count = len(keyframes)
+    for k, key in enumerate(keyframes):
+        last = k == count - 1
+        if key.camera is None or (last and not (loop == "loop" and key.tween > 0)):
+            continue  # the last keyframe leads nowhere (a loop without a tween jumps: a cut)
+        j = (k + 1) % count
+        nxt = keyframes[j]
+        turn = nxt.camera[2] - key.camera[2]
+        if turn == 0.0:
+            continue
+        ease = EASES[nxt.ease]
+        n = key.tween + 1
+        times = [ease(i / n) for i in range(n + 1)]
+        step = abs(turn) * max(abs(b - a) for a, b in zip(times, times[1:]))
+        if step > MAX_ROLL_STEP + 1e-9:
+            target = _rotate_node(nodes[j]) or nodes[j]
+            raise doc.error(
+                target,
+                f"{field}[{j}].camera.rotate",
+                f"the camera turns {step:.6g} degrees in one frame on the way here from "
+                f"{field}[{k}] ({turn:g} degrees in {n} step{'s' if n > 1 else ''}, ease "
+                f"{nxt.ease}); allowed: "
+                f"at most {MAX_ROLL_STEP:g} per frame (add frames: tween or at)",
+            )
+
+
+def _rotate_node(frame_node: Node) -> Node | None:
+    """The value node of ``camera: {rotate}`` in a keyframe's node, None without one."""
+    for key, value in getattr(frame_node, "value", ()) or ():
+        if getattr(key, "value", None) == "camera":
+            for k2, v2 in getattr(value, "value", ()) or ():
+                if getattr(k2, "value", None) == "rotate":
+                    return v2
+    return None
 
 
 def duration_frames(doc: _Doc, node: Node, seconds: float, fps: float, maximum: int) -> int:

@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 from ..engine.flow import Flow1D
 
-#: A camera view: (zoom, (cx, cy)), the zoom over the fitted view and the source point at the
-#: centre of the output as fractions of the source's width and height (y down).
-View = tuple[float, tuple[float, float]]
+#: A camera view: (zoom, (cx, cy), rotate), the zoom over the fitted view, the source point at
+#: the centre of the output as fractions of the source's width and height (y down), and how far
+#: the picture is turned, degrees counter-clockwise on the screen.
+View = tuple[float, tuple[float, float], float]
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,9 +55,9 @@ class FrameFlow:
         in-between (or a layer's last frame held).
     time : float
         When the frame is shown, in seconds from the first: ``index / fps``.
-    camera : (zoom, (cx, cy)) or None
+    camera : (zoom, (cx, cy), rotate) or None
         The frame's camera view (:data:`View`) in a preset of ``camera:`` keyframes, eased
-        between them (zoom geometrically, centre linearly); None otherwise.
+        between them (zoom geometrically, centre and angle linearly); None otherwise.
 
     Examples
     --------

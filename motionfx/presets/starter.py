@@ -59,9 +59,10 @@ HEADER = """\
 #     tween: N          N in-between frames interpolated to the next keyframe (at most 1000)
 #     at: 1.5s          or place the keyframe in time (seconds; frame round(at * fps))
 #     ease: in-out      the tween leading here: linear (default) | in | out | in-out | sine
-#     camera: {{zoom: 1.25, center: [x, y]}}  instead of x and y: a view of the input, zoomed
-#                       over the fitted view, centred on pixel (x, y) of the reference image
-#                       (y down, top-left origin) or on fractions [0.5, 0.5]
+#     camera: {{zoom: 1.25, center: [x, y], rotate: 3}}  instead of x and y: a view of the
+#                       input, zoomed over the fitted view, centred on pixel (x, y) of the
+#                       reference image (y down, top-left origin) or on fractions [0.5, 0.5],
+#                       turned 3 degrees counter-clockwise (at most 90 per frame)
 #   region          where the motion applies, the rest is the input exactly:
 #                   {{ellipse: [cx, cy, rx, ry]}} | {{rect: [x, y, w, h]}} |
 #                   {{polygon: [[x, y], ...]}} | {{mask: file.png}}, plus feather: PX

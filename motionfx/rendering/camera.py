@@ -14,6 +14,12 @@ frame composed after the fitted view), the input is sampled through it by
   that enters the frame;
 - ``blur: from-input``: frame k is the first frame's view filtered by the flow of
   A_k·A_0⁻¹, the paper's model (every frame filtered from the input) over the view.
+
+A camera that turns (``rotate``) makes these maps general 2D affine ones: a move that rotates
+or shears is filtered by :func:`motionfx.engine.affine.affine_green_filter` (method ``green``)
+or warped by :func:`motionfx.engine.affine.exact_affine_warp` (``exact``), with the paper's
+general flow (eq. 16) of the map (:func:`motionfx.engine.camera.to_affine`); a move without
+rotation goes through the separable flows as before, bit for bit.
 """
 
 from __future__ import annotations
@@ -24,8 +30,17 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..engine.camera import flows_matrix, shutter_maps, to_flows, view_matrix
+from ..engine.camera import (
+    flows_matrix,
+    is_separable,
+    rotation_of,
+    shutter_maps,
+    to_affine,
+    to_flows,
+    view_matrix,
+)
 from ..engine.flow import Flow1D
+from ..engine.imaging import full_scale, restore_dtype, to_float
 from ..engine.sampling import Viewport
 from ..errors import MotionfxError
 from ..presets import FrameFlow, Preset
@@ -47,8 +62,8 @@ def frame_maps(
     maps = []
     for frame in schedule:
         if frame.camera is not None:
-            zoom, centre = frame.camera
-            maps.append(view_matrix(zoom, centre, source_size, output_size, preset.fit))
+            zoom, centre, rotate = frame.camera
+            maps.append(view_matrix(zoom, centre, source_size, output_size, preset.fit, rotate))
         else:
             maps.append(flows_matrix(frame.x, frame.y, output_size[1]) @ base)
     return maps
@@ -105,9 +120,55 @@ def shutter_frame(
     shift = np.array([[1.0, 0, m], [0, 1.0, m], [0, 0, 1.0]])
     image = view.render(shift @ opened, (w + 2 * m, h + 2 * m))
     if shutter > 0:
-        x, y = to_flows(shift @ move @ np.linalg.inv(shift), h + 2 * m)
-        image = render_frame(image, FrameFlow(x, y, index), method, n_frames, options)
+        moved = shift @ move @ np.linalg.inv(shift)
+        if is_separable(moved):
+            x, y = to_flows(moved, h + 2 * m)
+            image = render_frame(image, FrameFlow(x, y, index), method, n_frames, options)
+        else:
+            image = affine_frame(image, moved, method, index)
     return image[m : m + h, m : m + w]
+
+
+#: The methods that follow a map that rotates or shears (a rotating camera).
+AFFINE_METHODS = ("green", "exact")
+
+
+def affine_frame(image: np.ndarray, move: np.ndarray, method: str, index: int) -> np.ndarray:
+    """``image`` moved by the map ``move`` (3×3, image coordinates) that rotates or shears:
+    the 2D affine Green's filter of its flow (eq. 16) for ``green``, the exact warp for
+    ``exact``; a BGRA image with premultiplied alpha, as ``render_frame`` filters it.
+
+    Raises
+    ------
+    MotionfxError
+        For another method, or a map the 2D filter cannot take (naming the frame).
+    """
+    from ..engine.affine import affine_green_filter, exact_affine_warp
+
+    if method not in AFFINE_METHODS:
+        raise MotionfxError(
+            f"frame {index}: method {method} cannot follow a camera that turns (rotate); "
+            f"allowed: {', '.join(AFFINE_METHODS)}"
+        )
+    A, b = to_affine(move, image.shape[0])
+    op = affine_green_filter if method == "green" else exact_affine_warp
+
+    def run(img: np.ndarray) -> np.ndarray:
+        try:
+            return op(img, A, b)
+        except ValueError as exc:
+            raise MotionfxError(f"frame {index}: {exc}") from None
+
+    if image.ndim == 3 and image.shape[2] == 4:  # premultiplied, as render_frame does
+        scale = full_scale(image.dtype)
+        img = to_float(image)
+        alpha = img[..., 3:4] / scale
+        out = run(np.concatenate([img[..., :3] * alpha, img[..., 3:4]], axis=-1))
+        a = np.clip(out[..., 3:4] / scale, 0.0, 1.0)
+        seen = a >= 1.0 / 255.0
+        colour = np.where(seen, np.clip(out[..., :3] / np.where(seen, a, 1.0), 0.0, scale), 0.0)
+        return restore_dtype(np.concatenate([colour, a * scale], axis=-1), image.dtype)
+    return run(image)
 
 
 def from_input_frame(
@@ -122,8 +183,17 @@ def from_input_frame(
 ) -> np.ndarray:
     """One frame of the paper's model over a view: ``base`` (the first frame's view, sampled
     through ``base_map``) filtered by the whole flow of A_k·A_base⁻¹."""
+    composed = current @ np.linalg.inv(base_map)
+    if not is_separable(composed):
+        turn = rotation_of(composed)
+        if abs(turn) > 90.0:
+            raise MotionfxError(
+                f"frame {index}: the view has turned {turn:.6g} degrees from the first frame's; "
+                "with blur: from-input it must stay within 90 degrees (use blur: shutter)"
+            )
+        return affine_frame(base, composed, method, index)
     try:
-        x, y = to_flows(current @ np.linalg.inv(base_map), base.shape[0])
+        x, y = to_flows(composed, base.shape[0])
     except ValueError as exc:
         raise MotionfxError(
             f"frame {index}: {exc}; with blur: from-input a zoom must stay within 0.17 to 3 "
@@ -193,17 +263,18 @@ def camera_frames(
 
 def camera_table(preset: Preset, size: tuple[int, int] | None = None) -> list[tuple]:
     """Each frame of a ``camera:`` preset beside the paper's flows it converts to: (frame,
-    zoom, centre x and y in pixels of the reference image (y down), the x flow and the y flow
-    (y up) of A_k·A_0⁻¹ in pixels of the output, or None where a zoom is beyond the range of
-    eq. 9), the output being ``size``, else ``output_size``, else ``reference_size``.
+    zoom, centre x and y in pixels of the reference image (y down), rotate in degrees, the x
+    flow and the y flow (y up) of A_k·A_0⁻¹ in pixels of the output, or None where a zoom is
+    beyond the range of eq. 9 or the map turns), the output being ``size``, else
+    ``output_size``, else ``reference_size``.
 
     Examples
     --------
     >>> from motionfx import resolve_preset
     >>> rows = camera_table(resolve_preset("dolly-in"), (640, 360))
-    >>> frame, zoom, cx, cy, x, y = rows[-1]
-    >>> round(zoom, 3), round(cx), round(cy), round(x.u1, 3), round(y.u1, 3)
-    (2.0, 2400, 1000, 1.0, 1.0)
+    >>> frame, zoom, cx, cy, rotate, x, y = rows[-1]
+    >>> round(zoom, 3), round(cx), round(cy), rotate, round(x.u1, 3), round(y.u1, 3)
+    (2.0, 2400, 1000, 0.0, 1.0, 1.0)
     """
     out = output_size_of(preset, preset.reference_size, size)
     schedule = preset.schedule(out)
@@ -212,12 +283,12 @@ def camera_table(preset: Preset, size: tuple[int, int] | None = None) -> list[tu
     w, h = preset.reference_size
     rows: list[tuple] = []
     for frame, current in zip(schedule, maps):
-        zoom, (cx, cy) = frame.camera or (1.0, (0.5, 0.5))
+        zoom, (cx, cy), rotate = frame.camera or (1.0, (0.5, 0.5), 0.0)
         composed = current @ first
         composed[np.abs(composed) < 1e-9] = 0.0  # the rounding of an identity
         try:
             flows: tuple[Flow1D, Flow1D] | tuple[None, None] = to_flows(composed, out[1])
         except ValueError:
             flows = (None, None)
-        rows.append((frame, zoom, cx * w, cy * h, *flows))
+        rows.append((frame, zoom, cx * w, cy * h, rotate, *flows))
     return rows
