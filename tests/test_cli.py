@@ -109,6 +109,9 @@ def test_validate_json_and_report(tmp_path, capsys):
     for table in range(1, 7):
         assert f"(Table {table})" in text
     assert text.count("| u1 |") == 6
+    # the 2D affine cases (issue 22): 8 rotations, 3 shears, both estimators, both methods
+    rotations = text.split("## Rotation and shear")[1]
+    assert rotations.count("| angle (°) |") == 8 and rotations.count("max \\|ΔA\\|") == 3
 
 
 def test_validate_picks_a_moving_frame_even_without_u1(capsys):

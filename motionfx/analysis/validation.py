@@ -341,6 +341,172 @@ def case_rows(case: Case) -> dict[str, list[dict]]:
     }
 
 
+@dataclass(frozen=True)
+class AffineCase:
+    """A 2D affine flow (eq. 16, paper frame) beyond the paper's separable cases (issue 22):
+    ``kind`` is ``"rotation"`` (``angle`` degrees counter-clockwise and ``scale`` about
+    ``centre``, given in fractions of the frame) or ``"shear"`` (the matrix ``A`` about the
+    frame's centre, which stays fixed)."""
+
+    title: str
+    kind: str
+    angle: float = 0.0
+    centre: tuple[float, float] = (0.5, 0.5)
+    scale: float = 1.0
+    A: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0))
+
+
+#: The sample of the 2D affine cases: a textured photo, every part of it moving.
+AFFINE_SAMPLE = "samples/astronaut.png"
+AFFINE_CASES = (
+    AffineCase("rotation 0.5° about the centre", "rotation", 0.5),
+    AffineCase("rotation 2° about the centre", "rotation", 2.0),
+    AffineCase("rotation 5° about the centre", "rotation", 5.0),
+    AffineCase("rotation 10° about the centre", "rotation", 10.0),
+    AffineCase("rotation 20° about the centre", "rotation", 20.0),
+    AffineCase("rotation 5° off centre, (0.25, 0.75)", "rotation", 5.0, (0.25, 0.75)),
+    AffineCase("rotation 2° about (−0.3, 0.5), outside", "rotation", 2.0, (-0.3, 0.5)),
+    AffineCase("spiral: 5° and 1.03× about the centre", "rotation", 5.0, scale=1.03),
+    AffineCase("shear u2 = 0.06", "shear", A=((0.0, 0.06), (0.0, 0.0))),
+    AffineCase("shear v1 = −0.05", "shear", A=((0.0, 0.0), (-0.05, 0.0))),
+    AffineCase("general A", "shear", A=((0.02, 0.04), (-0.03, 0.01))),
+)
+#: The two estimators of the 2D cases (issue 22: ECC MOTION_AFFINE and a DIS-flow affine fit).
+AFFINE_ESTIMATORS = ("ECC (frame as template)", "DIS flow, affine fit")
+
+
+def affine_flow(case: AffineCase, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """(A, b) of eq. (16) of ``case`` for a frame of ``shape`` (paper frame, y up; the centre's
+    fractions are of the width and of the height from the bottom row).
+
+    Examples
+    --------
+    >>> from motionfx.analysis.validation import AFFINE_CASES, affine_flow
+    >>> A, b = affine_flow(AFFINE_CASES[8], (256, 256))   # shear u2 = 0.06 about the centre
+    >>> A.tolist(), b.tolist()
+    ([[0.0, 0.06], [0.0, 0.0]], [-7.6499999999999995, 0.0])
+    """
+    from ..engine.affine import rotation_flow
+
+    height, width = shape[:2]
+    centre = (case.centre[0] * (width - 1), case.centre[1] * (height - 1))
+    if case.kind == "rotation":
+        return rotation_flow(case.angle, centre, case.scale)
+    A = np.array(case.A, np.float64)
+    return A, -A @ np.array(centre) + 0.0  # the centre stays where it is
+
+
+def _angle_scale(p: dict[str, float]) -> tuple[float, float]:
+    """The rotation (degrees, counter-clockwise) and scale of eq. (16)'s I + A: the rotation of
+    its polar decomposition, sqrt(det) (exact for a rotation times a zoom)."""
+    m = np.array([[1.0 + p["u1"], p["u2"]], [p["v1"], 1.0 + p["v2"]]])
+    angle = float(np.degrees(np.arctan2(m[1, 0] - m[0, 1], m[0, 0] + m[1, 1])))
+    return angle, float(np.sqrt(max(np.linalg.det(m), 0.0)))
+
+
+def affine_estimates() -> list[tuple[AffineCase, dict[str, float], dict[str, dict[str, dict]]]]:
+    """For each of :data:`AFFINE_CASES`: the case, its requested parameters and ``{method:
+    {estimator: parameters}}``, the frames made by the 2D affine Green's filter and the exact
+    affine warp (uint8) of :data:`AFFINE_SAMPLE`."""
+    from ..engine.affine import affine_green_filter, exact_affine_warp
+    from ..io import read_image
+
+    image = read_image(DATA_DIR / AFFINE_SAMPLE)
+    out = []
+    for case in AFFINE_CASES:
+        A, b = affine_flow(case, image.shape)
+        given = {
+            "u0": b[0], "u1": A[0, 0], "u2": A[0, 1], "v0": b[1], "v1": A[1, 0], "v2": A[1, 1]
+        }  # fmt: skip
+        frames = {
+            "green": affine_green_filter(image, A, b),
+            "exact": exact_affine_warp(image, A, b),
+        }
+        found = {
+            method: {
+                name: {k: float(v) for k, v in ESTIMATORS[name](image, frame).items()}
+                for name in AFFINE_ESTIMATORS
+            }
+            for method, frame in frames.items()
+        }
+        out.append((case, {k: float(v) for k, v in given.items()}, found))
+    return out
+
+
+def affine_section() -> list[str]:
+    """The lines of ``docs/validation.md``'s section on rotation and shear (issue 22)."""
+    results = affine_estimates()
+    names = AFFINE_ESTIMATORS
+    columns = [f"{n}, {m}" for m in ("green", "exact") for n in names]
+    table = [
+        "| case | quantity | requested | " + " | ".join(columns) + " |",
+        "|---" * (3 + len(columns)) + "|",
+    ]
+    errors: dict[tuple[str, str], list[float]] = {
+        (n, m): [] for n in names for m in ("green", "exact")
+    }
+    coefficient: dict[tuple[str, str], list[float]] = {k: [] for k in errors}
+    for case, given, found in results:
+        if case.kind == "rotation":
+            angle, scale = _angle_scale(given)
+            cells_a, cells_s = [], []
+            for m in ("green", "exact"):
+                for n in names:
+                    a, s = _angle_scale(found[m][n])
+                    err = 100.0 * (a - angle) / angle
+                    errors[(n, m)].append(err)
+                    cells_a.append(f"{a:.4f} ({err:+.1f} %)")
+                    cells_s.append(f"{s:.4f}")
+            table.append(f"| {case.title} | angle (°) | {angle:g} | " + " | ".join(cells_a) + " |")
+            if case.scale != 1.0:
+                table.append(f"| | scale | {scale:g} | " + " | ".join(cells_s) + " |")
+        else:
+            keys = ("u1", "u2", "v1", "v2")
+            shown = [k for k in keys if given[k] != 0.0]
+            for k in shown:
+                cells = [f"{found[m][n][k]:.4f}" for m in ("green", "exact") for n in names]
+                table.append(f"| {case.title} | `{k}` | {given[k]:g} | " + " | ".join(cells) + " |")
+            cells = []
+            for m in ("green", "exact"):
+                for n in names:
+                    worst = max(abs(found[m][n][k] - given[k]) for k in keys)
+                    coefficient[(n, m)].append(worst)
+                    cells.append(f"{worst:.4f}")
+            table.append("| | max \\|ΔA\\| | 0 | " + " | ".join(cells) + " |")
+
+    def span(values: list[float]) -> str:
+        return f"{min(values):+.1f} to {max(values):+.1f} %"
+
+    summary = "; ".join(
+        f"{n}: Green's frames {span(errors[(n, 'green')])}, exact warps "
+        f"{span(errors[(n, 'exact')])}, worst coefficient of a shear's A "
+        f"{max(coefficient[(n, 'green')]):.4f} (exact {max(coefficient[(n, 'exact')]):.4f})"
+        for n in names
+    )
+    return [
+        "## Rotation and shear (2D affine flows, issue 22)",
+        "",
+        f"Beyond the paper's separable cases: the 2D affine flows of eq. (16) applied to "
+        f"`motionfx/data/{AFFINE_SAMPLE}` by `affine_green_filter` (three per-line shears and "
+        "a separable scale, docs/operator.md section 6) and by `exact_affine_warp` (uint8 both), "
+        "and estimated back by OpenCV's ECC (`MOTION_AFFINE`, frame as template) and the "
+        "least-squares affine fit of DIS flow, the two estimators above that share no code with "
+        "motionfx. The angle is that of the polar decomposition of the estimated I + A, the "
+        "scale its √det; centres are fractions of the frame (x, y up). Angle error of the "
+        f"rotations and spirals, by estimator: {summary}.",
+        "",
+        "The Green's frames' error is the 1D operator's own, not the factorisation's: the same "
+        "passes with an exact sub-pixel shift of each line in place of the Green's operator "
+        "give the exact warp's angle, and with the operator's transfer function "
+        "H(ω) = 1/(1 + iuω − (uω)²/2) applied to each line they give the Green's frames' "
+        "(docs/operator.md section 6, tests/test_affine_bias.py). DIS fails at 20° per frame "
+        "on the exact warp too.",
+        "",
+        *table,
+        "",
+    ]
+
+
 def validation_report() -> str:
     """``docs/validation.md``: the six cases, three estimators, Green's filter and exact warp,
     beside the paper."""
@@ -576,6 +742,7 @@ def validation_report() -> str:
         + summary
         + [""]
         + body
+        + affine_section()
     )
 
 
