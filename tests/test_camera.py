@@ -479,6 +479,13 @@ def test_bad_camera_fields_are_one_line_errors(tmp_path, body, needle):
     assert "\n" not in message and needle in message and str(path) in message
 
 
+def test_the_roll_bound_is_the_2d_filters():
+    from motionfx.engine.affine import MAX_ROTATION
+    from motionfx.presets.camera import MAX_ROLL_STEP
+
+    assert MAX_ROLL_STEP == MAX_ROTATION
+
+
 def test_cli_refuses_a_too_fast_roll_in_one_line(tmp_path):
     from .test_media import one_error_line
 

@@ -28,6 +28,7 @@ from .arguments import (
     _whole_number,
     add_max_pixels,
 )
+from .limits import memory_error_line
 from .plumbing import (
     EXIT_IOERR,
     EXIT_PIPE,
@@ -46,7 +47,15 @@ from .plumbing import (
     _version,
 )
 from .presets import cmd_new, cmd_presets, cmd_preview, cmd_show
-from .render import add_output_flags, cmd_compare, cmd_compare_all, cmd_render, cmd_render_all
+from .render import (
+    add_output_flags,
+    add_pix_fmt,
+    add_trim_flags,
+    cmd_compare,
+    cmd_compare_all,
+    cmd_render,
+    cmd_render_all,
+)
 from .studio import add_studio_parser, cmd_studio
 from .workflows import cmd_batch, cmd_dataset
 
@@ -82,6 +91,8 @@ def build_parser() -> argparse.ArgumentParser:
         )
         p.add_argument("--size", type=_size, metavar="WxH", help="resize the input first")
         add_output_flags(p)  # -y, -n, -f
+        add_trim_flags(p)  # -ss, -t, --to
+        add_pix_fmt(p)
         add_max_pixels(p)
         p.add_argument(
             "-c",
@@ -348,6 +359,12 @@ def _run(argv, out: _Stdout) -> int:
     except KeyboardInterrupt:
         _report("motionfx: interrupted")
         return 130
+    except (MemoryError, ImportError, OSError) as exc:
+        line = memory_error_line(exc)  # a library that cannot load under ulimit -v
+        if line is None:
+            raise
+        _report(f"motionfx: error: {line}")
+        return 2
     except _Terminated as exc:
         _report("motionfx: terminated")
         return exc.status

@@ -20,7 +20,6 @@ import re
 
 from yaml.nodes import Node, ScalarNode, SequenceNode
 
-from ..engine.affine import MAX_ROTATION
 from .fields import _TAG, MAX_REFERENCE_SIDE, _describe, _integer, _keys, _number, _shown
 from .keyframes import View
 from .loading import _Doc
@@ -35,9 +34,10 @@ CAMERA_KEYS = ("zoom", "center", "rotate")
 #: Largest ``rotate`` of a camera keyframe, degrees either way (ten turns): bounds a typo.
 MAX_ROLL = 3600.0
 #: Largest turn of the picture from one frame to the next, degrees: the 2D affine filter's
-#: bound (a quarter turn per frame, :data:`motionfx.engine.affine.MAX_ROTATION`); beyond it a
-#: turn's direction is no longer what the frames show.
-MAX_ROLL_STEP = MAX_ROTATION
+#: bound (a quarter turn per frame, :data:`motionfx.engine.affine.MAX_ROTATION`, which a test
+#: keeps equal; not imported, so that loading presets needs no NumPy); beyond it a turn's
+#: direction is no longer what the frames show.
+MAX_ROLL_STEP = 90.0
 _FRACTION_RE = re.compile(r"\s*(\d+(\.\d*)?)\s*(/\s*(\d+(\.\d*)?)|%)\s*$")
 _DEGREES_RE = re.compile(r"\s*(\d+(\.\d*)?)\s*(deg|°)\s*$")
 _NUMBER = re.compile(r"\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*")
