@@ -1013,10 +1013,6 @@ AFFINE_BAD = {
         "method: acha-peleg\nframes:\n  - {{}}\n  - rotate: 5\n",
         [":6:", "field 'method'", "separable flows (x, y) only", "line 9 rotates"],
     ),
-    "shutter-blur-with-a-rotation": (
-        "blur: shutter\nframes:\n  - {{}}\n  - rotate: 5\n",
-        [":6:", "field 'blur'", "does not follow yet"],
-    ),
     "camera-and-rotate": (
         "frames:\n  - {{camera: {{zoom: 1}}, rotate: 5}}\n",
         [":7:", "field 'frames[0].rotate'", "camera: or flows", "not both"],

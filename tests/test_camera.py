@@ -479,6 +479,31 @@ def test_bad_camera_fields_are_one_line_errors(tmp_path, body, needle):
     assert "\n" not in message and needle in message and str(path) in message
 
 
+def test_a_rotating_keyframe_under_blur_shutter_turns():
+    # spin's frame 3 is the input turned 4 degrees (part A's keyframe rotate); with blur:
+    # shutter (here --blur's override, which no load-time check sees) the viewport renderer
+    # follows it as a camera's turn. findTransformECC (MOTION_EUCLIDEAN) against the input,
+    # on a multi-scale texture: measured 4.019 (shutter 0) and 4.015 (shutter 180) degrees.
+    from motionfx import resolve_preset
+    from motionfx.rendering.api import with_overrides
+
+    from .test_affine import texture
+
+    grey = np.round(texture(128, 128)).astype(np.float32)
+    image = cv2.merge([grey.astype(np.uint8)] * 3)  # spin's size, textured for ECC
+    criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 100, 1e-6)
+    for shutter, tol in ((0.0, 0.05), (0.5, 0.2)):
+        preset = with_overrides(resolve_preset("spin"), blur="shutter", shutter=shutter)
+        frames = itertools.repeat((image, None))
+        frame = next(camera_frames(preset, frames, "green", None, render_frame, only=3))[0]
+        gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY).astype(np.float32)
+        _, warp = cv2.findTransformECC(  # the frame's pixels to the input's
+            gray, grey, np.eye(2, 3, dtype=np.float32), cv2.MOTION_EUCLIDEAN, criteria, None, 5
+        )
+        angle = math.degrees(math.atan2(warp[1, 0], warp[0, 0]))
+        assert angle == pytest.approx(4.0, abs=tol), (shutter, angle)
+
+
 def test_the_roll_bound_is_the_2d_filters():
     from motionfx.engine.affine import MAX_ROTATION
     from motionfx.presets.camera import MAX_ROLL_STEP

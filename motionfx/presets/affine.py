@@ -181,22 +181,11 @@ def check_tweens(
 
 def check_method(doc: _Doc, top: dict, method: str, layers, camera: dict) -> None:
     """A preset whose own ``method`` cannot render its rotation or shear is refused at its
-    ``method`` (``--method`` is checked when the render starts); so is one that rotates or
-    shears through the camera-move renderer (``blur: shutter``, ``output_size``), which
-    follows x and y only."""
+    ``method`` (``--method`` is checked when the render starts). The camera-move renderer
+    (``blur: shutter``, ``output_size``) follows a rotation or shear as a camera's turn
+    (``motionfx.rendering.camera.frame_maps``)."""
     if not uses_affine(layers):
         return
-    viewport = {"blur": camera["blur"] == "shutter", "output_size": camera["output_size"]}
-    for key, used in viewport.items():
-        if used:
-            line = next(k.line for layer in layers for k in layer.keyframes if k.affine)
-            raise doc.error(
-                top[key][0],
-                key,
-                f"the keyframe at line {line} rotates or shears (rotate, shear, u2, v1), which "
-                "the camera-move renderer (blur: shutter, output_size) does not follow yet; "
-                "allowed with them: blur: from-input and no output_size",
-            )
     if method in AFFINE_METHODS:
         return
     for layer in layers:

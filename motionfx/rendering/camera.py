@@ -57,13 +57,21 @@ def frame_maps(
     output_size: tuple[int, int],
 ) -> list[np.ndarray]:
     """A_k, input pixels to output pixels (3×3, y down), for every frame of ``schedule``
-    (the preset's schedule at ``output_size``)."""
+    (the preset's schedule at ``output_size``): the camera view, or the frame's flow (its
+    general flow of eq. 16 when it rotates or shears) after the fitted view."""
     base = view_matrix(1.0, (0.5, 0.5), source_size, output_size, preset.fit)
     maps = []
     for frame in schedule:
         if frame.camera is not None:
             zoom, centre, rotate = frame.camera
             maps.append(view_matrix(zoom, centre, source_size, output_size, preset.fit, rotate))
+        elif (flow := frame.affine_flow()) is not None:  # rotate, shear, u2, v1 (eq. 16)
+            from ..engine.affine import image_affine
+
+            mi, bi = image_affine((output_size[1], output_size[0]), *flow)
+            moved = np.eye(3)
+            moved[:2, :2], moved[:2, 2] = mi, bi
+            maps.append(moved @ base)
         else:
             maps.append(flows_matrix(frame.x, frame.y, output_size[1]) @ base)
     return maps
