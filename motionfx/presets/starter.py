@@ -64,9 +64,10 @@ HEADER = """\
 #                       centre); at most 90. shear: 4 leans the verticals right by 4 degrees
 #                       about center; u2, v1 the cross terms of eq. (16), U = u0 + u1*x + u2*y,
 #                       V = v0 + v1*x + v2*y. The frame: flows, then shear, then rotation
-#     camera: {{zoom: 1.25, center: [x, y]}}  instead of x and y: a view of the input, zoomed
-#                       over the fitted view, centred on pixel (x, y) of the reference image
-#                       (y down, top-left origin) or on fractions [0.5, 0.5]
+#     camera: {{zoom: 1.25, center: [x, y], rotate: 3}}  instead of x and y: a view of the
+#                       input, zoomed over the fitted view, centred on pixel (x, y) of the
+#                       reference image (y down, top-left origin) or on fractions [0.5, 0.5],
+#                       turned 3 degrees counter-clockwise (at most 90 per frame)
 #   region          where the motion applies, the rest is the input exactly:
 #                   {{ellipse: [cx, cy, rx, ry]}} | {{rect: [x, y, w, h]}} |
 #                   {{polygon: [[x, y], ...]}} | {{mask: file.png}}, plus feather: PX
