@@ -440,13 +440,16 @@ def test_a_mask_outside_the_studios_folders_is_refused_before_it_is_read(tmp_pat
     assert not (tmp_path / "out").exists()
 
 
-def test_a_camera_presets_preview_is_its_render_at_that_size(tmp_path):
+@pytest.mark.parametrize("name", ["pan-across", "spin"])
+def test_a_camera_or_affine_presets_preview_is_its_render_at_that_size(tmp_path, name):
     from motionfx.io import read_image
     from motionfx.studio.server import render_preview, resized
 
-    preset = resolve_preset("pan-across")  # camera moves (issue 21): views of the full input
+    # camera moves (issue 21): views of the full input; rotate (issue 22): the 2D affine filter
+    preset = resolve_preset(name)
     image = read_image(preset.sample)
     size = preview_size((image.shape[1], image.shape[0]), 320)
     out, _ = render_preview(preset, resized(image, size), 3, full=image)
+    assert not np.array_equal(out, resized(image, size))  # frame 3 moves
     render(preset, output=tmp_path / "f3.png", frame=3, size=size)
     assert np.array_equal(out, cv2.imread(str(tmp_path / "f3.png"), cv2.IMREAD_UNCHANGED))

@@ -9,7 +9,9 @@ edits with Ctrl-Z (the document is the file's again, the preview the engine's re
 bundled preset, a fifth Ctrl-Z does nothing) and redoes them with Ctrl-Shift-Z (the preview is
 the edited one again, bit for bit); saves the YAML, loads it with the loader, and compares the
 page's preview, bit for bit, with the engine's render of the saved file at the preview's size
-(``motionfx.render(..., frame=k, size=...)``).
+(``motionfx.render(..., frame=k, size=...)``). Then, on ``motionfx studio spin`` (a rotate
+keyframe, eq. 16), drags the ring of the rotation's centre and compares the preview with the
+render of the saved file, bit for bit.
 ``--screenshot FILE`` keeps a picture of the page (the README's).
 
 Usage: ``studio_check.py [--screenshot FILE] [--browser PATH] [--timeout S]``.
@@ -118,6 +120,51 @@ def drag(page, x0: float, y0: float, x1: float, y1: float, steps: int = 8) -> No
     page.mouse.down()
     page.mouse.move(x1, y1, steps=steps)
     page.mouse.up()
+
+
+def check_center(browser, tmp: Path, timeout: float) -> str:
+    """The rotate centre's ring on spin: dragged, the preview changes and is the render of the
+    saved file. Returns what was seen; raises AssertionError."""
+    from motionfx import load_preset, render
+
+    out = tmp / "spin-out"
+    proc, url = start_studio("spin", out)
+    try:
+        page = browser.new_page(viewport={"width": 1400, "height": 900})
+        page.set_default_timeout(timeout * 1000)
+        page.goto(url)
+        page.wait_for_function(_SETTLED, timeout=600_000)
+        page.click('.marker[data-layer="0"][data-key="1"]')
+        page.evaluate("() => setFrame(3)")
+        page.wait_for_function(_SETTLED)
+        first = canvas(page.evaluate(_BLOB, "main"))
+        ring = page.locator("#center").bounding_box()
+        assert ring is not None, "no ring for the rotate centre"
+        x, y = ring["x"] + ring["width"] / 2, ring["y"] + 1.5  # on its stroke, at the top
+        drag(page, x, y, x + 30, y + 15)
+        page.wait_for_function(_SETTLED)
+        center = page.evaluate("() => window.studio.doc.frames[1].center")
+        assert isinstance(center, list) and abs(center[0] - 93.5) < 2, center  # 63.5 + 30
+        shown = canvas(page.evaluate(_BLOB, "main"))
+        changed = int((shown != first).any(axis=-1).sum())
+        assert changed > 0, "the preview did not change"
+        page.fill("#savename", "spin-center.yaml")
+        page.select_option("#savefolder", "out")
+        page.click("#save")
+        page.wait_for_function(
+            "() => document.getElementById('savemsg').textContent.startsWith('saved')"
+        )
+        page.close()
+    finally:
+        stop(proc)
+    saved = out / "spin-center.yaml"
+    affine = load_preset(saved).keyframes[1].affine
+    assert affine is not None and list(affine.center or ()) == center, affine
+    h, w = shown.shape[:2]
+    render(saved, output=tmp / "spin3.png", frame=3, size=(w, h))
+    engine = cv2.imread(str(tmp / "spin3.png"), cv2.IMREAD_UNCHANGED)
+    assert np.array_equal(engine, shown), "the spin preview is not the render of its file"
+    return f"rotate centre dragged to {center}: {changed} pixels changed, = the render"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -237,6 +284,8 @@ def main(argv: list[str] | None = None) -> int:
                 page.wait_for_function(
                     "() => document.getElementById('savemsg').textContent.startsWith('saved')"
                 )
+                page.close()
+                rotated = check_center(browser, Path(tmp), args.timeout)
                 browser.close()
         finally:
             stop(proc)
@@ -263,7 +312,7 @@ def main(argv: list[str] | None = None) -> int:
         f"studio-check: ok: fixed point dragged {before} -> {after}, ellipse drawn, keyframe "
         f"added with ease in-out, the four undone and redone; preview of frame {doc_frame} "
         f"({w}x{h}) changed in {changed} pixels and equals the engine's render of the saved "
-        "YAML bit for bit (undone: of the bundled preset)"
+        f"YAML bit for bit (undone: of the bundled preset); {rotated}"
     )
     return 0
 

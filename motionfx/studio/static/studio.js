@@ -423,6 +423,17 @@ function drawMarks() {
     handle.addEventListener("pointerdown", (ev) => dragFixedPoint(ev));
     svg.append(handle);
   }
+  // rotate / shear (eq. 16): their centre as a ring to drag (`center:`; the default shown is
+  // the loader's: the fixed points where the flows have them, else the image's centre)
+  if ((typeof key.rotate === "number" && key.rotate) || (typeof key.shear === "number" && key.shear)) {
+    const [W, H] = refSize();
+    const given = Array.isArray(key.center) && key.center.length === 2 ? key.center : null;
+    const c = given || [xU !== null ? xU : (W - 1) / 2, yV !== null ? yV : (H - 1) / 2];
+    const ring = el("svg:circle", { id: "center", class: "handle center", cx: v.X(c[0]), cy: v.Y(c[1]), r: 9 });
+    ring.append(el("svg:title", { text: `center of rotate/shear: [${c[0]}, ${c[1]}]${given ? "" : " (default)"}` }));
+    ring.addEventListener("pointerdown", (ev) => dragCenter(ev));
+    svg.append(ring);
+  }
   if (S.arrows && S.info && S.info.flows[S.sel.layer]) drawArrows(svg, S.info.flows[S.sel.layer]);
   $("layername").textContent = layered() ? S.doc.layers[S.sel.layer].name || String(S.sel.layer) : "(the preset)";
 }
@@ -488,6 +499,24 @@ function dragFixedPoint(ev) {
       key.y.y_V = round(v.y(Y), 1);
       if (typeof key.y.v0 === "number" && typeof key.y.v2 === "number") key.y.v0 = round(-key.y.v2 * key.y.y_V, 4);
     }
+    drawMarks(); refreshPanel(); edited();
+  };
+  const up = () => {
+    window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up);
+    endGesture("drag");
+  };
+  window.addEventListener("pointermove", move);
+  window.addEventListener("pointerup", up);
+}
+
+function dragCenter(ev) {
+  ev.preventDefault(); ev.stopPropagation();
+  const key = keyframe(S.sel.layer, S.sel.key, true);
+  beginGesture("drag");
+  const move = (e) => {
+    const v = view();
+    const [X, Y] = svgPoint(e);
+    key.center = [round(v.x(X), 1), round(v.y(Y), 1)];
     drawMarks(); refreshPanel(); edited();
   };
   const up = () => {
