@@ -1,6 +1,7 @@
 """motionfx studio: its refusals over raw HTTP, saving (bytes, comments, overwrite), the
-preview against the engine's render of the saved file, mask regions, stale previews, Ctrl-C
-and --open, the extra.
+preview against the engine's render of the saved file, mask regions, stale previews, the extra.
+``--open`` and Ctrl-C, on a real ``motionfx studio`` process, are checked by
+``tests/browser/studio_check.py`` (``make test-browser``).
 
 The server runs in a thread of the test process (uvicorn on a port the OS picks, 127.0.0.1) and
 is stopped at the end; one zoom-in server is shared by the tests that only send it requests
@@ -12,10 +13,7 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import socket
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -31,8 +29,6 @@ pytest.importorskip("ruamel.yaml")
 from motionfx import load_preset, render, resolve_preset  # noqa: E402
 from motionfx.studio.document import StudioDocument  # noqa: E402
 from motionfx.studio.server import MAX_BODY, Studio, bind, build_app, preview_size  # noqa: E402
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 class Running:
@@ -326,48 +322,6 @@ def test_without_the_extra_it_says_how_to_install_it(monkeypatch, capsys):
     assert err == [
         "motionfx: error: motionfx studio needs no_such_module_for_the_studio: "
         "pip install 'motionfx[studio]'"
-    ]
-
-
-def test_open_shows_the_url_with_its_token_and_ctrl_c_stops_it_in_one_line(tmp_path):
-    # --open: the web browser is $BROWSER (Python's webbrowser), here a script that records
-    # what it was asked to open
-    record = tmp_path / "opened.txt"
-    browser = tmp_path / "browser.py"
-    browser.write_text(
-        f"#!{sys.executable}\nimport sys\n"
-        f"with open({str(record)!r}, 'a') as f:\n    f.write(repr(sys.argv[1:]) + '\\n')\n"
-    )
-    browser.chmod(0o755)
-    env = dict(os.environ, PYTHONPATH=str(ROOT), BROWSER=str(browser))
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "motionfx", "studio", "zoom-in", "-o", str(tmp_path), "--open"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-        cwd=tmp_path,
-    )
-    try:
-        line = proc.stdout.readline()  # the URL, once it listens
-        assert line.startswith("motionfx studio: http://127.0.0.1:"), line
-        url = line.split(": ", 1)[1].strip()
-        assert "?token=" in url and len(url.split("?token=")[1]) >= 40
-        deadline = time.monotonic() + 60
-        while not (record.exists() and record.read_text().endswith("\n")):
-            assert time.monotonic() < deadline, "the browser was not started within 60 s"
-            time.sleep(0.05)
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert record.read_text().splitlines() == [repr([url])]  # that URL, once, nothing else
-    assert proc.returncode == 130
-    assert err.strip().splitlines()[-1:] == ["motionfx: interrupted"]
-    assert [e for e in err.strip().splitlines() if "compiling" not in e] == [
-        "motionfx: interrupted"
     ]
 
 

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """``make test-browser``: motionfx studio driven in the system's headless Chromium (Playwright).
 
-Starts ``motionfx studio both-eyes`` as a user would, opens its printed URL and, with the mouse:
+Starts ``motionfx studio both-eyes --open`` as a user would (its web browser, ``$BROWSER``, a
+script that records what it is asked to open: the printed URL with its token, once, nothing
+else), opens its printed URL and, with the mouse:
 selects the left eye's second keyframe and drags its fixed point, draws an ellipse region on the
 right eye's layer, scrubs to frame 3, adds a keyframe there and sets its easing to ``in-out``,
 puts the exact warp beside the preview; then checks that the preview changed; undoes the four
@@ -11,7 +13,8 @@ the edited one again, bit for bit); saves the YAML, loads it with the loader, an
 page's preview, bit for bit, with the engine's render of the saved file at the preview's size
 (``motionfx.render(..., frame=k, size=...)``). Then, on ``motionfx studio spin`` (a rotate
 keyframe, eq. 16), drags the ring of the rotation's centre and compares the preview with the
-render of the saved file, bit for bit.
+render of the saved file, bit for bit. Both studios are stopped with Ctrl-C (SIGINT): exit
+status 130 and one line, ``motionfx: interrupted``.
 ``--screenshot FILE`` keeps a picture of the page (the README's).
 
 Usage: ``studio_check.py [--screenshot FILE] [--browser PATH] [--timeout S]``.
@@ -70,9 +73,14 @@ _SETTLED = (
 )
 
 
-def start_studio(preset: str, out: Path, extra: list[str] = ()) -> tuple[subprocess.Popen, str]:
+def start_studio(
+    preset: str, out: Path, extra: list[str] = (), env: dict[str, str] | None = None
+) -> tuple[subprocess.Popen, str]:
     """``motionfx studio PRESET -o OUT``, and the URL it printed (within 120 s)."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = dict(
+        os.environ if env is None else env,
+        PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
+    )
     proc = subprocess.Popen(
         [sys.executable, "-m", "motionfx", "studio", preset, "-o", str(out), *extra],
         stdout=subprocess.PIPE,
@@ -105,6 +113,32 @@ def stop(proc: subprocess.Popen) -> None:
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+
+
+def stopped_by_ctrl_c(proc: subprocess.Popen) -> None:
+    """Ctrl-C (SIGINT) to a running studio: it ends within 30 s with status 130 and says so
+    in one line, ``motionfx: interrupted`` (a kernel compile notice aside)."""
+    assert proc.poll() is None, f"the studio ended by itself ({proc.returncode})"
+    proc.send_signal(2)
+    try:
+        _, err = proc.communicate(timeout=30)
+    finally:
+        stop(proc)
+    lines = [line for line in err.strip().splitlines() if "compiling" not in line]
+    assert proc.returncode == 130 and lines == ["motionfx: interrupted"], (proc.returncode, err)
+
+
+def recording_browser(folder: Path) -> tuple[dict[str, str], Path]:
+    """An environment whose ``$BROWSER`` (Python's webbrowser) is a script that appends what it
+    is asked to open to a file, and that file."""
+    record = folder / "opened.txt"
+    script = folder / "browser.py"
+    script.write_text(
+        f"#!{sys.executable}\nimport sys\n"
+        f"with open({str(record)!r}, 'a') as f:\n    f.write(repr(sys.argv[1:]) + '\\n')\n"
+    )
+    script.chmod(0o755)
+    return dict(os.environ, BROWSER=str(script)), record
 
 
 def canvas(found) -> np.ndarray:
@@ -155,6 +189,7 @@ def check_center(browser, tmp: Path, timeout: float) -> str:
             "() => document.getElementById('savemsg').textContent.startsWith('saved')"
         )
         page.close()
+        stopped_by_ctrl_c(proc)
     finally:
         stop(proc)
     saved = out / "spin-center.yaml"
@@ -165,6 +200,17 @@ def check_center(browser, tmp: Path, timeout: float) -> str:
     engine = cv2.imread(str(tmp / "spin3.png"), cv2.IMREAD_UNCHANGED)
     assert np.array_equal(engine, shown), "the spin preview is not the render of its file"
     return f"rotate centre dragged to {center}: {changed} pixels changed, = the render"
+
+
+def check_center_in_a_browser(browser_path: str, tmp: Path, timeout: float) -> str:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=browser_path, args=FLAGS)
+        try:
+            return check_center(browser, tmp, timeout)
+        finally:
+            browser.close()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -183,8 +229,14 @@ def main(argv: list[str] | None = None) -> int:
 
     with tempfile.TemporaryDirectory(prefix="motionfx-studio-check-") as tmp:
         out = Path(tmp) / "out"
-        proc, url = start_studio("both-eyes", out)
+        env, record = recording_browser(Path(tmp))
+        proc, url = start_studio("both-eyes", out, ["--open"], env)
         try:
+            assert "?token=" in url and len(url.split("?token=")[1]) >= 40, url
+            deadline = time.monotonic() + 60
+            while not (record.exists() and record.read_text().endswith("\n")):
+                assert time.monotonic() < deadline, "--open started no browser within 60 s"
+                time.sleep(0.05)
             with sync_playwright() as pw:
                 browser = pw.chromium.launch(executable_path=browser_path, args=FLAGS)
                 page = browser.new_page(viewport={"width": 1400, "height": 900})
@@ -285,10 +337,13 @@ def main(argv: list[str] | None = None) -> int:
                     "() => document.getElementById('savemsg').textContent.startsWith('saved')"
                 )
                 page.close()
-                rotated = check_center(browser, Path(tmp), args.timeout)
                 browser.close()
+            stopped_by_ctrl_c(proc)
+            rotated = check_center_in_a_browser(browser_path, Path(tmp), args.timeout)
         finally:
             stop(proc)
+        opened = record.read_text().splitlines()
+        assert opened == [repr([url])], opened  # the printed URL, once, nothing else
         saved = out / "studio-check.yaml"
         preset = load_preset(saved)
         layer = preset.layers[1]
@@ -312,7 +367,8 @@ def main(argv: list[str] | None = None) -> int:
         f"studio-check: ok: fixed point dragged {before} -> {after}, ellipse drawn, keyframe "
         f"added with ease in-out, the four undone and redone; preview of frame {doc_frame} "
         f"({w}x{h}) changed in {changed} pixels and equals the engine's render of the saved "
-        f"YAML bit for bit (undone: of the bundled preset); {rotated}"
+        f"YAML bit for bit (undone: of the bundled preset); {rotated}; --open opened the "
+        "printed URL once; Ctrl-C stopped both studios in one line, status 130"
     )
     return 0
 
