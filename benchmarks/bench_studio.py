@@ -15,7 +15,13 @@ decoded into the page: ``window.studio.latencies``). Two ways of editing, per pr
   that contains it).
 
 Target (issue 27): p50 <= 100 ms, p95 <= 250 ms at 640x360. The machine is shared: the load
-average is printed beside the figures. Usage: ``bench_studio.py [--runs N] [--edits N]``.
+average is printed beside the figures.
+
+First, in this process, the loader's part of every edit, as ratios measured in the same run:
+the document written to a temporary file and loaded from it (PyYAML's Python composer; the
+studio's first round) against the data given to the loader (``preset_from_dict(..., path=)``,
+libyaml; what the studio does now), and the frame's pixels as a copy (``tobytes``) against a
+view. Usage: ``bench_studio.py [--runs N] [--edits N] [--loader-only]``.
 """
 
 from __future__ import annotations
@@ -81,11 +87,80 @@ def run_case(page, layer, key, edits: int) -> dict[str, list[float]]:
     return out
 
 
+def _p50_ms(work, n: int) -> float:
+    times = []
+    for i in range(n):
+        t0 = time.perf_counter()
+        work(i)
+        times.append(1000 * (time.perf_counter() - t0))
+    return statistics.median(times)
+
+
+def _loader_case(name: str, runs: int, n: int, tmp: str) -> None:
+    import yaml
+
+    from motionfx.presets import resolve_preset
+    from motionfx.presets.build import load_preset, preset_from_dict
+    from motionfx.studio.document import StudioDocument
+
+    found = resolve_preset(name)
+    doc = StudioDocument.read(found.path)
+    data = doc.plain()
+
+    def edit(i: int) -> None:  # a new document each time (the loader's whole work)
+        data["fps"] = 12 + (i % 20) / 4
+        doc.update(data)
+
+    def old(i: int) -> None:  # round one: libyaml's dump in a temporary file, PyYAML's composer
+        edit(i)
+        quick = yaml.dump(doc.plain(), Dumper=yaml.CSafeDumper, sort_keys=False, width=4096)
+        with tempfile.TemporaryDirectory(dir=tmp) as folder:
+            temp = Path(folder) / "studio-check.yaml"
+            temp.write_text(quick, encoding="utf-8")
+            load_preset(temp, check_sample=False)
+
+    def new(i: int) -> None:  # the data to the loader, composed by libyaml
+        edit(i)
+        preset_from_dict(doc.plain(), path=found.path, check_sample=False)
+
+    def text(i: int) -> None:  # the round-trip text to the loader (an error's lines; saving)
+        edit(i)
+        load_preset(found.path, text=doc.text(), check_sample=False)
+
+    for run in range(runs):
+        a, b, c = _p50_ms(old, n), _p50_ms(new, n), _p50_ms(text, n)
+        print(
+            f"  {name:10s} loader  run {run + 1}: temporary file {a:6.2f} ms, "
+            f"data {b:6.2f} ms ({a / b:4.1f}x less), text {c:6.2f} ms"
+        )
+
+
+def bench_loader(runs: int, n: int) -> None:
+    """The loader's part of an edit, and the pixels' conversion, old way against new."""
+    import numpy as np
+
+    print(f"  in process, {runs} runs x {n} loads (p50 per edit):")
+    with tempfile.TemporaryDirectory(prefix="motionfx-bench-loader-") as tmp:
+        for name in ("zoom-in", "both-eyes"):
+            _loader_case(name, runs, n, tmp)
+    frame = np.random.default_rng(0).integers(0, 256, (SIZE[1], SIZE[0], 3), dtype=np.uint8)
+    for run in range(runs):
+        a = _p50_ms(lambda i: cv2.cvtColor(frame, cv2.COLOR_BGR2RGBA).tobytes(), n)
+        b = _p50_ms(lambda i: memoryview(cv2.cvtColor(frame, cv2.COLOR_BGR2RGBA)).cast("B"), n)
+        print(f"  pixels {SIZE[0]}x{SIZE[1]}  run {run + 1}: copy {a:5.2f} ms, view {b:5.2f} ms")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--edits", type=int, default=40)
+    parser.add_argument("--loader-only", action="store_true", help="only the in-process part")
     args = parser.parse_args(argv)
+    print(f"bench_studio: load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    bench_loader(args.runs, args.edits)
+    if args.loader_only:
+        print(f"  load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+        return 0
     browser_path = check_playback.find_browser(None)
     if browser_path is None:
         print("bench_studio: no Chromium found (apt-get install chromium); skipped")
