@@ -838,6 +838,15 @@ def test_scaled_flow_commutes_with_resizing():
     assert old == pytest.approx(0.0625, rel=1e-6)
 
 
+def test_every_bundled_preset_is_in_the_gallery():
+    # make gallery writes docs/gallery/NAME.gif for each; the README shows each in a row
+    readme = (PACKAGE.parent / "README.md").read_text()
+    for preset in list_presets():
+        gif = PACKAGE.parent / "docs" / "gallery" / f"{preset.name}.gif"
+        assert gif.is_file(), preset.name
+        assert f"![](docs/gallery/{preset.name}.gif)" in readme, preset.name
+
+
 def test_text_given_to_the_loader_is_checked_as_the_file(tmp_path):
     """``load_preset(path, text=...)`` (the studio's path: no temporary file) gives the same
     preset, and the same one-line errors with the same lines, as the file holding the text;
