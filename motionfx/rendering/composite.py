@@ -46,6 +46,14 @@ def composite(base: np.ndarray, over: np.ndarray, mask: np.ndarray | None) -> np
         )
     if mask.shape != base.shape[:2]:
         raise ValueError(f"mask of shape {mask.shape} for an image of shape {base.shape}")
+    if base.ndim == 2 or base.shape[2] != 4:
+        # every pixel blended, then picked: the same operations on the same values as the
+        # partial pixels below, without gathering and scattering them (1.5x faster on a box)
+        m = mask if base.ndim == 2 else mask[..., None]
+        b = to_float(base)
+        with np.errstate(invalid="ignore", over="ignore"):  # an inf where the mask is 0
+            mixed = _cast(b + (to_float(over) - b) * m.astype(b.dtype), base.dtype)
+        return np.where(m >= 1.0, over, np.where(m > 0.0, mixed, base))
     out = base.copy()
     full = mask >= 1.0
     out[full] = over[full]

@@ -446,22 +446,27 @@ def render_layers(
     (:meth:`Preset.layer_schedules`), ``masks`` each layer's mask (:func:`layer_masks`).
     """
     result, owned = image, False  # owned: result is a copy of our own, written in place
-    for frame, mask in zip(frames, masks):
-        box = None if mask is None else mask_box(mask)
+    boxes = [None if mask is None else mask_box(mask) for mask in masks]
+    in_box = _filter_in_boxes(image, frames, boxes, method)
+    whole: dict = {}  # a frame's whole filtered image, shared by the layers with its flows
+    for frame, mask, box, boxed in zip(frames, masks, boxes, in_box):
         if box is not None and box[0].stop == 0:
             continue  # a mask of zeros: the result so far, as compositing it would give
-        if mask is not None and box is not None and _boxed(image, frame, method):
+        if mask is not None and box is not None and boxed:
             # the Green's filter inside the box only, on what the box depends on (bit for bit)
             from ..engine.window import green_filter_box  # late: it loads the compiled kernels
 
             inside = green_filter_box(image, frame.x, frame.y, box)
         else:
             # an identity frame is the input itself: composited too (it covers the layers below)
-            filtered = (
-                image
-                if frame.is_identity
-                else render_frame(image, frame, method, n_frames, options)
-            )
+            if frame.is_identity:
+                filtered = image
+            elif method == "green" and (frame.x, frame.y) in whole:
+                filtered = whole[(frame.x, frame.y)]
+            else:
+                filtered = render_frame(image, frame, method, n_frames, options)
+                if method == "green":  # the same flows give the same frame
+                    whole[(frame.x, frame.y)] = filtered
             if mask is None or box is None:
                 result, owned = filtered, False
                 continue
@@ -471,6 +476,32 @@ def render_layers(
         # Outside its box the mask is 0 and the composite is the base: only the box is blended.
         result[box] = composite(result[box], inside, mask[box])
     return result
+
+
+def _filter_in_boxes(
+    image: np.ndarray, frames: Sequence[FrameFlow], boxes: Sequence, method: str
+) -> list[bool]:
+    """For each layer, whether its frame is filtered on its box's dependency box alone
+    (:func:`motionfx.engine.window.green_filter_box`) rather than taken from the whole filtered
+    frame. Both give the same bits inside the box; the layers that share their flows share one
+    whole frame, so a group whose dependency boxes add up to more than half the frame's two
+    passes is filtered whole, once."""
+    from ..engine.window import dependency_box
+
+    boxed = [
+        box is not None and box[0].stop > 0 and _boxed(image, frame, method)
+        for frame, box in zip(frames, boxes)
+    ]
+    cost: dict = {}
+    for k, (frame, box) in enumerate(zip(frames, boxes)):
+        if boxed[k]:
+            rows, cols = dependency_box(image.shape, frame.x, frame.y, box)
+            area = (rows.stop - rows.start) * (cols.stop - cols.start + box[1].stop - box[1].start)
+            cost[(frame.x, frame.y)] = cost.get((frame.x, frame.y), 0) + area
+    # a box's two passes cost about twice a whole frame's per pixel (short lines, the copies;
+    # 16 layers of 1 % about the frame's centre: 1.7 frames boxed where the whole took 1)
+    frame_cost = image.shape[0] * image.shape[1]
+    return [boxed[k] and cost[(frame.x, frame.y)] < frame_cost for k, frame in enumerate(frames)]
 
 
 def _boxed(image: np.ndarray, frame: FrameFlow, method: str) -> bool:
