@@ -10,7 +10,9 @@ the ratios:
 (b) a pass with per-line flows (every line its own u0, u1 = 0) / the same pass with one
     constant flow, along x (rows) and along y (columns), ≤ 1.2;
 (c) the rotation's cost flat in the angle: the slowest of 1°, 5°, 20°, 45°, 89° over the
-    fastest, ≤ 1.2.
+    fastest, ≤ 1.2;
+(d) (issue 28) the horizontal pass / the vertical pass, one constant flow, ≤ 1.3; and the
+    separable zoom / twice its own vertical pass, in float32 and in uint8, ≤ 1.3.
 """
 
 from __future__ import annotations
@@ -35,8 +37,12 @@ def candidates() -> dict:
     zy = Flow1D.from_fixed_point(-2.0 * H / 128, centre[1])
     rows_u0 = np.linspace(-8.0, 8.0, H)
     cols_u0 = np.linspace(-8.0, 8.0, W)
+    u8 = np.rint(f).astype(np.uint8)
     out = {
         "separable zoom": lambda: green_filter(f, zx, zy),
+        "zoom, y pass alone": lambda: green_filter(f, None, zy),
+        "separable zoom u8": lambda: green_filter(u8, zx, zy),
+        "zoom u8, y pass alone": lambda: green_filter(u8, None, zy),
         "vortex (5 passes)": lambda: affine_green_filter(f, *rotation_flow(5.0, centre, 1.03)),
         "x pass, constant": lambda: green_filter_1d(f, Flow1D(4.0), axis=1),
         "x pass, per-line": lambda: green_filter_1d(f, (rows_u0, 0.0), axis=1),
@@ -81,6 +87,11 @@ def main() -> None:
         print(f"(b) {axis} pass per-line / constant  {ratio:5.2f}  (target ≤ 1.2)")
     angles = [med[k] for k in med if k.startswith("rotate")]
     print(f"(c) rotation slowest / fastest   {max(angles) / min(angles):5.2f}  (target ≤ 1.2)")
+    ratio = med["x pass, constant"] / med["y pass, constant"]
+    print(f"(d) x pass / y pass, constant    {ratio:5.2f}  (target ≤ 1.3)")
+    for label, suffix in (("float32", ""), ("uint8", " u8")):
+        ratio = med[f"separable zoom{suffix}"] / (2 * med[f"zoom{suffix}, y pass alone"])
+        print(f"(d) zoom / 2 y passes, {label:7s}  {ratio:5.2f}  (target ≤ 1.3)")
 
 
 if __name__ == "__main__":
