@@ -9,6 +9,7 @@ from types import MappingProxyType
 from yaml.nodes import Node, SequenceNode
 
 from ..engine.camera import FITS
+from .affine import check_method, check_tweens, parse_affine
 from .camera import (
     BLURS,
     duration_frames,
@@ -48,13 +49,13 @@ from .fields import (
     _string,
 )
 from .keyframes import Keyframe
-from .loading import _check_tree, _compose, _Doc, compose_mapping
+from .loading import _check_tree, _compose, _Doc, compose_mapping, compose_text
 from .model import Layer, Preset
 from .regions import optional_region
 from .schedule import EASES, parse_at, place_keyframes
 
 
-def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
+def load_preset(path: str | Path, *, check_sample: bool = True, text: str | None = None) -> Preset:
     """Load and validate a preset file.
 
     Parameters
@@ -64,6 +65,10 @@ def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
     check_sample : bool, optional
         Require the ``sample`` image to exist (default). A caller that renders another input
         may pass False.
+    text : str, optional
+        The file's YAML, given instead of read: checked as if ``path`` held it (errors name
+        ``path`` and the line of ``text``; a relative ``sample`` or ``mask`` is relative to
+        ``path``'s folder). ``path`` itself is not read.
 
     Returns
     -------
@@ -91,18 +96,27 @@ def load_preset(path: str | Path, *, check_sample: bool = True) -> Preset:
     >>> preset = load_preset(PRESETS_DIR / "zoom-in.yaml")
     >>> preset.name, len(preset.schedule())
     ('zoom-in', 16)
+    >>> from motionfx.presets.build import load_preset as load_file   # this function
+    >>> text = (PRESETS_DIR / "zoom-in.yaml").read_text().replace("fps: 12", "fps: -1")
+    >>> load_file(PRESETS_DIR / "zoom-in.yaml", text=text)           # the text, not the file
+    Traceback (most recent call last):
+        ...
+    motionfx.errors.PresetError: .../zoom-in.yaml:...: field 'fps': must be from ...
     """
     path = Path(path).absolute()
     doc = _Doc(path)
-    root = _compose(doc, path, _TOP_KEYS)
+    root = _compose(doc, path, _TOP_KEYS) if text is None else compose_text(doc, text, _TOP_KEYS)
     _check_tree(doc, root)
     return _build(doc, root, path, check_sample)
 
 
-def preset_from_dict(data: dict, *, check_sample: bool = True) -> Preset:
+def preset_from_dict(
+    data: dict, *, check_sample: bool = True, path: str | Path | None = None
+) -> Preset:
     """Build a preset from a plain dict, validated exactly as a file (the same keys, bounds and
     messages, naming the key: ``preset (a dict): field 'frames[0].x.u1': ...``). A relative
-    ``sample`` is relative to the current folder.
+    ``sample`` or ``mask`` is relative to the folder of ``path`` (the file the dict stands
+    for; not read), or to the current folder.
 
     Examples
     --------
@@ -113,7 +127,8 @@ def preset_from_dict(data: dict, *, check_sample: bool = True) -> Preset:
     ('mine', 2)
     """
     doc, root = compose_mapping(data)
-    return _build(doc, root, Path.cwd() / "<dict>", check_sample)
+    where = Path.cwd() / "<dict>" if path is None else Path(path).absolute()
+    return _build(doc, root, where, check_sample)
 
 
 def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
@@ -218,6 +233,7 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
     keyframes = layers[0].keyframes
     every = tuple(key for layer in layers for key in layer.keyframes)
     _check_martinsen_length(doc, top, options, every)
+    check_method(doc, top, method, layers, camera)
     return Preset(
         name=name,
         description=description,
@@ -230,6 +246,7 @@ def _build(doc: _Doc, root: Node, path: Path, check_sample: bool) -> Preset:
         options=options,
         keyframes=keyframes,
         layers=layers,
+        text=doc.text,
         **camera,
     )
 
@@ -286,7 +303,7 @@ def _frames(
             if _is_null(frame_node)
             else _keys(doc, frame_node, name, _FRAME_KEYS, what="a frame: a mapping")
         )
-        flows = {
+        flows: dict = {
             axis: _axis(doc, keys[axis][1], f"{name}.{axis}", axis) if axis in keys else None
             for axis in _AXIS_KEYS
         }
@@ -294,6 +311,7 @@ def _frames(
         flows["camera"] = _keyframe_camera(
             doc, keys, name, field, first, reference_size, frame_node
         )
+        flows["affine"] = parse_affine(doc, keys, name, flows["x"], flows["y"], reference_size)
         tween: int | None = None
         if "tween" in keys:
             tween_node = keys["tween"][1]
@@ -337,9 +355,19 @@ def _frames(
             f"keyframe; {field}[0] has one only with loop: loop and a tween on the last frame)",
         )
     keyframes = tuple(
-        Keyframe(flows["x"], flows["y"], tween, line, ease or "linear", at, flows["camera"])
+        Keyframe(
+            flows["x"],
+            flows["y"],
+            tween,
+            line,
+            ease or "linear",
+            at,
+            flows["camera"],
+            flows["affine"],
+        )
         for (flows, line, ease, _), tween, at in zip(entries, resolved, ats)
     )
+    check_tweens(doc, node, field, keyframes, tween_nodes)
     total = sum(1 + k.tween for k in keyframes)
     if end is not None and total > end + 1:
         raise doc.error(
@@ -392,7 +420,7 @@ def _layers(
             reference_size,
             folder,
         )
-        frames = _frames(doc, keys["frames"][1], loop, fps, f"{field}.frames")
+        frames = _frames(doc, keys["frames"][1], loop, fps, f"{field}.frames", reference_size)
         layers.append(Layer(name, region, frames))
     longest = max(sum(1 + k.tween for k in layer.keyframes) for layer in layers)
     total = longest + (max(0, longest - 2) if loop == "pingpong" else 0)
