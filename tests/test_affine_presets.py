@@ -24,6 +24,7 @@ from motionfx.cli.main import main
 from motionfx.engine.affine import decompose, image_affine
 from motionfx.presets import load_preset
 from motionfx.presets.keyframes import Affine
+from motionfx.rendering.pipeline import render_frame
 
 SAMPLE = resolve_preset("zoom-in").sample
 
@@ -69,8 +70,10 @@ def test_zero_fields_are_the_separable_preset_exactly(tmp_path):
     assert all(k.affine is None for k in b.keyframes)
     for size in (None, (48, 40)):
         assert a.schedule(size) == b.schedule(size)
-    for fa, fb in zip(render_frames(a), render_frames(b)):
-        assert fa.tobytes() == fb.tobytes()
+    small = cv2.resize(cv2.imread(str(SAMPLE)), (24, 16), interpolation=cv2.INTER_AREA)
+    for method in ("green", "exact"):
+        pairs = zip(render_frames(a, small, method=method), render_frames(b, small, method=method))
+        assert all(fa.tobytes() == fb.tobytes() for fa, fb in pairs)
 
 
 def test_the_frame_is_flow_then_shear_then_rotation_about_the_centre(tmp_path):
@@ -196,7 +199,7 @@ def test_a_bundled_rotation_moves_as_it_says_by_ecc(name):
     scale = math.sqrt(np.linalg.det(mi))
     assert abs(angle) == pytest.approx(abs(preset.keyframes[1].affine.rotate))  # 8°, 10°
     for method, tolerance in (("exact", 0.005), ("green", 0.10)):
-        frame = list(render_frames(preset, method=method))[k]
+        frame = render_frame(image, schedule[k], method, len(schedule))
         warp = _ecc(image, frame, ECC_CASES[name])
         got = math.degrees(math.atan2(warp[1, 0], warp[0, 0]))
         assert got == pytest.approx(angle, rel=tolerance), (method, got, angle)
@@ -225,8 +228,8 @@ def test_a_pure_shear_is_one_pass_and_its_fixed_line_stays_sharp():
     passes = decompose(image.shape, *frame.affine_flow())
     assert [(p.kind, p.axis) for p in passes] == [("shear", 1)]  # rows slide, nothing else
     assert passes[0].origin == pytest.approx(image.shape[0] - 1)  # about the bottom row
-    green = list(render_frames(preset))[frame.index]
-    exact = list(render_frames(preset, method="exact"))[frame.index]
+    green = render_frame(image, frame, "green", len(preset.schedule()))
+    exact = render_frame(image, frame, "exact", len(preset.schedule()))
     assert np.array_equal(green[-1], image[-1])  # the line that does not move: no blur at all
     # bands of 9 rows slide right by (127 - centre row)·tan 6°, found by a 1D least-squares
     # search independent of the filter. Measured when written (top to bottom): exact 11.83,
@@ -275,3 +278,31 @@ def test_compare_marks_the_methods_that_cannot_rotate():
     tile = still[:64, 2 * 64 + 2 * 2 :]  # the third tile, after two separators
     assert still.ndim == 3 and tile.size
     assert np.median(tile) == 127  # mid-grey: not rendered, said so in its label
+
+
+def test_what_does_not_follow_a_rotation_yet_says_so(tmp_path):
+    from motionfx import Flow1D, apply_method
+    from motionfx.errors import MotionfxError
+    from motionfx.workflows.dataset import make_dataset
+
+    img = np.zeros((16, 24), np.float32)
+    flow = (np.array([[0.0, -0.1], [0.1, 0.0]]), np.zeros(2))
+    with pytest.raises(ValueError, match="oversample. applies to separable flows only"):
+        apply_method("green", img, None, None, options={"oversample": 2}, affine=flow)
+    for method in ("acha-peleg", "martinsen"):
+        with pytest.raises(ValueError, match="separable flows .x, y. only"):
+            apply_method(method, img, None, None, affine=flow)
+    # freeman takes its direction from the whole flow at the image centre: a rotation about
+    # the origin moves the centre (11.5, 7.5) by A·c = (-0.75, 1.15), up and to the left
+    noise = np.random.default_rng(0).random((16, 24)).astype(np.float32) * 255
+    own = apply_method("freeman", noise, None, None, affine=flow)
+    moving = Flow1D(1.0)  # any motion: with theta given, the direction is theta
+    assert np.array_equal(
+        own, apply_method("freeman", noise, moving, None, options={"theta": 123.11134196037203})
+    )
+    assert not np.array_equal(  # not vacuous: another direction gives another frame
+        own, apply_method("freeman", noise, moving, None, options={"theta": 33.0})
+    )
+    with pytest.raises(MotionfxError, match="spin: rotates or shears.*ground-truth flow"):
+        make_dataset(["spin"], [SAMPLE], tmp_path / "data")
+    assert not (tmp_path / "data").exists()

@@ -92,8 +92,8 @@ def test_render_subprocess_summary_and_default_output(tmp_path):
     assert count_frames(tmp_path / "out" / "zoom-in.mp4") == (16, (128, 128))
 
 
-#: the camera moves (issue 21), bundled in presets/camera/: found by name, not in render-all
-CAMERA_PRESETS = ("dolly-in", "ken-burns", "pan-across")
+#: the camera moves (issues 21, 22), bundled in presets/camera/: found by name, not in render-all
+CAMERA_PRESETS = ("dolly-in", "dutch-push", "ken-burns", "pan-across")
 
 
 def test_presets_and_show(capsys):
@@ -139,6 +139,9 @@ def test_validate_json_and_report(tmp_path, capsys):
     for table in range(1, 7):
         assert f"(Table {table})" in text
     assert text.count("| u1 |") == 6
+    # the 2D affine cases (issue 22): 8 rotations, 3 shears, both estimators, both methods
+    rotations = text.split("## Rotation and shear")[1]
+    assert rotations.count("| angle (°) |") == 8 and rotations.count("max \\|ΔA\\|") == 3
 
 
 def test_validate_picks_a_moving_frame_even_without_u1(capsys):

@@ -12,6 +12,7 @@ from ..engine.camera import FITS
 from .affine import check_method, check_tweens, parse_affine
 from .camera import (
     BLURS,
+    check_roll_speed,
     duration_frames,
     parse_camera,
     parse_output_size,
@@ -368,6 +369,8 @@ def _frames(
         for (flows, line, ease, _), tween, at in zip(entries, resolved, ats)
     )
     check_tweens(doc, node, field, keyframes, tween_nodes)
+    if keyframes[0].camera is not None:
+        check_roll_speed(doc, node.value, field, keyframes, loop)
     total = sum(1 + k.tween for k in keyframes)
     if end is not None and total > end + 1:
         raise doc.error(
