@@ -563,3 +563,77 @@ def test_class4_a_manifest_link_pointing_out_of_the_dataset_is_refused(tmp_path,
     (out / "manifest.jsonl").symlink_to(inside)
     make_dataset([preset], [src], out)
     assert len(inside.read_text().splitlines()) == 2
+
+
+# ------------------------- class 20: packets flagged discard are counted as a decoder does
+
+
+def _discarding_mp4(tmp_path: Path) -> Path:
+    """80 frames of H.264, cut with FFmpeg's ``-ss`` and stream copy: an edit list whose
+    leading packets the demuxer flags discard (decoded as references, no frame out)."""
+    import shutil
+    import subprocess
+
+    ffmpeg = shutil.which("ffmpeg")
+    if ffmpeg is None:
+        pytest.skip("needs the ffmpeg command")
+    source, cut = tmp_path / "in.mp4", tmp_path / "cut.mp4"
+    quiet = [ffmpeg, "-loglevel", "error", "-y"]
+    subprocess.run(
+        [*quiet, "-f", "lavfi", "-i", "testsrc=size=64x48:rate=20", "-frames:v", "80"]
+        + ["-c:v", "libx264", "-g", "40", "-pix_fmt", "yuv420p", str(source)],
+        check=True,
+        timeout=60,
+    )
+    subprocess.run([*quiet, "-ss", "0.33", "-i", str(source), "-c", "copy", str(cut)], check=True)
+    return cut
+
+
+def test_class20_key_frames_count_the_frames_a_decoder_gives(tmp_path):
+    import av
+
+    from motionfx.io.segments import plan_ranges, scan_key_frames
+
+    cut = _discarding_mp4(tmp_path)
+    with av.open(str(cut)) as container:
+        flagged = sum(p.is_discard for p in container.demux(video=0) if p.size)
+    with av.open(str(cut)) as container:
+        decoded = sum(1 for _ in container.decode(video=0))
+    assert flagged > 0 and decoded == 80 - flagged  # the case: 7 flagged, 73 frames here
+    keys = scan_key_frames(cut)
+    assert len(keys.pts) == decoded  # was 80: "frames 0 to 39 decode to 33 frames, not 40"
+    ranges = plan_ranges(keys, 2)
+    assert sum(r.count for r in ranges) == decoded
+    assert all(keys.pts[r.index] == r.start for r in ranges)  # each starts at a kept frame
+
+
+def test_class20_the_ranges_of_a_discarding_video_render_the_one_process_frames(tmp_path):
+    from motionfx.io.segments import plan_ranges, scan_key_frames
+    from motionfx.presets import resolve_preset
+    from motionfx.rendering import Encoding, render
+    from motionfx.rendering.chunked import render_range
+
+    cut = _discarding_mp4(tmp_path)
+    preset = resolve_preset("zoom-in")
+    render(preset, cut, tmp_path / "single", quiet=True)
+    single = [cv2.imread(str(p)) for p in sorted((tmp_path / "single").iterdir())]
+    chunked = []
+    for i, part in enumerate(plan_ranges(scan_key_frames(cut), 2)):
+        n, _ = render_range(
+            preset,
+            cut,
+            part,
+            tmp_path / f"range{i}",
+            tmp_path / "out",
+            method=preset.method,
+            size=None,
+            frame_size=(64, 48),
+            max_pixels=None,
+            encoding=Encoding(),
+            rate=20,
+            end=None,
+        )
+        assert n == part.count
+        chunked += [cv2.imread(str(p)) for p in sorted((tmp_path / f"range{i}").iterdir())]
+    assert len(chunked) == len(single) == 73
+    assert all(np.array_equal(a, b) for a, b in zip(chunked, single))

@@ -85,7 +85,9 @@ def scan_key_frames(path: str | os.PathLike) -> KeyFrames:
                 raise InputError(f"{path}: has no video stream")
             stream = container.streams.video[0]
             time_base = Fraction(stream.time_base or Fraction(1, 90000))
-            raw = [(p.pts, p.is_keyframe) for p in container.demux(stream) if p.size]
+            # a packet flagged discard (outside an edit list: `-ss` or `-t` with stream
+            # copy) is decoded as a reference but gives no frame: counted as a decoder does
+            raw = [(p.pts, p.is_keyframe, p.is_discard) for p in container.demux(stream) if p.size]
     except (FFmpegError, ValueError, UnicodeError, OSError):
         raise InputError(
             f"{path}: cannot be opened as a video (unsupported or corrupt file; videos: "
@@ -93,12 +95,13 @@ def scan_key_frames(path: str | os.PathLike) -> KeyFrames:
         ) from None
     finally:
         handle.close()
-    if any(pts is None for pts, _ in raw):
+    if any(pts is None for pts, _, _ in raw):
         raise InputError(f"{path}: its video packets have no timestamps; it cannot be cut")
-    packets = [(int(pts), bool(key)) for pts, key in raw if pts is not None]
-    order = sorted(pts for pts, _ in packets)
-    if len(set(order)) != len(order):
+    packets = [(int(pts), bool(key)) for pts, key, _ in raw if pts is not None]
+    every = sorted(pts for pts, _ in packets)
+    if len(set(every)) != len(every):
         raise InputError(f"{path}: two video packets share a timestamp; it cannot be cut")
+    order = sorted(int(pts) for pts, _, discard in raw if not discard)
     if not order:
         raise InputError(f"{path}: the video has no frame that can be decoded")
     # A closed group starts at decoding position d when max(pts[:d]) < pts[d] = min(pts[d:]).
@@ -110,7 +113,7 @@ def scan_key_frames(path: str | os.PathLike) -> KeyFrames:
     cuts = {0}
     before = shown[0]
     for d, (pts, key) in enumerate(packets):
-        if key and d and before < pts and suffix_min[d] == pts:
+        if key and d and before < pts and suffix_min[d] == pts and pts in position:
             cuts.add(position[pts])
         before = max(before, pts)
     return KeyFrames(time_base, tuple(order), tuple(sorted(cuts)))
