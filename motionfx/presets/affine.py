@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from yaml.nodes import Node, SequenceNode
 
-from ..engine.affine import MAX_ROTATION, affine_problem
 from ..engine.flow import Flow1D
 from .fields import MAX_OFFSET, _describe, _number
 from .keyframes import Affine, Keyframe, compose_affine
@@ -31,6 +30,14 @@ MAX_SHEAR = 89.0
 #: The methods that can render a rotation or a shear
 #: (:data:`motionfx.engine.baselines.AFFINE_METHODS`, not imported: it loads OpenCV).
 AFFINE_METHODS = ("green", "exact", "freeman")
+
+
+def affine_problem(A) -> str | None:
+    """:func:`motionfx.engine.affine.affine_problem`, imported when first needed (the engine
+    module loads NumPy, which ``motionfx --version`` does without)."""
+    from ..engine.affine import affine_problem as problem
+
+    return problem(A)
 
 
 def parse_affine(
@@ -59,6 +66,8 @@ def parse_affine(
         if key in keys:
             values[key] = _bounded(doc, keys[key][1], f"{name}.{key}", MAX_CROSS, "")
     if "rotate" in keys:
+        from ..engine.affine import MAX_ROTATION  # late: engine.affine loads NumPy
+
         values["rotate"] = _bounded(
             doc,
             keys["rotate"][1],

@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ..engine.flow import Flow1D
+
+if TYPE_CHECKING:  # NumPy is imported where it is used: `motionfx --version` needs none
+    import numpy as np
 
 #: A camera view: (zoom, (cx, cy), rotate), the zoom over the fitted view, the source point at
 #: the centre of the output as fractions of the source's width and height (y down), and how far
@@ -157,4 +159,6 @@ class FrameFlow:
         if self.affine is None or self.affine.is_zero:
             return None
         A, b = compose_affine(self.x, self.y, self.affine)
+        import numpy as np
+
         return np.array(A, np.float64), np.array(b, np.float64)
