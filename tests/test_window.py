@@ -110,3 +110,19 @@ def test_a_layer_that_rotates_or_oversamples_is_not_boxed(kind):
     # and it differs from the separable, plain-sampled box filter (what was dropped)
     plain = render_layers(img, [FrameFlow(x, x, index=1)], [mask], "green", 2, None)
     assert np.abs(got - plain)[10:30, 20:40].max() > 1e-3
+
+
+def test_the_box_path_runs_the_kernels_warmup_compiled():
+    """green_filter_box's tables are read-only like green's own, so a render with regions
+    compiles nothing after ``motionfx warmup`` (writeable tables were 3 more specialisations)."""
+    import motionfx
+    from motionfx.engine import green, warp
+
+    motionfx.warmup(quiet=True)
+    kernels = (green._sweep_inner, green._sweep_outer, green._sweep_lines, warp._bilinear)
+    before = [len(k.signatures) for k in kernels]
+    img = np.random.default_rng(2).random((40, 60, 3)).astype(np.float32)
+    fx, fy = Flow1D.from_fixed_point(-2.0, 30.0), Flow1D.from_fixed_point(-2.0, 20.0)
+    for image in (img, (img * 255).astype(np.uint8)):
+        green_filter_box(image, fx, fy, (slice(5, 15), slice(40, 50)))
+    assert [len(k.signatures) for k in kernels] == before

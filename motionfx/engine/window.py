@@ -56,7 +56,7 @@ def _restricted(tables: tuple, a: int, b: int, keep: list[int]) -> tuple[np.ndar
     sel = np.concatenate(idx) if idx else np.zeros(0, np.int64)
     k = np.array(keep, np.int64)
     kept_copy = copy[(copy >= a) & (copy < b)]
-    return tuple(
+    out = tuple(
         np.ascontiguousarray(t)
         for t in (
             order[sel] - a,
@@ -67,6 +67,11 @@ def _restricted(tables: tuple, a: int, b: int, keep: list[int]) -> tuple[np.ndar
             kept_copy - a,
         )
     )
+    # read-only, as green's cached tables are: the kernels then run the specialisations
+    # warmup() compiled (a writeable table is another numba type, compiled at first use)
+    for t in out:
+        t.setflags(write=False)
+    return out
 
 
 def _moves(shape: tuple[int, ...], x: Flow1D | None, y: Flow1D | None) -> list:
