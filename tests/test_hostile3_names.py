@@ -452,14 +452,16 @@ def test_class8_a_tiny_gif_declaring_16000_squared_is_refused_before_decoding(tm
     bomb = _bomb_gif(tmp_path / "bomb.gif")
     assert bomb.stat().st_size < 100
     code = (
-        "import resource, sys\n"
+        "import sys\n"
         "from motionfx.errors import InputError\n"
         "from motionfx.io import open_video\n"
         "try:\n"
         "    list(open_video(sys.argv[1]).timed())\n"
         "except InputError as exc:\n"
         "    print(exc)\n"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+        # VmHWM, the peak of this process's own memory since its exec (ru_maxrss would keep
+        # the forking parent's: a whole test session's 579 MB, measured)
+        "print(next(l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')))\n"
     )
     proc = subprocess.run(
         [sys.executable, "-c", code, str(bomb)], capture_output=True, text=True, timeout=120
