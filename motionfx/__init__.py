@@ -7,7 +7,6 @@ stays fast and the compiled kernel is only loaded when it is used.
 from __future__ import annotations
 
 import importlib
-import importlib.abc
 import importlib.machinery
 import sys
 import warnings
@@ -104,13 +103,14 @@ MOVED = {
 }
 
 
-class _MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Finds an old module path of :data:`MOVED` and hands back the module at its new one."""
+class _MovedModules:
+    """Finds an old module path of :data:`MOVED` and hands back the module at its new one (a
+    meta path finder and loader by their protocol: ``importlib.abc`` is 30 ms of imports)."""
 
     def find_spec(self, fullname, path=None, target=None):
         if fullname not in MOVED and fullname not in ALIASES:
             return None
-        return importlib.machinery.ModuleSpec(fullname, self)
+        return importlib.machinery.ModuleSpec(fullname, self)  # type: ignore[arg-type]
 
     def create_module(self, spec):
         if spec.name in ALIASES:  # a facade name, no warning
