@@ -490,12 +490,15 @@ def apply_method(
             inward=options.get("inward", inward),
         )
     height, width = image.shape[:2]
-    if "theta" in options:
-        theta = options["theta"]
-    else:
-        mean_u = x((width - 1) / 2.0) if x is not None else 0.0
-        mean_v = y((height - 1) / 2.0) if y is not None else 0.0
-        theta = math.degrees(math.atan2(mean_v, mean_u))
+    mean_u = x((width - 1) / 2.0) if x is not None else 0.0
+    mean_v = y((height - 1) / 2.0) if y is not None else 0.0
+    return _freeman(image, (mean_u, mean_v), index, n_frames, options)
+
+
+def _freeman(image, mean_flow, index, n_frames, options) -> np.ndarray:
+    """``freeman`` for a frame whose flow at the image centre is ``mean_flow`` (U, V): θ its
+    direction unless ``options`` give one, the phase from the frame's index."""
+    theta = options.get("theta", math.degrees(math.atan2(mean_flow[1], mean_flow[0])))
     n_frames = _positive_int(n_frames, "n_frames")
     phase = 2.0 * math.pi * (index % n_frames) / n_frames
     return freeman_motion(
@@ -532,22 +535,10 @@ def _apply_affine(name, image, affine, index, n_frames, options) -> np.ndarray:
     if name == "exact":
         return exact_affine_warp(image, A, b)
     height, width = image.shape[:2]
-    if "theta" in options:
-        theta = options["theta"]
-    else:  # the flow at the image centre, paper frame
-        cx, cy = (width - 1) / 2.0, (height - 1) / 2.0
-        mean_u = float(b[0]) + float(A[0][0]) * cx + float(A[0][1]) * cy
-        mean_v = float(b[1]) + float(A[1][0]) * cx + float(A[1][1]) * cy
-        theta = math.degrees(math.atan2(mean_v, mean_u))
-    n_frames = _positive_int(n_frames, "n_frames")
-    phase = 2.0 * math.pi * (index % n_frames) / n_frames
-    return freeman_motion(
-        image,
-        theta=theta,
-        phase=phase,
-        sigma=options.get("sigma", 2.0),
-        amplitude=options.get("amplitude", 1.0),
-    )
+    cx, cy = (width - 1) / 2.0, (height - 1) / 2.0  # the flow at the image centre, paper frame
+    mean_u = float(b[0]) + float(A[0][0]) * cx + float(A[0][1]) * cy
+    mean_v = float(b[1]) + float(A[1][0]) * cx + float(A[1][1]) * cy
+    return _freeman(image, (mean_u, mean_v), index, n_frames, options)
 
 
 def martinsen_parameters(
