@@ -94,11 +94,20 @@ def cpu_name() -> str:
 BASELINE = os.environ.get("BENCH_BASELINE")
 
 
+#: The children's environment: Python's bytecode cache on (as for an installed wheel, whose
+#: modules pip compiles at install), whatever PYTHONDONTWRITEBYTECODE says here; the warm-up
+#: run writes the source tree's __pycache__ (ignored by git).
+CHILD_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def timed(cmd: list[str], cwd: Path) -> float:
-    env = None
+    env = CHILD_ENV
     if cmd[0] == "baseline":
         cmd = cmd[1:]
-        env = {**os.environ, "PYTHONPATH": str(Path(BASELINE or ".").resolve())}
+        env = {**CHILD_ENV, "PYTHONPATH": str(Path(BASELINE or ".").resolve())}
+    elif cmd[0] == "no-index":  # `motionfx presets` with no index to read or write
+        cmd = cmd[1:]
+        env = {**CHILD_ENV, "XDG_CACHE_HOME": str(cwd / "not-a-folder")}
     t0 = time.perf_counter()
     subprocess.run(
         cmd,
@@ -144,8 +153,9 @@ def main() -> None:
         for layers in (0, 1, 16):
             (d / f"layers{layers}.yaml").write_text(layered(LAYER_FRAMES, layers))
         ff_in = [ffmpeg, "-v", "error", "-y", "-i", "input.png"]
+        render_mp4 = [*mfx, "render", "bench-e2e.yaml", "-o", "m.mp4", "--quiet"]
         commands = {
-            "motionfx": [*mfx, "render", "bench-e2e.yaml", "-o", "m.mp4", "--quiet"],
+            "motionfx": render_mp4,
             "zoompan": [*ff_in, "-vf", ZOOMPAN, "-frames:v", str(FRAMES), *X264, "z.mp4"],
             "zoompan+tmix": [
                 *ff_in,
@@ -170,8 +180,17 @@ def main() -> None:
             "whole 20": [*mfx, "render", "layers0.yaml", "-o", "l0.mp4", "--quiet"],
             "1 layer 20": [*mfx, "render", "layers1.yaml", "-o", "l1.mp4", "--quiet"],
             "16 layers 20": [*mfx, "render", "layers16.yaml", "-o", "l16.mp4", "--quiet"],
+            "x264 alone": [
+                ffmpeg,
+                "-v",
+                "error",
+                "-y",
+                *("-f", "rawvideo", "-pix_fmt", "yuv420p", "-s", f"{W}x{H}", "-r", "30"),
+                *("-i", "m.yuv", *X264, "e.mp4"),
+            ],
             "version": [*mfx, "--version"],
             "presets": [*mfx, "presets"],
+            "presets without index": ["no-index", *mfx, "presets"],
             "python": [py, "-c", "pass"],
         }
         if BASELINE:
@@ -181,10 +200,25 @@ def main() -> None:
         if ONLY:
             commands = {k: v for k, v in commands.items() if k in ONLY}
         (d / "fpng").mkdir()
+        (d / "not-a-folder").write_text("")  # a file: the index can be neither read nor made
         start = time.monotonic()
-        for cmd in commands.values():  # warm the caches (kernels compiled or loaded) once
-            if cmd[0] == "baseline" or "layers0.yaml" in cmd or cmd[-3:-1] == ["-o", "m.mp4"]:
+        for cmd in commands.values():  # warm the caches (kernels, bytecode, the index) once
+            if (
+                cmd[0] == "baseline"
+                or "layers0.yaml" in cmd
+                or cmd[-3:-1] == ["-o", "m.mp4"]
+                or cmd[-1] in ("--version", "presets")
+            ):
                 timed(cmd, d)
+        # the frames motionfx encodes, decoded once: x264 alone on them is the floor of any
+        # render to these settings
+        if "x264 alone" in commands:
+            if not (d / "m.mp4").exists():
+                timed(render_mp4, d)
+            decode = [ffmpeg, "-v", "error", "-y", "-i", "m.mp4", "-f", "rawvideo"]
+            subprocess.run(
+                [*decode, "-pix_fmt", "yuv420p", "m.yuv"], cwd=d, check=True, timeout=TIMEOUT
+            )
         load0 = os.getloadavg()
         print(
             f"bench_e2e on {cpu_name()}, {os.cpu_count()} CPUs; load average {load0[0]:.2f}; "
@@ -217,10 +251,12 @@ def main() -> None:
             report(name, ratio(a, b), TARGETS[name])
     if "version" in times and "presets" in times and "python" in times:
         v, p = times["version"], times["presets"]
+        cold = times.get("presets without index")
         print(
             f"motionfx --version: median {statistics.median(v):.3f} s, presets "
-            f"{statistics.median(p):.3f} s (target <= 0.15 s); bare python "
-            f"{statistics.median(times['python']):.3f} s"
+            f"{statistics.median(p):.3f} s (target <= 0.15 s)"
+            + (f", presets with no index {statistics.median(cold):.3f} s" if cold else "")
+            + f"; bare python {statistics.median(times['python']):.3f} s"
         )
 
 
@@ -231,6 +267,9 @@ RATIOS = {
     "16 layers of 1 % / whole frame": ("16 layers 20", "whole 20"),
     "1 layer of 1 % / whole frame": ("1 layer 20", "whole 20"),
     "PNG frames / FFmpeg PNG (level 1)": ("motionfx png", "ffmpeg png"),
+    "x264 alone on the render's frames / zoompan": ("x264 alone", "zoompan"),
+    "x264 alone on the render's frames / zoompan+tmix=5": ("x264 alone", "zoompan+tmix"),
+    "mp4 render / x264 alone": ("motionfx", "x264 alone"),
     "mp4 render / before": ("motionfx", "before: mp4 render"),
     "16 layers / before": ("16 layers 20", "before: 16 layers 20"),
     "PNG frames / before": ("motionfx png", "before: png"),
@@ -241,6 +280,9 @@ TARGETS = {
     "16 layers of 1 % / whole frame": "<= 1.5",
     "1 layer of 1 % / whole frame": "<= 1.1",
     "PNG frames / FFmpeg PNG (level 1)": "<= 1.2",
+    "x264 alone on the render's frames / zoompan": "(the floor of the first ratio)",
+    "x264 alone on the render's frames / zoompan+tmix=5": "(the floor of the second)",
+    "mp4 render / x264 alone": "(what motionfx adds to the encode)",
     "mp4 render / before": "< 1",
     "16 layers / before": "< 1",
     "PNG frames / before": "< 1",

@@ -82,6 +82,14 @@ def _imports(path: Path) -> dict[str, int]:
             for alias in node.names:
                 if alias.name.split(".")[0] == "motionfx":
                     add(alias.name, node.lineno)
+        elif (  # a package's lazy table, {name: ".submodule"}, imported on first use
+            isinstance(node, ast.Assign)
+            and [getattr(t, "id", None) for t in node.targets] == ["_EXPORTS"]
+            and isinstance(node.value, ast.Dict)
+        ):
+            for value in node.value.values:
+                if isinstance(value, ast.Constant) and str(value.value).startswith("."):
+                    add(".".join(package + [str(value.value)[1:]]), value.lineno)
     return found
 
 
@@ -251,7 +259,9 @@ def test_the_check_sees_imports():
     assert {"engine.flow", "engine.imaging", "engine.jit", "engine.threads"} <= set(
         _imports(PACKAGE / "engine" / "green.py")
     )
-    assert "presets" in _imports(PACKAGE / "cli" / "main.py")  # from ..presets import METHODS
+    assert "engine.options" in _imports(PACKAGE / "cli" / "main.py")  # from ..engine.options
+    # a lazy package's table of submodules ({name: ".discovery"}) counts as its imports
+    assert "presets.discovery" in _imports(PACKAGE / "presets" / "__init__.py")
     assert "io.native" in _imports(PACKAGE / "io" / "atomic.py")
     assert "rendering.chunked" in _imports(PACKAGE / "rendering" / "api.py")
 

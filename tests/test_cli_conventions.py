@@ -286,3 +286,23 @@ def test_help_quiet_and_verbose_of_preview_and_new(command, tmp_path):
             f"motionfx: zoom-in: preset {preset.path}; input {preset.sample}; method green",
             "motionfx: 16 frames, 1060x584 -> sheet.png",  # 8 columns by default
         ]
+
+
+def test_a_command_line_builds_only_the_commands_it_names_and_parses_the_same():
+    """main() gives only the commands named in argv their flags (a start-up cost); each
+    command's parser and the top-level help are then what the whole parser has."""
+    from motionfx.cli import build_parser
+
+    whole = build_parser()
+    commands = whole._subparsers._group_actions[0].choices  # the subparsers action's table
+    assert len(commands) >= 16
+    assert build_parser(["--version"]).format_help() == whole.format_help()
+    for name, parser in commands.items():
+        named = build_parser(["-q", name, "x"])
+        own = named._subparsers._group_actions[0].choices
+        assert own[name].format_help() == parser.format_help(), name
+        assert [n for n, p in own.items() if p is not None] == [name]
+    args = build_parser(["render", "zoom-in", "--fps", "12"]).parse_args(
+        ["render", "zoom-in", "--fps", "12"]
+    )
+    assert (args.command, args.preset, args.fps) == ("render", "zoom-in", 12)

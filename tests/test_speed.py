@@ -96,11 +96,23 @@ def test_the_cheap_read_back_refuses_a_file_cut_short_as_the_full_decode_does(tm
 
 
 def test_version_imports_neither_numpy_nor_opencv_nor_scipy():
-    # (engine.camera, which the presets import, imports NumPy where it is used)
+    # nor the preset loader (the parser reads the methods' names from engine.options), PyYAML,
+    # dataclasses or importlib.metadata: each was tens of milliseconds of every start
+    heavy = (
+        "numpy",
+        "cv2",
+        "scipy",
+        "av",
+        "numba",
+        "yaml",
+        "motionfx.presets.build",
+        "dataclasses",
+        "importlib.metadata",
+    )
     code = (
         "import sys\nfrom motionfx.cli.main import main\n"
         "try:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
-        "print(sorted(m for m in ('numpy', 'cv2', 'scipy', 'av', 'numba') if m in sys.modules))"
+        f"print(sorted(m for m in {heavy!r} if m in sys.modules))"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True

@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import argparse
 import re
-from fractions import Fraction
+from typing import TYPE_CHECKING
 
 from ..errors import MotionfxError
-from ..presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
+
+if TYPE_CHECKING:  # imported where a time is parsed: decimal and fractions cost every start
+    from fractions import Fraction
+from ..engine.options import METHODS as METHOD_NAMES  # the comparison's default, in tile order
 
 
 def _output_options(p: argparse.ArgumentParser, top: bool) -> None:
@@ -124,6 +127,8 @@ def _time(text: str) -> Fraction:
     >>> [float(_time(t)) for t in ("1.5", "01:02.5", "1:00:00", "250ms", "40000us")]
     [1.5, 62.5, 3600.0, 0.25, 0.04]
     """
+    from fractions import Fraction
+
     clock, plain = _CLOCK.fullmatch(text), _SECONDS.fullmatch(text)
     if clock is not None:
         hours, minutes, seconds = clock.groups()
@@ -195,3 +200,39 @@ def add_max_pixels(p) -> None:
         metavar="N",
         help="largest input frame accepted, in pixels (default 50000000)",
     )
+
+
+class _Unnamed:
+    """Takes the arguments of a command the command line does not name: such a command is
+    listed (``motionfx --help``) but never parsed, so neither its parser nor its flags need be
+    built (all sixteen commands' took 17-26 ms of every start, ``--version`` included)."""
+
+    def add_argument(self, *args, **kwargs) -> None:
+        pass
+
+    def add_mutually_exclusive_group(self, *args, **kwargs) -> _Unnamed:
+        return self
+
+
+class _Commands:
+    """The subparsers action, handing out real parsers only for the commands in ``wanted``
+    (None: every command). Another command is only listed: its name and help go where
+    argparse's ``add_parser`` puts them (its choices and their help lines), with no parser
+    behind it, since argparse only looks a parser up for the command it runs."""
+
+    def __init__(self, action, wanted: set[str] | None):
+        self._action, self._wanted = action, wanted
+        self.choices = action.choices
+        self._listed = hasattr(action, "_choices_actions") and hasattr(
+            action, "_ChoicesPseudoAction"
+        )
+
+    def add_parser(self, name: str, **kwargs):
+        if self._wanted is None or name in self._wanted or not self._listed:
+            parser = self._action.add_parser(name, **kwargs)
+            return parser if self._wanted is None or name in self._wanted else _Unnamed()
+        self.choices[name] = None
+        if "help" in kwargs:
+            line = self._action._ChoicesPseudoAction(name, (), kwargs["help"])
+            self._action._choices_actions.append(line)
+        return _Unnamed()

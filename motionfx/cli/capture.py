@@ -5,7 +5,6 @@ local motion coefficients): :mod:`motionfx.analysis.capture`, :mod:`motionfx.ana
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from pathlib import Path
 
@@ -141,6 +140,8 @@ def _max_pixels(args):
 
 
 def cmd_capture(args) -> int:
+    import json
+
     from ..analysis.capture import capture
 
     output = Path(args.output)
@@ -174,6 +175,8 @@ def cmd_capture(args) -> int:
 
 
 def cmd_motionmap(args) -> int:
+    import json
+
     from ..analysis.motionmap import motion_map
     from ..io.formats import IMAGE_EXTENSIONS
 

@@ -12,13 +12,14 @@ import errno
 import signal
 import sys
 
+from ..engine.options import METHODS as METHOD_NAMES  # the comparison's default, in tile order
 from ..errors import MotionfxError
-from ..presets import METHODS as METHOD_NAMES  # also the comparison's default, in tile order
 from . import capture as _capture
 from .analysis import cmd_validate, cmd_validate_all
 from .arguments import (
     _batch_options,
     _camera_options,
+    _Commands,
     _fps,
     _methods,
     _non_negative_int,
@@ -60,7 +61,9 @@ from .studio import add_studio_parser, cmd_studio
 from .workflows import cmd_batch, cmd_dataset
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser of every command; given ``argv``, only the commands whose names it holds get
+    their flags (any word of it that names a command: a superset of the one it runs)."""
     parser = _Parser(
         prog="motionfx",
         description="Motion from a single still image through the 1D affine Green's filter.",
@@ -74,7 +77,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="threads to compute with (default: $MOTIONFX_THREADS, else one per "
         "CPU; 0: one per CPU)",
     )
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    wanted = None if argv is None else set(argv)
+    sub = _Commands(
+        parser.add_subparsers(dest="command", required=True, parser_class=_Parser), wanted
+    )
 
     def io_options(p, output_help):
         p.add_argument("preset", help="a preset name (see 'motionfx presets') or a YAML file")
@@ -301,8 +307,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_studio_parser(sub)
 
     _capture.add_parsers(sub, METHOD_NAMES)  # capture, motionmap
-    for p in sub.choices.values():  # every command, after or before its name
-        _output_options(p, top=False)
+    for name, p in sub.choices.items():  # every command, after or before its name
+        if wanted is None or name in wanted:
+            _output_options(p, top=False)
     return parser
 
 
@@ -332,7 +339,8 @@ def main(argv: list[str] | None = None) -> int:
 def _run(argv, out: _Stdout) -> int:
     try:
         try:
-            parser = build_parser()
+            argv = sys.argv[1:] if argv is None else list(argv)
+            parser = build_parser(argv)
             args = parser.parse_args(argv)
             _configure_output(args)
             _set_threads(args.threads)

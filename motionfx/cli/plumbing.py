@@ -63,15 +63,13 @@ def _configure_output(args) -> None:
 
 
 def _version() -> str:
-    """The installed distribution's version (the one in pyproject.toml)."""
-    from importlib.metadata import PackageNotFoundError, version
+    """The running package's version: ``motionfx.__version__``, which the release keeps equal
+    to pyproject.toml's and the installed distribution's (test_cli_conventions checks all
+    three). Read from the package rather than through importlib.metadata, whose import alone
+    costs ``--version`` about 25 ms."""
+    from .. import __version__
 
-    try:
-        return version("motionfx")
-    except PackageNotFoundError:  # run from a source tree that was never installed
-        from .. import __version__
-
-        return __version__
+    return __version__
 
 
 class _Terminated(BaseException):

@@ -3,12 +3,9 @@ starting presets."""
 
 from __future__ import annotations
 
-import json
 import re
 from typing import Any
 
-from ..errors import MotionfxError
-from ..presets import PRESETS_DIR
 from .plumbing import (
     _detail_preset,
     _log,
@@ -60,30 +57,32 @@ def first_sentence(text: str) -> str:
 
 
 def cmd_presets(args) -> int:
-    from ..presets import BUNDLED, find_presets, load_preset, preset_search_path
+    import json
+
+    from ..presets import BUNDLED, PRESETS_DIR, find_presets, preset_search_path
+    from ..presets.index import describe
 
     for folder, origin in preset_search_path():
         state = "" if folder.is_dir() else " (no such folder)"
         _log.debug(f"search path: {folder}{state}" + (" (bundled)" if origin == BUNDLED else ""))
+    entries = find_presets()
     rows: list[dict[str, Any]] = []
-    for entry in find_presets():
+    for entry, found in zip(entries, describe([entry.path for entry in entries])):
         row: dict[str, Any] = {
             "name": entry.name,
             "origin": entry.origin,
             "path": str(entry.path),
             "shadowed_by": None if entry.shadowed_by is None else str(entry.shadowed_by),
         }
-        try:
-            preset = load_preset(entry.path)
-        except MotionfxError as exc:  # one broken file does not hide the others
-            _log.warning(f"{exc} (not listed)")
-            row["error"] = str(exc)
+        if "error" in found:  # one broken file does not hide the others
+            _log.warning(f"{found['error']} (not listed)")
+            row["error"] = found["error"]
         else:
             row.update(
-                description=preset.description,
-                summary=first_sentence(preset.description),
-                sample=str(preset.sample),
-                frames=len(preset.schedule()),
+                description=found["description"],
+                summary=first_sentence(found["description"]),
+                sample=found["sample"],
+                frames=found["frames"],
             )
         rows.append(row)
     if args.json:
@@ -111,6 +110,8 @@ def cmd_presets(args) -> int:
 
 
 def cmd_show(args) -> int:
+    import json
+
     from ..rendering.pipeline import as_preset
 
     preset = as_preset(args.preset)

@@ -4,13 +4,11 @@
 from __future__ import annotations
 
 import errno
-import json
 import os
 import sys
 from pathlib import Path
 
 from ..errors import MotionfxError
-from ..presets import PRESETS_DIR
 from .plumbing import (
     _detail_preset,
     _log,
@@ -140,6 +138,8 @@ def _notes(summary) -> None:
 
 
 def cmd_render(args) -> int:
+    import json
+
     from ..rendering.api import render
     from ..rendering.cluster import scheduler_address
     from ..rendering.pipeline import RenderSummary, as_preset, default_output
@@ -248,16 +248,13 @@ def cmd_compare(args) -> int:
     return 0
 
 
-FIG8_PRESET = PRESETS_DIR / "extra" / "fig8.yaml"  # also found by name: 'motionfx compare fig8'
-
-
 def cmd_compare_all(args) -> int:
     from .. import io as media
-    from ..presets import list_presets, load_preset
+    from ..presets import PRESETS_DIR, list_presets, load_preset
     from ..rendering.pipeline import comparison_still, render_comparison
 
     out = Path(args.out)
-    fig8 = load_preset(FIG8_PRESET)
+    fig8 = load_preset(PRESETS_DIR / "extra" / "fig8.yaml")  # also 'motionfx compare fig8'
     media.check_image_output(out / "fig8.png")  # a bad --out fails before any computing
     still = comparison_still(fig8, next(f.index for f in fig8.schedule() if f.keyframe == 1))
     media.write_image(out / "fig8.png", still)

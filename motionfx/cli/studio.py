@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 import threading
-import webbrowser
 from pathlib import Path
 
 from ..errors import InputError, MotionfxError
@@ -33,6 +31,8 @@ def _missing() -> list[str]:
     missing = []
     for name in STUDIO_MODULES:
         try:
+            import importlib.util
+
             found = importlib.util.find_spec(name) is not None
         except ModuleNotFoundError:  # a missing parent package (ruamel)
             found = False
@@ -80,6 +80,8 @@ def cmd_studio(args) -> int:
         threading.Thread(target=warmup, daemon=True).start()
         print(f"motionfx studio: {address}", flush=True)
         if args.open:
+            import webbrowser
+
             webbrowser.open(address)
 
     _log.debug(f"studio on {path or 'a new preset'}, image {image}, output folder {out_dir}")

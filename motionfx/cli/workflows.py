@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-import json
-
 from .plumbing import (
     _log,
 )
@@ -30,6 +28,8 @@ def _batch_report(item) -> None:
 
 
 def _batch_done(summary, args, what: str) -> int:
+    import json
+
     if args.json:  # the result asked for: stdout, even with -q
         print(json.dumps(summary.to_json()))
     if summary.failed:

@@ -11,19 +11,20 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Mapping
-from dataclasses import dataclass
 from types import MappingProxyType
+from typing import NamedTuple
 
 #: Accepted method names; the dispatch implements each.
 METHODS = ("green", "exact", "acha-peleg", "martinsen", "freeman")
 
 
-@dataclass(frozen=True, slots=True)
-class OptionRange:
+class OptionRange(NamedTuple):
     """The values one method option accepts, and why (ranges justified in presets/README.md).
 
     ``low`` is excluded when ``open_low``; ``high`` is always included. ``integer``: a whole
-    number (a YAML integer), else any real number in the range.
+    number (a YAML integer), else any real number in the range. A named tuple rather than a
+    dataclass: the command line reads :data:`METHODS` from this module, and dataclasses
+    (with inspect) would add about 15 ms to every start, ``--version`` included.
     """
 
     integer: bool
@@ -32,8 +33,12 @@ class OptionRange:
     open_low: bool = False
     why: str = ""
 
-    def __contains__(self, value: float) -> bool:
-        return (self.low < value if self.open_low else self.low <= value) and value <= self.high
+    def __contains__(self, value: object) -> bool:
+        """Whether ``value`` is in the range (not whether it is one of the tuple's fields)."""
+        if not isinstance(value, numbers.Real):
+            return False
+        v = float(value)
+        return (self.low < v if self.open_low else self.low <= v) and v <= self.high
 
     @property
     def text(self) -> str:

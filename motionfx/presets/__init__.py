@@ -27,6 +27,8 @@ wrong (what is allowed)``.
 
 from __future__ import annotations
 
+import importlib
+
 from ..engine.options import (
     MARTINSEN_MAX_LENGTH,
     MARTINSEN_STEP,
@@ -36,38 +38,48 @@ from ..engine.options import (
     check_option,
     martinsen_length,
 )
-from .discovery import (
-    BUNDLED,
-    DATA_DIR,
-    PRESET_PATH_VAR,
-    PRESETS_DIR,
-    SAMPLES_DIR,
-    FoundPreset,
-    find_presets,
-    list_presets,
-    load_preset,
-    preset_search_path,
-    resolve_preset,
-)
-from .fields import (
-    CONSISTENCY_TOLERANCE,
-    LOOPS,
-    MAX_FPS,
-    MAX_FRAMES,
-    MAX_LAYERS,
-    MAX_OFFSET,
-    MAX_REFERENCE_SIDE,
-    MAX_TWEEN,
-    MIN_FPS,
-    NAME_RE,
-    NAME_RULE,
-    triple_agrees,
-)
-from .keyframes import FrameFlow, Keyframe
-from .loading import MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES, PIPE_SECONDS
-from .model import Layer, Preset
-from .regions import MAX_POLYGON_POINTS, SHAPES, Region, region_mask
-from .schedule import EASES
+
+# public name -> the submodule that defines it, imported on first use (PEP 562), so that a
+# part (the search path, `motionfx presets`' index) loads without the whole loader.
+_EXPORTS = {
+    "BUNDLED": ".discovery",
+    "DATA_DIR": ".discovery",
+    "PRESET_PATH_VAR": ".discovery",
+    "PRESETS_DIR": ".discovery",
+    "SAMPLES_DIR": ".discovery",
+    "FoundPreset": ".discovery",
+    "find_presets": ".discovery",
+    "list_presets": ".discovery",
+    "load_preset": ".discovery",
+    "preset_search_path": ".discovery",
+    "resolve_preset": ".discovery",
+    "CONSISTENCY_TOLERANCE": ".fields",
+    "LOOPS": ".fields",
+    "MAX_FPS": ".fields",
+    "MAX_FRAMES": ".fields",
+    "MAX_LAYERS": ".fields",
+    "MAX_OFFSET": ".fields",
+    "MAX_REFERENCE_SIDE": ".fields",
+    "MAX_TWEEN": ".fields",
+    "MIN_FPS": ".fields",
+    "NAME_RE": ".fields",
+    "NAME_RULE": ".fields",
+    "triple_agrees": ".fields",
+    "FrameFlow": ".keyframes",
+    "Keyframe": ".keyframes",
+    "MAX_DEPTH": ".loading",
+    "MAX_FILE_BYTES": ".loading",
+    "MAX_NODES": ".loading",
+    "PIPE_SECONDS": ".loading",
+    "Layer": ".model",
+    "Preset": ".model",
+    "MAX_POLYGON_POINTS": ".regions",
+    "SHAPES": ".regions",
+    "Region": ".regions",
+    "region_mask": ".regions",
+    "EASES": ".schedule",
+}
+
 
 __all__ = [
     "BUNDLED",
@@ -114,3 +126,16 @@ __all__ = [
     "resolve_preset",
     "triple_agrees",
 ]
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value  # the next lookup is a plain attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -3,22 +3,21 @@
 
 from __future__ import annotations
 
-import difflib
-import importlib.resources
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, NamedTuple
 
 from ..errors import PresetError
-from .build import load_preset as load_preset_file
-from .build import preset_from_dict
-from .model import Preset
+
+if TYPE_CHECKING:  # the loader is imported where a preset is loaded: listing needs none of it
+    from .model import Preset
 
 #: The package's data folder, ``motionfx/data``: the bundled presets and their samples, in the
 #: wheel as package data. A real folder (wheels install unpacked): presets name their sample
-#: by a path relative to the preset file, and OpenCV reads images from file names.
-DATA_DIR = Path(str(importlib.resources.files("motionfx").joinpath("data")))
+#: by a path relative to the preset file, and OpenCV reads images from file names. Found
+#: beside this package's files (importlib.resources would cost every start 20 ms).
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 
 
 #: The bundled presets (their ``sample:`` paths point into :data:`SAMPLES_DIR`).
@@ -54,6 +53,8 @@ def list_presets(directory: str | Path | None = None) -> list[Preset]:
     >>> "zoom-in" in names, names == sorted(names)
     (True, True)
     """
+    from .build import load_preset as load_preset_file
+
     folder = Path(directory) if directory is not None else PRESETS_DIR
     if not folder.is_dir():
         raise PresetError(f"{folder}: no such preset folder")
@@ -81,8 +82,7 @@ def preset_search_path() -> list[tuple[Path, str]]:
     ]
 
 
-@dataclass(frozen=True, slots=True)
-class FoundPreset:
+class FoundPreset(NamedTuple):
     """A preset file on the search path (:func:`find_presets`), not yet loaded.
 
     Attributes
@@ -181,6 +181,10 @@ def resolve_preset(
         ...
     motionfx.errors.PresetError: zom-in: no such preset file...
     """
+    from .build import load_preset as load_preset_file
+    from .build import preset_from_dict
+    from .model import Preset
+
     if isinstance(name_or_path, Preset):
         return name_or_path
     if isinstance(name_or_path, Mapping):
@@ -214,6 +218,8 @@ def resolve_preset(
     entries = find_presets()
     names = sorted({entry.name for entry in entries})
     bundled = sorted({entry.name for entry in entries if entry.origin == BUNDLED})
+    import difflib
+
     close = difflib.get_close_matches(text, names, n=1)
     hint = f"; did you mean '{close[0]}'?" if close else ""
     user = [origin for _, origin in preset_search_path() if origin != BUNDLED]
