@@ -216,8 +216,9 @@ def test_warmup_leaves_nothing_to_compile():
     motionfx.warmup()
     info = motionfx.warmup()
     # three sweeps (the two of a constant flow and the per-line sweep), each compiled for
-    # every dtype pair, and the exact warp's kernel for each of the four image dtypes
-    assert info["compiled"] == 0 and info["signatures"] == 3 * len(green.KERNEL_DTYPES) + 4
+    # every dtype pair, the exact warp's kernel for each of the four image dtypes, and the
+    # feather's distance transform
+    assert info["compiled"] == 0 and info["signatures"] == 3 * len(green.KERNEL_DTYPES) + 5
 
 
 def test_kernel_cache_folder_and_numba_config_left_alone():

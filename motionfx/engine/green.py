@@ -943,7 +943,8 @@ def warmup(quiet: bool = False) -> dict:
     """Compile, or load from the cache, every kernel specialisation motionfx uses.
 
     Runs both sweep kernels on tiny arrays for every dtype pair of
-    :data:`KERNEL_DTYPES`, and the exact warp's kernel for every image dtype.
+    :data:`KERNEL_DTYPES`, the exact warp's kernel for every image dtype, and the distance
+    transform of a region's feather.
 
     Returns
     -------
@@ -960,9 +961,15 @@ def warmup(quiet: bool = False) -> dict:
     (True, ['cache', 'compiled', 'seconds', 'signatures'])
     """
     # Dispatchers' per-signature counters (numba's own, not in its type hints).
-    from . import warp
+    from . import distance, warp
 
-    kernels: tuple[Any, ...] = (_sweep_inner, _sweep_outer, _sweep_lines, warp._bilinear)
+    kernels: tuple[Any, ...] = (
+        _sweep_inner,
+        _sweep_outer,
+        _sweep_lines,
+        warp._bilinear,
+        distance._squared,
+    )
     misses_before = sum(sum(k._cache_misses.values()) for k in kernels)
     t0 = time.perf_counter()
     flow = Flow1D.from_fixed_point(-1.5, 3.5)
@@ -981,6 +988,7 @@ def warmup(quiet: bool = False) -> dict:
             )
     for dtype in ("uint8", "uint16", "float32", "float64"):
         warp.exact_warp(np.zeros((2, 3), dtype), flow)
+    distance.distance_to_zero(np.ones((2, 3), np.uint8))
     seconds = time.perf_counter() - t0
     misses = sum(sum(k._cache_misses.values()) for k in kernels) - misses_before
     return dict(

@@ -117,8 +117,8 @@ def region_mask(
     1 inside the shape (a pixel is inside when its centre is), 0 outside it and its feather,
     and between them, over ``feather`` pixels (scaled), a smoothstep of the distance to the
     shape: w = s²(3 − 2s), s = 1 − d/feather, d the Euclidean distance from the pixel's
-    centre to the nearest pixel inside. A mask image gives its own grey levels inside, and the
-    feather ramps from its non-black pixels.
+    centre to the nearest pixel inside (exact, rounded to float32). A mask image gives its
+    own grey levels inside, and the feather ramps from its non-black pixels.
     """
     import cv2
     import numpy as np
@@ -126,34 +126,16 @@ def region_mask(
     width, height = size
     ref_w, ref_h = reference_size
     sx, sy = width / ref_w, height / ref_h
-    x = np.arange(width, dtype=np.float64)[None, :]
-    y = (height - 1 - np.arange(height, dtype=np.float64))[:, None]  # the paper's y up
-    mask: np.ndarray
-    if region.shape == "ellipse":
-        cx, cy, rx, ry = region.values
-        cx, cy = (cx + 0.5) * sx - 0.5, (cy + 0.5) * sy - 0.5  # pixel centres, as x_U
-        # a radius far below a pixel overflows the quotient to inf: outside, as it should be
-        with np.errstate(over="ignore"):
-            inside = ((x - cx) / (rx * sx)) ** 2 + ((y - cy) / (ry * sy)) ** 2 <= 1.0
-        mask = inside.astype(np.float32)
-    elif region.shape == "rect":
-        rx0, ry0, rw, rh = region.values
-        # the pixels x..x+w-1, y..y+h-1 span [x - 1/2, x + w - 1/2) (and along y), edges
-        # scaled as e' = (e + 1/2)·s - 1/2: a pixel centre c is inside when c + 1/2 is in
-        # [x·s, (x + w)·s); integers give w x h pixels at s = 1
-        inside_x = (x + 0.5 >= rx0 * sx) & (x + 0.5 < (rx0 + rw) * sx)
-        inside_y = (y + 0.5 >= ry0 * sy) & (y + 0.5 < (ry0 + rh) * sy)
-        mask = (inside_x & inside_y).astype(np.float32)
-    elif region.shape == "polygon":
-        shift = 8  # sub-pixel corners: 1/256 px
-        corners = np.array(
-            [[(px + 0.5) * sx - 0.5, height - 0.5 - (py + 0.5) * sy] for px, py in region.points],
-            dtype=np.float64,
-        )
-        canvas = np.zeros((height, width), np.uint8)
-        cv2.fillPoly(canvas, [np.round(corners * (1 << shift)).astype(np.int32)], 1, shift=shift)
-        mask = canvas.astype(np.float32)
-    else:
+    full = np.zeros((height, width), np.float32)
+    # Only a window of the frame is computed, every pixel of it by the same arithmetic as on
+    # the whole frame (the same x and y, the same expressions), the rest left 0: the shape's
+    # bounding box with a margin, and for a feather that box grown by the feather. Beyond it
+    # every pixel is farther than the feather from the shape, so 0; inside it the exact
+    # distance transform (motionfx.engine.distance) gives the whole frame's distances, since
+    # every pixel of the shape is in the box. 16 feathered 1 % ellipses at 1080p took 2.2 s
+    # on the whole frame with OpenCV's transform, whose distances also changed from call to
+    # call.
+    if region.shape == "mask":
         if region.mask is None:
             raise ValueError("a mask region has no mask image")
         mask = region.mask
@@ -162,18 +144,101 @@ def region_mask(
             mask = cv2.resize(
                 mask, (width, height), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR
             )
-        mask = np.clip(mask, 0.0, 1.0).astype(np.float32)
+        full = np.clip(mask, 0.0, 1.0).astype(np.float32)
+        rows, cols = np.nonzero(full > 0.0)
+        box = (
+            (int(cols.min()), int(rows.min()), int(cols.max()) + 1, int(rows.max()) + 1)
+            if rows.size
+            else (0, 0, 0, 0)
+        )
+    else:
+        box = _pixel_box(region, width, height, sx, sy)
+        c0, r0, c1, r1 = box
+        if c1 > c0 and r1 > r0:
+            full[r0:r1, c0:c1] = _shape_mask(region, box, width, height, sx, sy)
     feather = region.feather * math.sqrt(sx * sy)
-    if feather > 0.0:
+    c0, r0, c1, r1 = box
+    if feather > 0.0 and c1 > c0 and r1 > r0:
+        from ..engine.distance import distance_to_zero
+
+        grow = math.ceil(feather) + 2 if math.isfinite(feather) else max(width, height)
+        c0, r0 = max(0, c0 - grow), max(0, r0 - grow)
+        c1, r1 = min(width, c1 + grow), min(height, r1 + grow)
+        mask = full[r0:r1, c0:c1]
         outside = (mask <= 0.0).astype(np.uint8)
         if outside.all():
-            return mask
-        distance = cv2.distanceTransform(outside, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-        # in float64: a feather too small for float32 (1e-50 px) would divide by zero
+            return full
+        # the exact distance rounded to float32, as OpenCV's transform gave it where it was
+        # exact (the bundled presets' masks kept), then in float64: a feather too small for
+        # float32 (1e-50 px) would divide by zero
+        distance = distance_to_zero(outside).astype(np.float32)
         s = np.clip(1.0 - distance.astype(np.float64) / feather, 0.0, 1.0)
         ramp = (s * s * (3.0 - 2.0 * s)).astype(np.float32)
-        mask = np.maximum(mask, np.where(outside.astype(bool), ramp, 0.0)).astype(np.float32)
-    return mask
+        mask[...] = np.maximum(mask, np.where(outside.astype(bool), ramp, 0.0))
+    return full
+
+
+def _pixel_box(
+    region: Region, width: int, height: int, sx: float, sy: float
+) -> tuple[int, int, int, int]:
+    """(col0, row0, col1, row1): the pixels of a ``width`` × ``height`` image (scales sx, sy
+    from the reference) that can be inside the shape, with a 2-pixel margin against rounding;
+    the whole image when a bound is not finite."""
+    if region.shape == "ellipse":
+        cx, cy, rx, ry = region.values
+        cx, cy = (cx + 0.5) * sx - 0.5, (cy + 0.5) * sy - 0.5
+        lo_x, hi_x, lo_y, hi_y = cx - rx * sx, cx + rx * sx, cy - ry * sy, cy + ry * sy
+    elif region.shape == "rect":
+        x, y, w, h = region.values
+        lo_x, hi_x, lo_y, hi_y = x * sx - 0.5, (x + w) * sx - 0.5, y * sy - 0.5, (y + h) * sy - 0.5
+    else:
+        xs = [(px + 0.5) * sx - 0.5 for px in region.values[0::2]]
+        ys = [(py + 0.5) * sy - 0.5 for py in region.values[1::2]]
+        lo_x, hi_x, lo_y, hi_y = min(xs), max(xs), min(ys), max(ys)
+    bounds = (lo_x, hi_x, lo_y, hi_y)
+    if not all(math.isfinite(b) and abs(b) < 1e9 for b in bounds):
+        return 0, 0, width, height
+    # paper y (up from the bottom row's centre) to rows: row = height - 1 - y
+    c0, c1 = math.floor(lo_x) - 2, math.ceil(hi_x) + 3
+    r0, r1 = math.floor(height - 1 - hi_y) - 2, math.ceil(height - 1 - lo_y) + 3
+    return max(0, c0), max(0, r0), min(width, c1), min(height, r1)
+
+
+def _shape_mask(
+    region: Region, box: tuple[int, int, int, int], width: int, height: int, sx: float, sy: float
+) -> np.ndarray:
+    """The shape's 0/1 mask over the pixels ``box`` (col0, row0, col1, row1) of the image."""
+    import cv2
+    import numpy as np
+
+    c0, r0, c1, r1 = box
+    x = np.arange(width, dtype=np.float64)[None, c0:c1]
+    y = (height - 1 - np.arange(height, dtype=np.float64))[r0:r1, None]  # the paper's y up
+    if region.shape == "ellipse":
+        cx, cy, rx, ry = region.values
+        cx, cy = (cx + 0.5) * sx - 0.5, (cy + 0.5) * sy - 0.5  # pixel centres, as x_U
+        # a radius far below a pixel overflows the quotient to inf: outside, as it should be
+        with np.errstate(over="ignore"):
+            inside = ((x - cx) / (rx * sx)) ** 2 + ((y - cy) / (ry * sy)) ** 2 <= 1.0
+        return inside.astype(np.float32)
+    if region.shape == "rect":
+        rx0, ry0, rw, rh = region.values
+        # the pixels x..x+w-1, y..y+h-1 span [x - 1/2, x + w - 1/2) (and along y), edges
+        # scaled as e' = (e + 1/2)·s - 1/2: a pixel centre c is inside when c + 1/2 is in
+        # [x·s, (x + w)·s); integers give w x h pixels at s = 1
+        inside_x = (x + 0.5 >= rx0 * sx) & (x + 0.5 < (rx0 + rw) * sx)
+        inside_y = (y + 0.5 >= ry0 * sy) & (y + 0.5 < (ry0 + rh) * sy)
+        return (inside_x & inside_y).astype(np.float32)
+    shift = 8  # sub-pixel corners: 1/256 px
+    corners = np.array(
+        [[(px + 0.5) * sx - 0.5, height - 0.5 - (py + 0.5) * sy] for px, py in region.points],
+        dtype=np.float64,
+    )
+    # fixed point, then moved by whole pixels into the box (the raster moves with them)
+    points = np.round(corners * (1 << shift)).astype(np.int64) - np.array([c0, r0]) * (1 << shift)
+    canvas = np.zeros((r1 - r0, c1 - c0), np.uint8)
+    cv2.fillPoly(canvas, [points.astype(np.int32)], 1, shift=shift)
+    return canvas.astype(np.float32)
 
 
 # --------------------------------------------------------------------------------------------
