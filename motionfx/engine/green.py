@@ -602,6 +602,13 @@ def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
     shape, any kernel dtype; ``f3`` itself for an in-place pass), threads permitting."""
     n_outer, _, n_inner = f3.shape
     serial = f3.size < _SERIAL_SAMPLES
+    if (
+        n_inner in _BAND_CHANNELS
+        and f3.dtype in _BAND_INPUTS
+        and f3.flags.c_contiguous
+        and out.flags.c_contiguous
+    ):
+        return _run_bands(f3, tables, out, serial)
     chunk = _lane_chunk(n_outer, n_inner, 1 if serial else threads.get_threads())
     if n_inner >= 64:
         kernel, n_tasks = _sweep_inner, n_outer * -(-n_inner // chunk)
@@ -612,6 +619,55 @@ def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
         lambda t0, t1: call(f3, out, t0, t1, chunk, *tables), n_tasks, serial=serial
     )
     return out
+
+
+# An x pass on integer input (a short inner axis: the channels) runs by bands of lines that
+# OpenCV transposes in cache into the vertical pass's layout (N, lines·channels), swept there
+# by ``_sweep_inner`` (the same per-lane arithmetic as ``_sweep_outer``'s, so the same bits)
+# and transposed back into ``out``. cv2.transpose moves 1- to 4-byte pixels with vector code
+# where ``_sweep_outer``'s gather and scatter move one value at a time (they were most of
+# its time). At 1080p BGR uint8, one thread, load 0.6–1.0, the pass into float32 took
+# 16–17 ms instead of 20–21 and the uint8 → uint8 pass 12–14 ms instead of 23–27. Float
+# input is not faster this way (its 12- and 24-byte pixels transpose slowly: 18.8 ms
+# gathered, 19–26 by bands), so it keeps ``_sweep_outer``. 96 lanes measured best of 48, 96
+# and 192 (benchmarks/README.md).
+_BAND_INPUTS = (np.dtype(np.uint8), np.dtype(np.uint16))
+_BAND_CHANNELS = (1, 3, 4)
+_BAND_LANES = 96  # lines·channels a band: lanes enough for the sweep, a band in L2
+
+
+def _run_bands(f3: np.ndarray, tables: tuple, out: np.ndarray, serial: bool) -> np.ndarray:
+    """``_run`` for a short inner axis of 1, 3 or 4 by transposed bands of lines (above)."""
+    n_outer, n, n_inner = f3.shape
+    rows = max(1, _BAND_LANES // n_inner)
+    call = jit.recovering(_sweep_inner)
+
+    def bands(t0: int, t1: int) -> None:
+        tin = np.empty((n, rows, n_inner), f3.dtype)
+        tout = np.empty((n, rows, n_inner), out.dtype)
+        for band in range(t0, t1):
+            lo = band * rows
+            r = min(rows, n_outer - lo)
+            if r < rows:
+                tin = np.empty((n, r, n_inner), f3.dtype)
+                tout = np.empty((n, r, n_inner), out.dtype)
+            lines = (r, n) if n_inner == 1 else (r, n, n_inner)  # what OpenCV takes
+            across = (n, r) if n_inner == 1 else (n, r, n_inner)
+            _transpose(f3[lo : lo + r].reshape(lines), tin.reshape(across))
+            lanes = r * n_inner
+            call(tin.reshape(1, n, lanes), tout.reshape(1, n, lanes), 0, 1, lanes, *tables)
+            _transpose(tout.reshape(across), out[lo : lo + r].reshape(lines))
+
+    threads.parallel_for(bands, -(-n_outer // rows), serial=serial)
+    return out
+
+
+def _transpose(src: np.ndarray, dst: np.ndarray) -> None:
+    """``dst[j, i] = src[i, j]`` (pixels of the trailing channel axis, if any) by OpenCV."""
+    import cv2
+
+    if cv2.transpose(src, dst=dst) is not dst:  # OpenCV allocated its own: never expected
+        raise RuntimeError(f"cv2.transpose did not write the {dst.shape} {dst.dtype} buffer")
 
 
 def _lane_chunk(n_outer: int, n_inner: int, n_threads: int) -> int:
@@ -968,7 +1024,8 @@ def warmup(quiet: bool = False) -> dict:
     flow = Flow1D.from_fixed_point(-1.5, 3.5)
     for src, dst, work in KERNEL_DTYPES:
         tables = _tables(9, flow, work)
-        for shape in ((2, 9, 1), (1, 9, 64)):  # a short inner axis, then a long one
+        # a short inner axis (by bands for integer input, gathered otherwise), then a long one
+        for shape in ((2, 9, 1), (2, 9, 2), (1, 9, 64)):
             _run(np.zeros(shape, src), tables, np.zeros(shape, dst))
         # per-line uniform flows: coefficients per line (outer) and per lane (inner)
         for line_axis in (0, 2):
