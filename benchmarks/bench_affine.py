@@ -11,8 +11,12 @@ the ratios:
     constant flow, along x (rows) and along y (columns), ≤ 1.2;
 (c) the rotation's cost flat in the angle: the slowest of 1°, 5°, 20°, 45°, 89° over the
     fastest, ≤ 1.2;
-(d) (issue 28) the horizontal pass / the vertical pass, one constant flow, ≤ 1.3; and the
-    separable zoom / twice its own vertical pass, in float32 and in uint8, ≤ 1.3.
+(d) (issue 28) the horizontal pass / the vertical pass, one constant flow, ≤ 1.3, in float32
+    and in uint8 (each pass reading and writing that type); and the separable zoom / twice its
+    own vertical pass, in float32 and in uint8, ≤ 1.3. The uint8 horizontal pass runs by
+    bands that OpenCV transposes; beside it, the same pass through the gathered kernel that
+    float input keeps (``_sweep_outer``, what uint8 took before), bit-identical, as the
+    ratio bands / gathered.
 """
 
 from __future__ import annotations
@@ -24,10 +28,21 @@ import time
 import numpy as np
 
 from motionfx import Flow1D, green_filter, green_filter_1d
+from motionfx.engine import green
 from motionfx.engine.affine import affine_green_filter, rotation_flow
 
 REPEATS = int(os.environ.get("BENCH_REPEATS", "9"))
 W, H = 1920, 1080
+
+
+def gathered(fn):
+    """``fn()`` with integer input sent through the gathered kernel, as before the bands."""
+    bands = green._BAND_INPUTS
+    green._BAND_INPUTS = ()
+    try:
+        return fn()
+    finally:
+        green._BAND_INPUTS = bands
 
 
 def candidates() -> dict:
@@ -48,6 +63,9 @@ def candidates() -> dict:
         "x pass, per-line": lambda: green_filter_1d(f, (rows_u0, 0.0), axis=1),
         "y pass, constant": lambda: green_filter_1d(f, Flow1D(4.0), axis=0),
         "y pass, per-line": lambda: green_filter_1d(f, (cols_u0, 0.0), axis=0),
+        "x pass u8, constant": lambda: green_filter(u8, Flow1D(4.0), None),
+        "x pass u8, gathered": lambda: gathered(lambda: green_filter(u8, Flow1D(4.0), None)),
+        "y pass u8, constant": lambda: green_filter(u8, None, Flow1D(4.0)),
     }
     for angle in (1.0, 5.0, 20.0, 45.0, 89.0):
         out[f"rotate {angle:g}°"] = lambda a=angle: affine_green_filter(
@@ -89,6 +107,12 @@ def main() -> None:
     print(f"(c) rotation slowest / fastest   {max(angles) / min(angles):5.2f}  (target ≤ 1.2)")
     ratio = med["x pass, constant"] / med["y pass, constant"]
     print(f"(d) x pass / y pass, constant    {ratio:5.2f}  (target ≤ 1.3)")
+    ratio = med["x pass u8, constant"] / med["y pass u8, constant"]
+    print(f"(d) x pass / y pass, uint8       {ratio:5.2f}  (target ≤ 1.3)")
+    ratio = med["x pass u8, gathered"] / med["y pass u8, constant"]
+    print(f"    x pass gathered / y, uint8   {ratio:5.2f}  (before the bands)")
+    ratio = med["x pass u8, constant"] / med["x pass u8, gathered"]
+    print(f"    x pass u8 bands / gathered   {ratio:5.2f}")
     for label, suffix in (("float32", ""), ("uint8", " u8")):
         ratio = med[f"separable zoom{suffix}"] / (2 * med[f"zoom{suffix}, y pass alone"])
         print(f"(d) zoom / 2 y passes, {label:7s}  {ratio:5.2f}  (target ≤ 1.3)")

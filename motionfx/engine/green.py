@@ -603,7 +603,8 @@ def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
     n_outer, _, n_inner = f3.shape
     serial = f3.size < _SERIAL_SAMPLES
     if (
-        n_inner in _BAND_CHANNELS
+        n_inner < 64
+        and f3.size >= _BAND_SAMPLES
         and f3.dtype in _BAND_INPUTS
         and f3.flags.c_contiguous
         and out.flags.c_contiguous
@@ -622,48 +623,51 @@ def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
 
 
 # An x pass on integer input (a short inner axis: the channels) runs by bands of lines that
-# OpenCV transposes in cache into the vertical pass's layout (N, lines·channels), swept there
-# by ``_sweep_inner`` (the same per-lane arithmetic as ``_sweep_outer``'s, so the same bits)
-# and transposed back into ``out``. cv2.transpose moves 1- to 4-byte pixels with vector code
-# where ``_sweep_outer``'s gather and scatter move one value at a time (they were most of
-# its time). At 1080p BGR uint8, one thread, load 0.6–1.0, the pass into float32 took
-# 16–17 ms instead of 20–21 and the uint8 → uint8 pass 12–14 ms instead of 23–27. Float
-# input is not faster this way (its 12- and 24-byte pixels transpose slowly: 18.8 ms
-# gathered, 19–26 by bands), so it keeps ``_sweep_outer``. 96 lanes measured best of 48, 96
-# and 192 (benchmarks/README.md).
+# OpenCV transposes in cache, as single-channel matrices of lines × (positions·channels), into
+# the vertical pass's layout (positions, channels·lines); ``_sweep_inner`` sweeps that (the
+# same per-lane arithmetic as ``_sweep_outer``'s, lanes in another order, so the same bits)
+# and OpenCV transposes it back into ``out``. cv2.transpose moves 1- and 2-byte values with
+# vector code where ``_sweep_outer``'s gather and scatter move one value at a time (they were
+# most of its time). At 1080p BGR uint8, one thread, the pass into float32 took 14 ms
+# instead of 21–29 and the uint8 → uint8 pass 11 ms instead of 27 (load 1.8); transposing
+# whole 3-channel pixels instead was slower (17 and 13 ms at load 1). Float input is not
+# faster by bands (19.8 against 19.2 ms, float32), so it keeps ``_sweep_outer``. 96 lanes
+# a band measured best of 48, 96 and 192 (benchmarks/README.md).
 _BAND_INPUTS = (np.dtype(np.uint8), np.dtype(np.uint16))
-_BAND_CHANNELS = (1, 3, 4)
-_BAND_LANES = 96  # lines·channels a band: lanes enough for the sweep, a band in L2
+_BAND_LANES = 96  # channels·lines a band: lanes enough for the sweep, a band in L2
+# Below this many samples the gathered kernel's one call costs less than the bands' calls
+# (one thread, load 1.5: 64×64 BGR 48 µs gathered against 53 by bands, 128×160 208 against
+# 152, 256×256 gray 554 against 204).
+_BAND_SAMPLES = 1 << 15
 
 
 def _run_bands(f3: np.ndarray, tables: tuple, out: np.ndarray, serial: bool) -> np.ndarray:
-    """``_run`` for a short inner axis of 1, 3 or 4 by transposed bands of lines (above)."""
+    """``_run`` for a short inner axis by transposed bands of lines (above)."""
     n_outer, n, n_inner = f3.shape
     rows = max(1, _BAND_LANES // n_inner)
     call = jit.recovering(_sweep_inner)
 
     def bands(t0: int, t1: int) -> None:
-        tin = np.empty((n, rows, n_inner), f3.dtype)
-        tout = np.empty((n, rows, n_inner), out.dtype)
+        tin = np.empty((n * n_inner, rows), f3.dtype)
+        tout = np.empty((n * n_inner, rows), out.dtype)
         for band in range(t0, t1):
             lo = band * rows
             r = min(rows, n_outer - lo)
             if r < rows:
-                tin = np.empty((n, r, n_inner), f3.dtype)
-                tout = np.empty((n, r, n_inner), out.dtype)
-            lines = (r, n) if n_inner == 1 else (r, n, n_inner)  # what OpenCV takes
-            across = (n, r) if n_inner == 1 else (n, r, n_inner)
-            _transpose(f3[lo : lo + r].reshape(lines), tin.reshape(across))
+                tin = np.empty((n * n_inner, r), f3.dtype)
+                tout = np.empty((n * n_inner, r), out.dtype)
+            # lane c·r + i of position k is channel c of line lo + i
+            _transpose(f3[lo : lo + r].reshape(r, n * n_inner), tin)
             lanes = r * n_inner
             call(tin.reshape(1, n, lanes), tout.reshape(1, n, lanes), 0, 1, lanes, *tables)
-            _transpose(tout.reshape(across), out[lo : lo + r].reshape(lines))
+            _transpose(tout, out[lo : lo + r].reshape(r, n * n_inner))
 
     threads.parallel_for(bands, -(-n_outer // rows), serial=serial)
     return out
 
 
 def _transpose(src: np.ndarray, dst: np.ndarray) -> None:
-    """``dst[j, i] = src[i, j]`` (pixels of the trailing channel axis, if any) by OpenCV."""
+    """``dst[j, i] = src[i, j]`` for 2D arrays, by OpenCV."""
     import cv2
 
     if cv2.transpose(src, dst=dst) is not dst:  # OpenCV allocated its own: never expected
@@ -1024,8 +1028,8 @@ def warmup(quiet: bool = False) -> dict:
     flow = Flow1D.from_fixed_point(-1.5, 3.5)
     for src, dst, work in KERNEL_DTYPES:
         tables = _tables(9, flow, work)
-        # a short inner axis (by bands for integer input, gathered otherwise), then a long one
-        for shape in ((2, 9, 1), (2, 9, 2), (1, 9, 64)):
+        # a short inner axis (gathered: the bands of a large one run _sweep_inner), a long one
+        for shape in ((2, 9, 1), (1, 9, 64)):
             _run(np.zeros(shape, src), tables, np.zeros(shape, dst))
         # per-line uniform flows: coefficients per line (outer) and per lane (inner)
         for line_axis in (0, 2):
