@@ -602,6 +602,14 @@ def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
     shape, any kernel dtype; ``f3`` itself for an in-place pass), threads permitting."""
     n_outer, _, n_inner = f3.shape
     serial = f3.size < _SERIAL_SAMPLES
+    if (
+        n_inner < 64
+        and f3.size >= _BAND_SAMPLES
+        and f3.dtype in _BAND_INPUTS
+        and f3.flags.c_contiguous
+        and out.flags.c_contiguous
+    ):
+        return _run_bands(f3, tables, out, serial)
     chunk = _lane_chunk(n_outer, n_inner, 1 if serial else threads.get_threads())
     if n_inner >= 64:
         kernel, n_tasks = _sweep_inner, n_outer * -(-n_inner // chunk)
@@ -612,6 +620,58 @@ def _run(f3: np.ndarray, tables: tuple, out: np.ndarray) -> np.ndarray:
         lambda t0, t1: call(f3, out, t0, t1, chunk, *tables), n_tasks, serial=serial
     )
     return out
+
+
+# An x pass on integer input (a short inner axis: the channels) runs by bands of lines that
+# OpenCV transposes in cache, as single-channel matrices of lines × (positions·channels), into
+# the vertical pass's layout (positions, channels·lines); ``_sweep_inner`` sweeps that (the
+# same per-lane arithmetic as ``_sweep_outer``'s, lanes in another order, so the same bits)
+# and OpenCV transposes it back into ``out``. cv2.transpose moves 1- and 2-byte values with
+# vector code where ``_sweep_outer``'s gather and scatter move one value at a time (they were
+# most of its time). At 1080p BGR uint8, one thread, the pass into float32 took 14 ms
+# instead of 21–29 and the uint8 → uint8 pass 11 ms instead of 27 (load 1.8); transposing
+# whole 3-channel pixels instead was slower (17 and 13 ms at load 1). Float input is not
+# faster by bands (19.8 against 19.2 ms, float32), so it keeps ``_sweep_outer``. 96 lanes
+# a band measured best of 48, 96 and 192 (benchmarks/README.md).
+_BAND_INPUTS = (np.dtype(np.uint8), np.dtype(np.uint16))
+_BAND_LANES = 96  # channels·lines a band: lanes enough for the sweep, a band in L2
+# Below this many samples the gathered kernel's one call costs less than the bands' calls
+# (one thread, load 1.5: 64×64 BGR 48 µs gathered against 53 by bands, 128×160 208 against
+# 152, 256×256 gray 554 against 204).
+_BAND_SAMPLES = 1 << 15
+
+
+def _run_bands(f3: np.ndarray, tables: tuple, out: np.ndarray, serial: bool) -> np.ndarray:
+    """``_run`` for a short inner axis by transposed bands of lines (above)."""
+    n_outer, n, n_inner = f3.shape
+    rows = max(1, _BAND_LANES // n_inner)
+    call = jit.recovering(_sweep_inner)
+
+    def bands(t0: int, t1: int) -> None:
+        tin = np.empty((n * n_inner, rows), f3.dtype)
+        tout = np.empty((n * n_inner, rows), out.dtype)
+        for band in range(t0, t1):
+            lo = band * rows
+            r = min(rows, n_outer - lo)
+            if r < rows:
+                tin = np.empty((n * n_inner, r), f3.dtype)
+                tout = np.empty((n * n_inner, r), out.dtype)
+            # lane c·r + i of position k is channel c of line lo + i
+            _transpose(f3[lo : lo + r].reshape(r, n * n_inner), tin)
+            lanes = r * n_inner
+            call(tin.reshape(1, n, lanes), tout.reshape(1, n, lanes), 0, 1, lanes, *tables)
+            _transpose(tout, out[lo : lo + r].reshape(r, n * n_inner))
+
+    threads.parallel_for(bands, -(-n_outer // rows), serial=serial)
+    return out
+
+
+def _transpose(src: np.ndarray, dst: np.ndarray) -> None:
+    """``dst[j, i] = src[i, j]`` for 2D arrays, by OpenCV."""
+    import cv2
+
+    if cv2.transpose(src, dst=dst) is not dst:  # OpenCV allocated its own: never expected
+        raise RuntimeError(f"cv2.transpose did not write the {dst.shape} {dst.dtype} buffer")
 
 
 def _lane_chunk(n_outer: int, n_inner: int, n_threads: int) -> int:
@@ -975,7 +1035,8 @@ def warmup(quiet: bool = False) -> dict:
     flow = Flow1D.from_fixed_point(-1.5, 3.5)
     for src, dst, work in KERNEL_DTYPES:
         tables = _tables(9, flow, work)
-        for shape in ((2, 9, 1), (1, 9, 64)):  # a short inner axis, then a long one
+        # a short inner axis (gathered: the bands of a large one run _sweep_inner), a long one
+        for shape in ((2, 9, 1), (1, 9, 64)):
             _run(np.zeros(shape, src), tables, np.zeros(shape, dst))
         # per-line uniform flows: coefficients per line (outer) and per lane (inner)
         for line_axis in (0, 2):
