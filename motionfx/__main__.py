@@ -1,5 +1,5 @@
 """``python -m motionfx``: the same as the ``motionfx`` console script."""
 
-from .cli.main import main
+from .cli.main import console
 
-raise SystemExit(main())
+raise SystemExit(console())

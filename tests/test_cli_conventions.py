@@ -306,3 +306,24 @@ def test_a_command_line_builds_only_the_commands_it_names_and_parses_the_same():
         ["render", "zoom-in", "--fps", "12"]
     )
     assert (args.command, args.preset, args.fps) == ("render", "zoom-in", 12)
+
+
+def test_the_console_script_is_main_then_a_frozen_collector(tmp_path):
+    """`python -m motionfx` and the console script run main() and then freeze what is left
+    out of the garbage collector (the exit's collection of numba's types is what it spares);
+    the status and the output are main()'s."""
+    code = (
+        "import gc, sys\n"
+        "from motionfx.cli import console\n"
+        "sys.argv = ['motionfx', 'show', 'zoom-in', '--json']\n"
+        "status = console()\n"
+        "sys.stderr.write(f'{status} {gc.get_freeze_count() > 1000}')\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=tmp_path
+    )
+    assert proc.stderr == "0 True", proc.stderr
+    assert json.loads(proc.stdout)["name"] == "zoom-in"
+    scripts = tomllib.loads(PYPROJECT.read_text())["project"]["scripts"]
+    assert scripts == {"motionfx": "motionfx.cli:console"}
+    assert "console()" in (Path(motionfx.__file__).parent / "__main__.py").read_text()

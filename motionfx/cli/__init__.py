@@ -14,7 +14,7 @@ from __future__ import annotations
 from . import limits as _limits  # noqa: F401 - first: before NumPy loads OpenBLAS
 
 try:
-    from .main import build_parser, main
+    from .main import build_parser, console, main
     from .plumbing import one_line
     from .presets import first_sentence
 except KeyboardInterrupt:  # Ctrl-C in the second the imports take, before main holds signals
@@ -23,4 +23,4 @@ except KeyboardInterrupt:  # Ctrl-C in the second the imports take, before main 
     sys.stderr.write("motionfx: interrupted\n")
     raise SystemExit(130) from None
 
-__all__ = ["build_parser", "first_sentence", "main", "one_line"]
+__all__ = ["build_parser", "console", "first_sentence", "main", "one_line"]

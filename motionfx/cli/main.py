@@ -1,14 +1,12 @@
-"""The ``motionfx`` command: its parser, ``main``, and the table of commands.
-
-``main`` reopens closed standard streams, holds signals (:mod:`.plumbing`), parses, sets the
-threads and runs one command of :data:`_COMMANDS`, whose handlers live in the module of their
-family (:mod:`.render`, :mod:`.presets`, :mod:`.analysis`, :mod:`.workflows`).
-"""
+"""The ``motionfx`` command: its parser, ``main`` (streams reopened, signals held by
+:mod:`.plumbing`, one command of :data:`_COMMANDS` run, its handler in the module of its
+family: :mod:`.render`, :mod:`.presets`, :mod:`.analysis`, :mod:`.workflows`), ``console``."""
 
 from __future__ import annotations
 
 import argparse
 import errno
+import gc
 import signal
 import sys
 
@@ -334,6 +332,14 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout = real_stdout
         if out.failure is not None and _has_fd(real_stdout):
             _quiet_fd(real_stdout.fileno())
+
+
+def console() -> int:
+    """The console script: :func:`main`, then all left frozen out of the collector (the exit's
+    collection of numba's types took 0.38–0.41 s, 0.06 s frozen; atexit handlers still run)."""
+    status = main()  # (argparse's exits for --help and --version need no speed)
+    gc.freeze()
+    return status
 
 
 def _run(argv, out: _Stdout) -> int:
