@@ -249,6 +249,14 @@ def main() -> None:
     for name, (a, b) in RATIOS.items():
         if a in times and b in times:
             report(name, ratio(a, b), TARGETS[name])
+    if "python" in times:  # start-up over the interpreter's own, per round (less noisy)
+        for name in ("version", "presets"):
+            if name in times:
+                over = [a - b for a, b in zip(times[name], times["python"])]
+                print(
+                    f"motionfx {'--version' if name == 'version' else name} over bare python: "
+                    f"median {statistics.median(over):.3f} s ({min(over):.3f}-{max(over):.3f})"
+                )
     if "version" in times and "presets" in times and "python" in times:
         v, p = times["version"], times["presets"]
         cold = times.get("presets without index")

@@ -327,3 +327,10 @@ def test_the_console_script_is_main_then_a_frozen_collector(tmp_path):
     scripts = tomllib.loads(PYPROJECT.read_text())["project"]["scripts"]
     assert scripts == {"motionfx": "motionfx.cli:console"}
     assert "console()" in (Path(motionfx.__file__).parent / "__main__.py").read_text()
+
+
+def test_the_threads_variable_is_named_once_for_the_command_line_and_the_engine():
+    from motionfx.cli import plumbing
+    from motionfx.engine import threads
+
+    assert plumbing.THREADS_VAR == threads.ENV_VAR

@@ -302,9 +302,16 @@ def _has_fd(stream) -> bool:
         return False
 
 
+#: engine.threads.ENV_VAR, named here so that a command without --threads need not import it
+#: (test_cli_conventions checks the two agree).
+THREADS_VAR = "MOTIONFX_THREADS"
+
+
 def _set_threads(count: int | None) -> None:
     """--threads, else MOTIONFX_THREADS (a malformed value is a one-line error), else the
-    default, which needs no setting."""
+    default, which needs no setting (nor engine.threads, with its thread pool's imports)."""
+    if count is None and not os.environ.get(THREADS_VAR, "").strip():
+        return
     from ..engine import threads
 
     if count is not None or os.environ.get(threads.ENV_VAR, "").strip():
