@@ -152,6 +152,7 @@ def test_a_changed_mask_is_validated_again(cache, tmp_path):
         b"[]",
         b'{"format": 1, "code": [], "entries": {}}',  # another code stamp
         b" " * (idx.MAX_INDEX_BYTES + 1),
+        b"[" * 200_000,  # nested past the interpreter's stack
         None,  # entries forged with rows of the wrong types
     ],
 )

@@ -75,7 +75,7 @@ def _read(path: Path, code: list[Any]) -> dict[str, Any]:
         if len(data) > MAX_INDEX_BYTES:
             return {}
         index = json.loads(data)
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):  # RecursionError: nesting beyond the stack
         return {}
     if (
         not isinstance(index, dict)
