@@ -294,6 +294,17 @@ function drawTimeline() {
   box.append(cursor);
 }
 
+// Follow the pointer until it is released: move(e) on every move, then done() once.
+function followPointer(move, done) {
+  const up = () => {
+    window.removeEventListener("pointermove", move);
+    window.removeEventListener("pointerup", up);
+    done();
+  };
+  window.addEventListener("pointermove", move);
+  window.addEventListener("pointerup", up);
+}
+
 function dragMarker(ev, marker, li, ki, xOf, width, n) {
   ev.preventDefault();
   select(li, ki);
@@ -304,13 +315,9 @@ function dragMarker(ev, marker, li, ki, xOf, width, n) {
     frame = Math.max(1, Math.round(start + ((e.clientX - startX) / (width - 12)) * (n - 1)));
     marker.style.left = `${xOf(frame)}px`;
   };
-  const up = () => {
-    window.removeEventListener("pointermove", move);
-    window.removeEventListener("pointerup", up);
+  followPointer(move, () => {
     if (frame !== start) retime(li, ki, frame);
-  };
-  window.addEventListener("pointermove", move);
-  window.addEventListener("pointerup", up);
+  });
 }
 
 // Keyframe ki of layer li to output frame `frame`: an `at:` time; the previous keyframe's tween
@@ -501,12 +508,9 @@ function dragFixedPoint(ev) {
     }
     drawMarks(); refreshPanel(); edited();
   };
-  const up = () => {
-    window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up);
+  followPointer(move, () => {
     endGesture("drag");
-  };
-  window.addEventListener("pointermove", move);
-  window.addEventListener("pointerup", up);
+  });
 }
 
 function dragCenter(ev) {
@@ -519,12 +523,9 @@ function dragCenter(ev) {
     key.center = [round(v.x(X), 1), round(v.y(Y), 1)];
     drawMarks(); refreshPanel(); edited();
   };
-  const up = () => {
-    window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up);
+  followPointer(move, () => {
     endGesture("drag");
-  };
-  window.addEventListener("pointermove", move);
-  window.addEventListener("pointerup", up);
+  });
 }
 
 function dragRegion(ev, region) {
@@ -541,12 +542,9 @@ function dragRegion(ev, region) {
     if (start.polygon) region.polygon = start.polygon.map(([x, y]) => [round(x + dx, 1), round(y + dy, 1)]);
     drawMarks(); refreshPanel(); edited();
   };
-  const up = () => {
-    window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up);
+  followPointer(move, () => {
     endGesture("drag");
-  };
-  window.addEventListener("pointermove", move);
-  window.addEventListener("pointerup", up);
+  });
 }
 
 function setRegion(shape, values) {
@@ -581,17 +579,14 @@ function drawShape(ev) {
     ghost.setAttribute("x", x); ghost.setAttribute("y", y);
     ghost.setAttribute("width", Math.abs(end[0] - X0)); ghost.setAttribute("height", Math.abs(end[1] - Y0));
   };
-  const up = () => {
-    window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up);
+  followPointer(move, () => {
     ghost.remove();
     const [x0, x1] = [v.x(Math.min(X0, end[0])), v.x(Math.max(X0, end[0]))];
     const [y0, y1] = [v.y(Math.max(Y0, end[1])), v.y(Math.min(Y0, end[1]))];  // y up
     if (x1 - x0 < 1 || y1 - y0 < 1) return;
     if (S.tool === "ellipse") setRegion("ellipse", [round((x0 + x1) / 2, 1), round((y0 + y1) / 2, 1), round((x1 - x0) / 2, 1), round((y1 - y0) / 2, 1)]);
     else setRegion("rect", [Math.round(x0), Math.round(y0), Math.max(1, Math.round(x1 - x0)), Math.max(1, Math.round(y1 - y0))]);
-  };
-  window.addEventListener("pointermove", move);
-  window.addEventListener("pointerup", up);
+  });
 }
 
 // ---- the parameter panel, built from schema.json ---------------------------------------------
